@@ -1,0 +1,12 @@
+# Shared numerics (DESIGN §3, §4, §7): structures, pseudo-SVD, constraints, disturbances,
+# statistics. Pure C++/Eigen; no DDS include.
+add_library(cdlab_core STATIC
+  src/structure.cpp
+  src/pseudo_svd.cpp
+  src/constraints.cpp
+  src/disturbance.cpp
+  src/statistics.cpp
+  src/fopdt.cpp)
+target_include_directories(cdlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_core PUBLIC Eigen3::Eigen PRIVATE PkgConfig::FFTW3 Boost::headers cdlab_options)
+set_target_properties(cdlab_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
