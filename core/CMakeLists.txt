@@ -6,7 +6,8 @@ add_library(cdlab_core STATIC
   src/constraints.cpp
   src/disturbance.cpp
   src/statistics.cpp
-  src/fopdt.cpp)
+  src/fopdt.cpp
+  src/process_model.cpp)
 target_include_directories(cdlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_core PUBLIC Eigen3::Eigen PRIVATE PkgConfig::FFTW3 Boost::headers cdlab_options)
 set_target_properties(cdlab_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
