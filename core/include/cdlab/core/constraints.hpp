@@ -46,6 +46,8 @@ ConstraintCheck check_constraints(const Eigen::VectorXd& u, const ConstraintSet&
 
 /// Row form A u <= b of every constraint: 2n min-max rows (u_i <= u_max, then -u_i <= -u_min,
 /// in actuator order), then 2 * bending_row_count rows (+bending <= l_b, -bending <= l_b).
+/// Block order: row i is u_i <= u_max, row n+i is -u_i <= -u_min; with nb bending rows, row
+/// 2n+r is +bending_r <= l_b and row 2n+nb+r is -bending_r <= l_b (r as in bending_moment).
 struct ConstraintRows {
   Eigen::SparseMatrix<double, Eigen::RowMajor> a;
   Eigen::VectorXd b;
