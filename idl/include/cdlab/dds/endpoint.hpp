@@ -1,0 +1,127 @@
+#pragma once
+// Typed topic, writer and reader over the Cyclone C API. Each is an RAII entity; QoS comes
+// from qos.hpp only.
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+
+#include "cdlab/dds/entity.hpp"
+#include "cdlab/dds/participant.hpp"
+#include "cdlab/dds/qos.hpp"
+#include "cdlab/dds/sample.hpp"
+#include "cdlab/dds/topics.hpp"
+
+namespace cdlab::dds {
+
+template <class T>
+class Topic {
+ public:
+  explicit Topic(const Participant& participant) {
+    const Qos q = topic_qos(TopicTraits<T>::kind);
+    topic_ = Entity(dds_create_topic(participant.get(), TopicTraits<T>::descriptor(),
+                                     TopicTraits<T>::name, q.get(), nullptr),
+                    "dds_create_topic");
+  }
+  dds_entity_t get() const { return topic_.get(); }
+
+ private:
+  Entity topic_;
+};
+
+template <class T>
+class Writer {
+ public:
+  Writer(const Participant& participant, const Topic<T>& topic,
+         std::int32_t ownership_strength = 0) {
+    const Qos q = writer_qos(TopicTraits<T>::kind, ownership_strength);
+    writer_ = Entity(dds_create_writer(participant.publisher(), topic.get(), q.get(), nullptr),
+                     "dds_create_writer");
+  }
+  void write(const T& sample) { check(dds_write(writer_.get(), &sample), "dds_write"); }
+  void write(const Sample<T>& sample) { write(*sample); }
+  /// Gives up the instance (ownership passes to the next strongest live writer at once).
+  void unregister(const T& key_holder) {
+    check(dds_unregister_instance(writer_.get(), &key_holder), "dds_unregister_instance");
+  }
+  /// Number of matched readers now.
+  std::uint32_t matched_readers() const {
+    dds_publication_matched_status_t st;
+    check(dds_get_publication_matched_status(writer_.get(), &st),
+          "dds_get_publication_matched_status");
+    return st.current_count;
+  }
+  /// Waits until at least `count` readers matched; false on timeout.
+  bool wait_for_readers(std::uint32_t count, std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (matched_readers() < count) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      dds_sleepfor(DDS_MSECS(5));
+    }
+    return true;
+  }
+  dds_entity_t get() const { return writer_.get(); }
+
+ private:
+  Entity writer_;
+};
+
+template <class T>
+class Reader {
+ public:
+  Reader(const Participant& participant, const Topic<T>& topic) {
+    const Qos q = reader_qos(TopicTraits<T>::kind);
+    reader_ = Entity(dds_create_reader(participant.subscriber(), topic.get(), q.get(), nullptr),
+                     "dds_create_reader");
+    condition_ = Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
+                        "dds_create_readcondition");
+  }
+  /// Takes one sample into `out` (its buffers are reused, no allocation when the shape
+  /// fits). Returns true with valid data; false when nothing was there. Samples without
+  /// valid data (instance state changes) are taken and reported through `info` with
+  /// valid_data = false and a true return, so callers can see disposals and unregisters.
+  bool take(Sample<T>& out, dds_sample_info_t& info) {
+    void* buffer = out.get();
+    const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
+    check(n, "dds_take");
+    return n > 0;
+  }
+  /// Takes until a sample with valid data is found; false when none is left.
+  bool take_valid(Sample<T>& out) {
+    dds_sample_info_t info;
+    while (take(out, info))
+      if (info.valid_data) return true;
+    return false;
+  }
+  /// Number of live writers currently matched (liveliness), for commands.
+  std::int32_t alive_writers() const {
+    dds_liveliness_changed_status_t st;
+    check(dds_get_liveliness_changed_status(reader_.get(), &st),
+          "dds_get_liveliness_changed_status");
+    return static_cast<std::int32_t>(st.alive_count);
+  }
+  std::uint32_t matched_writers() const {
+    dds_subscription_matched_status_t st;
+    check(dds_get_subscription_matched_status(reader_.get(), &st),
+          "dds_get_subscription_matched_status");
+    return st.current_count;
+  }
+  bool wait_for_writers(std::uint32_t count, std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (matched_writers() < count) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      dds_sleepfor(DDS_MSECS(5));
+    }
+    return true;
+  }
+  dds_entity_t get() const { return reader_.get(); }
+  /// Read condition (any sample state) for a WaitSet.
+  dds_entity_t condition() const { return condition_.get(); }
+
+ private:
+  Entity reader_;
+  Entity condition_;
+};
+
+}  // namespace cdlab::dds

@@ -1,0 +1,48 @@
+#pragma once
+// The QoS of every cdlab topic, defined here and nowhere else (DESIGN §2). Only standard
+// DDS policies, so other vendors' stacks interoperate:
+//   Profile, AppliedInput  reliable, keep-all (bounded), volatile: recorders see every sample
+//   ActuatorCommand        reliable, keep-last 4, EXCLUSIVE ownership, automatic liveliness
+//                          with a lease of kCommandLeaseMs, so a dead controller loses
+//                          ownership within that lease
+//   ProcessModel           reliable, keep-last 1, TRANSIENT_LOCAL: late joiners get the model
+//   Control                reliable, keep-last 64, volatile
+//   Status                 reliable, keep-last 16 per component, TRANSIENT_LOCAL (a late
+//                          orchestrator sees who is up)
+// Runs are isolated by domain id and by a partition named after the run group.
+
+#include <dds/dds.h>
+
+#include <cstdint>
+#include <string>
+
+namespace cdlab::dds {
+
+enum class TopicKind { profile, command, applied, model, control, status };
+
+/// Liveliness lease of command writers, milliseconds.
+inline constexpr int kCommandLeaseMs = 300;
+
+/// Owning wrapper of a dds_qos_t.
+class Qos {
+ public:
+  Qos();
+  ~Qos();
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos(Qos&& other) noexcept;
+  Qos& operator=(Qos&& other) noexcept;
+  dds_qos_t* get() const { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+Qos topic_qos(TopicKind kind);
+/// Writer QoS; `ownership_strength` matters for ActuatorCommand only.
+Qos writer_qos(TopicKind kind, std::int32_t ownership_strength = 0);
+Qos reader_qos(TopicKind kind);
+/// Publisher / subscriber QoS placing the entities in one partition (run isolation).
+Qos partition_qos(const std::string& partition);
+
+}  // namespace cdlab::dds

@@ -1,0 +1,31 @@
+#pragma once
+// RAII wait set with a guard condition, so a blocked node can be woken (signal, shutdown).
+
+#include <dds/dds.h>
+
+#include <chrono>
+
+#include "cdlab/dds/entity.hpp"
+#include "cdlab/dds/participant.hpp"
+
+namespace cdlab::dds {
+
+class WaitSet {
+ public:
+  explicit WaitSet(const Participant& participant);
+  /// Attaches a condition (e.g. Reader::condition()); `token` comes back from wait().
+  void attach(dds_entity_t condition, dds_attach_t token);
+  /// Blocks until a condition triggers or the timeout passes; returns the number of
+  /// triggered conditions (0 on timeout). `tokens` receives up to `capacity` tokens.
+  int wait(std::chrono::nanoseconds timeout, dds_attach_t* tokens = nullptr, int capacity = 0);
+  /// Wakes a waiting thread (safe from another thread).
+  void wake();
+  /// Clears a wake() so the next wait blocks again.
+  void clear_wake();
+
+ private:
+  Entity waitset_;
+  Entity guard_;
+};
+
+}  // namespace cdlab::dds

@@ -1,0 +1,22 @@
+# Integration tests: real executables over DDS on loopback. Every test gets its own DDS
+# domain id (CDLAB_TEST_DOMAIN) so ctest can run them in parallel.
+
+add_executable(skeleton_plant skeleton_plant.cpp)
+target_link_libraries(skeleton_plant PRIVATE cdlab_dds CLI11::CLI11 cdlab_options)
+add_executable(skeleton_controller skeleton_controller.cpp)
+target_link_libraries(skeleton_controller PRIVATE cdlab_dds CLI11::CLI11 cdlab_options)
+
+# cdlab_integration_test(NAME DOMAIN SOURCES...)
+function(cdlab_integration_test name domain)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE cdlab_process GTest::gtest_main cdlab_options)
+  target_compile_definitions(${name} PRIVATE CDLAB_TEST_DOMAIN=${domain}
+                             CDLAB_TEST_BIN_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+                             CDLAB_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+                             CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300 LABELS integration)
+endfunction()
+
+cdlab_integration_test(integration_skeleton 10 skeleton_test.cpp)
+add_dependencies(integration_skeleton skeleton_plant skeleton_controller)
