@@ -1,0 +1,158 @@
+#include "cdlab/svd/svd_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace cdlab::svd {
+
+namespace {
+
+void require_length(const char* what, Eigen::Index got, int n) {
+  if (got != n) {
+    std::ostringstream os;
+    os << "SvdController: " << what << " has length " << got << ", expected n = " << n;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+}  // namespace
+
+SvdController::SvdController(SvdSettings settings) : settings_(std::move(settings)) {
+  settings_.validate();
+}
+
+SvdController::~SvdController() = default;
+SvdController::SvdController(SvdController&&) noexcept = default;
+SvdController& SvdController::operator=(SvdController&&) noexcept = default;
+
+const SvdDesign& SvdController::design() const {
+  if (!design_) throw std::logic_error("SvdController::design: no model yet");
+  return *design_;
+}
+
+void SvdController::set_model(const core::ProcessModel& model) {
+  SvdDesign d = design_svd(model, settings_);  // throws before anything changes
+  // Take over from the last command when running (bumpless model change).
+  std::optional<Eigen::VectorXd> u_last;
+  if (running_ && design_ && design_->n == d.n) {
+    u_last = Eigen::VectorXd(d.n);
+    from_modal_input(m_cmd_, *u_last);
+  }
+  install(std::move(d));
+  running_ = false;
+  if (u_last) start(*u_last);
+}
+
+void SvdController::install(SvdDesign d) {
+  const int n = d.n;
+  if (d.structure == core::StructureKind::circulant) {
+    if (!fft_ || fft_->size() != n) fft_ = std::make_unique<core::RealFourierTransform>(n);
+    ut_.resize(0, 0);
+    v_.resize(0, 0);
+    vt_.resize(0, 0);
+  } else {
+    fft_.reset();
+    ut_ = d.u.transpose();
+    v_ = d.v;
+    vt_ = d.v.transpose();
+  }
+  setpoint_ = settings_.setpoint.size() == n ? settings_.setpoint : Eigen::VectorXd::Zero(n);
+  a_i_.setZero(n);
+  pole_.setZero(n);
+  b_f_.setZero(n);
+  direct_.setZero(n);
+  track_.setZero(n);
+  for (int i = 0; i < n; ++i) {
+    const DirectionDesign& dir = d.directions[static_cast<std::size_t>(i)];
+    if (dir.status != DirectionStatus::controlled) continue;
+    a_i_(i) = dir.discrete.a_i;
+    pole_(i) = dir.discrete.pole;
+    b_f_(i) = dir.discrete.b_f;
+    direct_(i) = dir.discrete.direct;
+    if (settings_.anti_windup == AntiWindup::back_calculation) {
+      double tt = settings_.tracking_time;
+      if (tt <= 0.0) tt = std::sqrt(dir.tuning.tau_i * dir.tuning.tau_d);
+      tt = std::max(tt, settings_.sample_time);
+      track_(i) = settings_.sample_time / tt;
+    }
+  }
+  x_i_.setZero(n);
+  x_f_.setZero(n);
+  e_prev_.setZero(n);
+  e_.setZero(n);
+  e_m_.setZero(n);
+  m_cmd_.setZero(n);
+  m_applied_.setZero(n);
+  sum_.setZero(n);
+  design_ = std::move(d);
+}
+
+void SvdController::to_modal_input(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                   Eigen::Ref<Eigen::VectorXd> m) {
+  if (fft_)
+    fft_->forward(x, m);
+  else
+    m.noalias() = vt_ * x;
+}
+
+void SvdController::to_modal_output(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                    Eigen::Ref<Eigen::VectorXd> m) {
+  if (fft_)
+    fft_->forward(x, m);
+  else
+    m.noalias() = ut_ * x;
+}
+
+void SvdController::from_modal_input(const Eigen::Ref<const Eigen::VectorXd>& m,
+                                     Eigen::Ref<Eigen::VectorXd> x) {
+  if (fft_)
+    fft_->inverse(m, x);
+  else
+    x.noalias() = v_ * m;
+}
+
+void SvdController::start(const Eigen::VectorXd& u_applied) {
+  if (!design_) throw std::logic_error("SvdController::start: no model yet");
+  require_length("u_applied", u_applied.size(), design_->n);
+  if (!u_applied.allFinite())
+    throw std::invalid_argument("SvdController::start: u_applied has non-finite entries");
+  to_modal_input(u_applied, m_cmd_);
+  x_i_ = m_cmd_.array();
+  x_f_.setZero();
+  e_prev_.setZero();
+  running_ = true;
+}
+
+core::ControllerStepInfo SvdController::step(const Eigen::VectorXd& y,
+                                             const Eigen::VectorXd& u_applied,
+                                             const Eigen::Ref<const Eigen::VectorX<bool>>& limited,
+                                             Eigen::Ref<Eigen::VectorXd> u_next) {
+  if (!running_) throw std::logic_error("SvdController::step: start() has not been called");
+  const int n = design_->n;
+  require_length("y", y.size(), n);
+  require_length("u_applied", u_applied.size(), n);
+  require_length("limited", limited.size(), n);
+  require_length("u_next", u_next.size(), n);
+
+  if (settings_.anti_windup == AntiWindup::back_calculation && limited.any()) {
+    to_modal_input(u_applied, m_applied_);
+    x_i_ += track_ * (m_applied_ - m_cmd_).array();
+  }
+
+  e_.noalias() = setpoint_ - y;
+  to_modal_output(e_, e_m_);
+  auto em = e_m_.array();
+  auto s = sum_.array();
+  s = em + e_prev_;
+  x_i_ += a_i_ * s;
+  x_f_ = pole_ * x_f_ + b_f_ * s;
+  m_cmd_.array() = x_i_ + x_f_ + direct_ * em;
+  e_prev_ = em;
+  from_modal_input(m_cmd_, u_next);
+  return {};
+}
+
+}  // namespace cdlab::svd
