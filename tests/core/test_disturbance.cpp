@@ -2,7 +2,8 @@
 // aliased AR(1) autocorrelation r_h = (rho^h + rho^(n-h)) / (1 + rho^n) (closed form), and
 // sampled draws must reproduce S per column. Tolerances are 5 standard errors: a column's
 // mean of N squared N(0, S) draws divided by S has standard error sqrt(2/N) (chi-square);
-// a lag-1 product mean has standard error sqrt((1 + r^2)/N) for unit-variance normals.
+// a lag-1 product mean has standard error sqrt((1 + r^2)/N) for unit-variance normals, and
+// a sample correlation (1 - r^2)/sqrt(N).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -63,6 +64,9 @@ TEST(CoreDisturbance, PeriodicSampleSpectrumAndVariance) {
   EXPECT_LT((point_power.array() - 1.0).abs().maxCoeff(), 5.0 * se_power);
   const double r1 = aliased_correlation(n, rho, 1);  // 0.9593
   EXPECT_NEAR(lag1, r1, 5.0 * std::sqrt((1.0 + r1 * r1) / draws));
+  // The sample correlation (normalised by the sample variance) is much sharper: its
+  // standard error is (1 - r^2)/sqrt(N) for bivariate normals.
+  EXPECT_NEAR(lag1 / point_power.mean(), r1, 5.0 * (1.0 - r1 * r1) / std::sqrt(draws));
   ::testing::Test::RecordProperty("modal_ratio_max_dev",
                                   std::to_string((ratio.array() - 1.0).abs().maxCoeff()));
 }
@@ -96,6 +100,10 @@ TEST(CoreDisturbance, FlatAr1Correlation) {
   EXPECT_LT((var.array() - 1.0).abs().maxCoeff(), 5.0 * se_var);
   for (int i : {0, n / 2, n - 2}) EXPECT_NEAR(lag(i), rho, 5.0 * se_lag) << "i=" << i;
   EXPECT_NEAR(lag.mean(), rho, 5.0 * se_lag);
+  for (int i : {0, n / 2, n - 2}) {
+    const double corr = lag(i) / std::sqrt(var(i) * var(i + 1));
+    EXPECT_NEAR(corr, rho, 5.0 * (1.0 - rho * rho) / std::sqrt(draws)) << "i=" << i;
+  }
   Rng a(3), b(3);
   EXPECT_EQ(flat_ar1(n, rho, 0.5, a), flat_ar1(n, rho, 0.5, b));
   EXPECT_THROW(flat_ar1(n, -1.0, 0.5, a), std::invalid_argument);
