@@ -11,7 +11,6 @@ function(cdlab_integration_test name domain)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE cdlab_process GTest::gtest_main cdlab_options)
   target_compile_definitions(${name} PRIVATE CDLAB_TEST_DOMAIN=${domain}
-                             CDLAB_TEST_BIN_DIR="${CMAKE_CURRENT_BINARY_DIR}"
                              CDLAB_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
                              CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_test(NAME ${name} COMMAND ${name})

@@ -8,7 +8,7 @@
 using cdlab::orchestrator::ChildProcess;
 
 TEST(IntegrationSkeleton, LockstepThousandSamplesNoLossNoDuplicateInOrder) {
-  const std::string dir = CDLAB_TEST_BIN_DIR;
+  const std::string dir = CDLAB_BIN_DIR;
   const std::string domain = std::to_string(CDLAB_TEST_DOMAIN);
   ChildProcess controller("skeleton_controller",
                           {dir + "/skeleton_controller", "--domain", domain, "--samples", "1000"});
