@@ -22,7 +22,11 @@ Eigen::VectorXd periodic_ar1_spectrum(int n, double rho);
 Eigen::VectorXd periodic_ar1(int n, double rho, double sigma, Rng& rng);
 Eigen::VectorXd flat_ar1(int n, double rho, double sigma, Rng& rng);
 
-/// n independent N(0, sigma^2) draws written into out (no allocation).
+/// n independent N(0, sigma^2) draws written into out (no allocation), in index order, from a
+/// fresh std::normal_distribution<double> per call. Its algorithm is library-specific: a seed
+/// reproduces the same draws with libstdc++ (cdlab's toolchain), not across standard libraries.
+/// periodic_ar1 and flat_ar1 draw their n variates through this function, then transform them;
+/// they throw std::invalid_argument for n < 1, |rho| >= 1 or sigma < 0.
 void gaussian_noise(Rng& rng, double sigma, Eigen::Ref<Eigen::VectorXd> out);
 
 }  // namespace cdlab::core

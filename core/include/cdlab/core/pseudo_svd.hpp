@@ -38,7 +38,9 @@ Eigen::VectorXd expand_gains(int n, const Eigen::VectorXd& distinct_gains);
 
 /// Signed pseudo-SVD of a general symmetric or nonsymmetric estimate: G = U diag(s) V^T.
 /// For symmetric G, U = V = eigenvectors and s the signed eigenvalues (so signs are kept);
-/// otherwise the ordinary SVD. Ordered by decreasing |s|.
+/// otherwise the ordinary SVD. Ordered by decreasing |s|. G counts as symmetric when
+/// max|G - G^T| <= symmetry_tolerance * max(1, max|G|); eigenvector signs are fixed so each
+/// column's largest-magnitude entry is positive (deterministic directions).
 struct PseudoSvd {
   Eigen::MatrixXd u;
   Eigen::VectorXd gains;
