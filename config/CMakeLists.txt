@@ -1,0 +1,6 @@
+# Scenario files: TOML -> validated plain structs (DESIGN §7). Depends on core only.
+add_library(cdlab_config STATIC src/scenario.cpp)
+target_include_directories(cdlab_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_config PUBLIC cdlab_core PRIVATE tomlplusplus::tomlplusplus cdlab_options)
+target_compile_definitions(cdlab_config PRIVATE
+  CDLAB_SOURCE_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
