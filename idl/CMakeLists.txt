@@ -11,6 +11,8 @@ add_library(cdlab_dds STATIC
   src/error.cpp
   src/qos.cpp
   src/participant.cpp
-  src/waitset.cpp)
+  src/waitset.cpp
+  src/convert.cpp
+  src/node.cpp)
 target_include_directories(cdlab_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cdlab_dds PUBLIC cdlab_msg Eigen3::Eigen CycloneDDS::ddsc PRIVATE cdlab_options)
+target_link_libraries(cdlab_dds PUBLIC cdlab_msg cdlab_core CLI11::CLI11 Eigen3::Eigen CycloneDDS::ddsc PRIVATE cdlab_options)

@@ -22,6 +22,8 @@ class WaitSet {
   void wake();
   /// Clears a wake() so the next wait blocks again.
   void clear_wake();
+  /// The guard condition's handle (for a signal handler).
+  dds_entity_t guard() const { return guard_.get(); }
 
  private:
   Entity waitset_;

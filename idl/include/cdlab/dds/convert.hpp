@@ -1,0 +1,16 @@
+#pragma once
+// Conversions between IDL messages and library types (the only place that knows both).
+
+#include "cdlab.h"
+#include "cdlab/core/process_model.hpp"
+#include "cdlab/dds/sample.hpp"
+
+namespace cdlab::dds {
+
+/// Library model -> message (run_id and true_gains are set by the caller).
+void to_message(const core::ProcessModel& model, cdlab_msg_ProcessModel& msg);
+/// Message -> library model; throws std::invalid_argument naming the field when the message
+/// is inconsistent (lengths, non-finite values), so a node can report a fault and stay up.
+core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg);
+
+}  // namespace cdlab::dds

@@ -1,0 +1,90 @@
+#include "cdlab/dds/convert.hpp"
+
+#include <stdexcept>
+
+namespace cdlab::dds {
+namespace {
+
+Eigen::MatrixXd square_from(const dds_sequence_double& seq, int n, const char* field) {
+  if (seq._length == 0) return {};
+  if (seq._length != static_cast<std::uint32_t>(n) * static_cast<std::uint32_t>(n))
+    throw std::invalid_argument(std::string("ProcessModel.") + field + ": length " +
+                                std::to_string(seq._length) + ", expected n*n = " +
+                                std::to_string(n * n));
+  Eigen::MatrixXd m(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m(i, j) = seq._buffer[i * n + j];
+  return m;
+}
+
+template <class M>
+void row_major(dds_sequence_double& seq, const M& m) {
+  reserve(seq, static_cast<std::uint32_t>(m.size()));
+  std::uint32_t idx = 0;
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) seq._buffer[idx++] = m(i, j);
+  seq._length = idx;
+}
+
+}  // namespace
+
+void to_message(const core::ProcessModel& model, cdlab_msg_ProcessModel& msg) {
+  msg.version = model.version;
+  switch (model.structure) {
+    case core::StructureKind::circulant: msg.structure = cdlab_msg_STRUCTURE_CIRCULANT; break;
+    case core::StructureKind::toeplitz: msg.structure = cdlab_msg_STRUCTURE_TOEPLITZ; break;
+    case core::StructureKind::general: msg.structure = cdlab_msg_STRUCTURE_GENERAL; break;
+  }
+  msg.n = static_cast<std::uint32_t>(model.n);
+  assign(msg.parameters, model.parameters);
+  row_major(msg.parameter_covariance, model.parameter_covariance);
+  assign(msg.gains, model.gains);
+  assign(msg.gain_radius, model.gain_radius);
+  Eigen::VectorX<bool> conf(static_cast<Eigen::Index>(model.confident.size()));
+  for (std::size_t i = 0; i < model.confident.size(); ++i)
+    conf(static_cast<Eigen::Index>(i)) = model.confident[i];
+  assign(msg.confident, conf);
+  row_major(msg.u, model.u);
+  row_major(msg.v, model.v);
+  msg.tau = model.tau;
+  msg.theta = model.theta;
+  msg.noise_variance = model.noise_variance;
+}
+
+core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg) {
+  core::ProcessModel m;
+  m.version = msg.version;
+  switch (msg.structure) {
+    case cdlab_msg_STRUCTURE_CIRCULANT: m.structure = core::StructureKind::circulant; break;
+    case cdlab_msg_STRUCTURE_TOEPLITZ: m.structure = core::StructureKind::toeplitz; break;
+    case cdlab_msg_STRUCTURE_GENERAL: m.structure = core::StructureKind::general; break;
+    default: throw std::invalid_argument("ProcessModel.structure: unknown value " +
+                                         std::to_string(static_cast<int>(msg.structure)));
+  }
+  if (msg.n < 1 || msg.n > 100000)
+    throw std::invalid_argument("ProcessModel.n: " + std::to_string(msg.n) + " out of range");
+  m.n = static_cast<int>(msg.n);
+  m.parameters = view(msg.parameters);
+  const auto np = static_cast<int>(msg.parameters._length);
+  if (msg.parameter_covariance._length > 0) {
+    if (msg.parameter_covariance._length != static_cast<std::uint32_t>(np * np))
+      throw std::invalid_argument("ProcessModel.parameter_covariance: length " +
+                                  std::to_string(msg.parameter_covariance._length) +
+                                  ", expected m*m = " + std::to_string(np * np));
+    m.parameter_covariance.resize(np, np);
+    for (int i = 0; i < np; ++i)
+      for (int j = 0; j < np; ++j) m.parameter_covariance(i, j) = msg.parameter_covariance._buffer[i * np + j];
+  }
+  m.gains = view(msg.gains);
+  m.gain_radius = view(msg.gain_radius);
+  m.confident.assign(msg.confident._buffer, msg.confident._buffer + msg.confident._length);
+  m.u = square_from(msg.u, m.n, "u");
+  m.v = square_from(msg.v, m.n, "v");
+  m.tau = msg.tau;
+  m.theta = msg.theta;
+  m.noise_variance = msg.noise_variance;
+  m.validate();
+  return m;
+}
+
+}  // namespace cdlab::dds
