@@ -1,0 +1,15 @@
+# Identifier (DESIGN §4): bump-test plans and runner, least squares, confidence intervals,
+# dynamics fit. Pure library; the DDS node (node/) maps topics onto it.
+add_library(cdlab_identifier STATIC
+  src/bump_plan.cpp
+  src/bump_test_runner.cpp
+  src/least_squares.cpp
+  src/dynamics_fit.cpp
+  src/identify.cpp)
+target_include_directories(cdlab_identifier PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_identifier PUBLIC cdlab_core Eigen3::Eigen PRIVATE cdlab_options)
+set_target_properties(cdlab_identifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
+  add_subdirectory(node)
+endif()
