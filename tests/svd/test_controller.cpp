@@ -1,1 +1,249 @@
+// The sampled SVD controller in closed loop with the paper's true 5x5 plant (Eq. 12),
+// simulated exactly: tau = theta = 1, Ts = 0.1 (theta = 10 samples),
+//     x_{k+1} = a x_k + (1 - a) G u_{k-10},  a = e^{-Ts/tau},   y_k = x_k + d.
+#include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+
+#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/structure.hpp"
+#include "cdlab/svd/svd_controller.hpp"
+
+// Counts every operator new of the program (alloc_counter.cpp), to check that step() never
+// allocates.
+long svd_test_allocation_count();
+
+namespace cdlab::svd {
+namespace {
+
+core::ProcessModel table1_model() {
+  core::ProcessModel m;
+  m.structure = core::StructureKind::circulant;
+  m.n = 5;
+  m.parameters = Eigen::Vector3d(1.0900, 0.9013, 0.6878);
+  m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-3;
+  m.gains = core::circulant_gain_map(5, 3) * m.parameters;
+  m.gain_radius = Eigen::Vector3d(0.3920, 0.2772, 0.2772);
+  m.confident = {true, true, false};
+  m.tau = 1.0;
+  m.theta = 1.0;
+  return m;
+}
+
+Eigen::MatrixXd true_plant() {
+  return core::CirculantStructure(5, 3).matrix(Eigen::Vector3d(1.0, 0.9, 0.7));
+}
+
+struct Trace {
+  Eigen::MatrixXd y;       // n x steps, measured
+  Eigen::MatrixXd u;       // n x steps, applied
+  Eigen::MatrixXd m_cmd;   // n x steps, modal commands V^T u_cmd
+  int first_limited = -1;  // first sample with a clipped actuator
+};
+
+// Lockstep loop: y_k -> controller (with u_{k-1} as applied and its limited flags) -> u_k,
+// clipped to [-limit, limit].
+Trace simulate(SvdController& c, const Eigen::MatrixXd& g, const Eigen::VectorXd& d,
+               const Eigen::VectorXd& u0, int steps, double limit = 1e300) {
+  const int n = static_cast<int>(g.rows());
+  const double ts = 0.1, tau = 1.0;
+  const int delay = 10;
+  const double a = std::exp(-ts / tau);
+  Trace t;
+  t.y.resize(n, steps);
+  t.u.resize(n, steps);
+  t.m_cmd.resize(n, steps);
+  std::deque<Eigen::VectorXd> pipe(delay, u0);  // u_{k-10} .. u_{k-1}
+  Eigen::VectorXd x = g * u0;                   // at rest under u0
+  Eigen::VectorXd u_applied = u0, u_cmd(n), y(n);
+  Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
+  c.start(u0);
+  for (int k = 0; k < steps; ++k) {
+    y = x + d;
+    c.step(y, u_applied, limited, u_cmd);
+    for (int i = 0; i < n; ++i) {
+      u_applied(i) = std::clamp(u_cmd(i), -limit, limit);
+      limited(i) = u_applied(i) != u_cmd(i);
+    }
+    if (t.first_limited < 0 && limited.any()) t.first_limited = k;
+    t.y.col(k) = y;
+    t.u.col(k) = u_applied;
+    t.m_cmd.col(k) = c.modal_command();
+    pipe.push_back(u_applied);
+    x = a * x + (1.0 - a) * g * pipe.front();
+    pipe.pop_front();
+  }
+  return t;
+}
+
+TEST(SvdController, BumplessStartHoldsAppliedInput) {
+  SvdController c;
+  c.set_model(table1_model());
+  const Eigen::VectorXd u0 = (Eigen::VectorXd(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished();
+  c.start(u0);
+  Eigen::VectorXd u(5);
+  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
+  for (int k = 0; k < 50; ++k) {
+    c.step(Eigen::VectorXd::Zero(5), u0, limited, u);
+    ASSERT_LT((u - u0).cwiseAbs().maxCoeff(), 1e-12) << "sample " << k;
+  }
+}
+
+TEST(SvdController, ControlledModesGoToZeroUncontrolledLeftAlone) {
+  SvdController c;
+  c.set_model(table1_model());
+  const Eigen::MatrixXd r = core::real_fourier_matrix(5);
+  const Eigen::VectorXd d = (Eigen::VectorXd(5) << 0.12, -0.05, 0.08, 0.15, -0.1).finished();
+  const Eigen::VectorXd u0 = (Eigen::VectorXd(5) << 0.1, 0.0, -0.1, 0.05, 0.0).finished();
+  const Trace t = simulate(c, true_plant(), d, u0, 600);
+  const Eigen::VectorXd y_modal_end = r.transpose() * t.y.col(599);
+  const Eigen::VectorXd y_modal_start = r.transpose() * t.y.col(0);
+  // Controlled directions: columns 0, 1, 2 of R (k = 0 and the pair k = 1). Closed-loop time
+  // constant about lambda + theta = 2.7, so after 60 time units the error is < 1e-6 of start.
+  for (int i = 0; i < 3; ++i)
+    EXPECT_LT(std::abs(y_modal_end(i)), 1e-6 * std::abs(y_modal_start(i)) + 1e-12) << i;
+  // Uncontrolled (k = 2 pair): the modal input stays at its start value, so its output mode
+  // is the disturbance plus the true plant's response to that constant input.
+  const Eigen::VectorXd m0 = r.transpose() * u0;
+  const Eigen::MatrixXd lambda_t = r.transpose() * true_plant() * r;  // diagonal
+  for (int k = 0; k < 600; ++k) {
+    const Eigen::VectorXd m = r.transpose() * t.u.col(k);
+    for (int i = 3; i < 5; ++i) ASSERT_NEAR(m(i), m0(i), 1e-12) << "sample " << k;
+  }
+  for (int i = 3; i < 5; ++i) {
+    const double expected = (r.transpose() * d)(i) + lambda_t(i, i) * m0(i);
+    EXPECT_NEAR(y_modal_end(i), expected, 1e-9);
+  }
+}
+
+TEST(SvdController, Theorem1WrongSignGrowsUntilLimitBinds) {
+  // The model claims the third gain (true -0.0236, model +0.0568) with a tiny radius, so the
+  // design controls it with the wrong sign. Theorem 1: unstable; with limits the input
+  // grows until an actuator saturates, whatever the disturbance size.
+  core::ProcessModel m = table1_model();
+  m.gain_radius(2) = 0.005;
+  m.confident = {true, true, true};
+  SvdController wrong;
+  wrong.set_model(m);
+  ASSERT_EQ(wrong.design().info.controlled_directions, 5);
+  const Eigen::MatrixXd r = core::real_fourier_matrix(5);
+  const Eigen::VectorXd d = 0.01 * (r.col(3) + r.col(4)) + 0.02 * r.col(0);
+  const Eigen::VectorXd u0 = Eigen::VectorXd::Zero(5);
+  const Trace t = simulate(wrong, true_plant(), d, u0, 1500, 1.0);
+  ASSERT_GE(t.first_limited, 0) << "no actuator limit ever bound";
+  const Eigen::VectorXd m_end = r.transpose() * t.u.col(1499);
+  EXPECT_GT(std::hypot(m_end(3), m_end(4)), 1.0);  // grew far beyond the 0.01 disturbance
+  std::printf("wrong sign: first limit at t = %.1f, |m_k2| at end = %.3f\n", 0.1 * t.first_limited,
+              std::hypot(m_end(3), m_end(4)));
+  // Positive control: the same design with the correct sign never reaches the limits and
+  // removes the k = 2 output component.
+  m.gains(2) = -0.0236;
+  SvdController right;
+  right.set_model(m);
+  ASSERT_EQ(right.design().info.controlled_directions, 5);
+  const Trace tr = simulate(right, true_plant(), d, u0, 1500, 1.0);
+  EXPECT_EQ(tr.first_limited, -1);
+  const Eigen::VectorXd y_end = r.transpose() * tr.y.col(1499);
+  EXPECT_LT(std::hypot(y_end(3), y_end(4)), 1e-3 * 0.01 * std::sqrt(2.0));
+}
+
+TEST(SvdController, BackCalculationStopsWindup) {
+  // A uniform disturbance of -6 needs u = 6/4.2 = 1.43 per actuator: beyond the limit of 1.
+  const Eigen::VectorXd d = Eigen::VectorXd::Constant(5, -6.0);
+  const Eigen::VectorXd u0 = Eigen::VectorXd::Zero(5);
+  const double mode0_limit = std::sqrt(5.0);  // V^T u for u = 1 everywhere
+  SvdController aw;
+  aw.set_model(table1_model());
+  const Trace ta = simulate(aw, true_plant(), d, u0, 600, 1.0);
+  ASSERT_GE(ta.first_limited, 0);
+  SvdSettings none;
+  none.anti_windup = AntiWindup::none;
+  SvdController wind(none);
+  wind.set_model(table1_model());
+  const Trace tw = simulate(wind, true_plant(), d, u0, 600, 1.0);
+  // With back-calculation the modal command tracks the reachable level; without, it winds up.
+  EXPECT_LT(ta.m_cmd(0, 599), mode0_limit + 0.5);
+  EXPECT_GT(tw.m_cmd(0, 599), mode0_limit + 5.0);
+  std::printf("mode 0 command at t = 60: back-calculation %.3f, none %.3f (limit %.3f)\n",
+              ta.m_cmd(0, 599), tw.m_cmd(0, 599), mode0_limit);
+}
+
+TEST(SvdController, DenseAndFourierPathsAgree) {
+  core::ProcessModel c = table1_model();
+  core::ProcessModel g = c;
+  g.structure = core::StructureKind::general;
+  g.parameters = Eigen::VectorXd::Zero(25);
+  g.parameter_covariance = Eigen::MatrixXd::Zero(25, 25);
+  g.gains = c.direction_gains();
+  g.gain_radius = c.direction_radius();
+  g.confident = c.direction_confident();
+  g.u = core::real_fourier_matrix(5);
+  g.v = g.u;
+  SvdSettings fourier;
+  fourier.fourier_min_n = 1;  // force the FFTW path at n = 5
+  SvdController fc(fourier), dc;
+  fc.set_model(c);
+  dc.set_model(g);
+  const Eigen::VectorXd d = (Eigen::VectorXd(5) << 0.1, -0.2, 0.05, 0.0, 0.3).finished();
+  const Trace tf = simulate(fc, true_plant(), d, Eigen::VectorXd::Zero(5), 200);
+  const Trace td = simulate(dc, true_plant(), d, Eigen::VectorXd::Zero(5), 200);
+  EXPECT_LT((tf.u - td.u).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+TEST(SvdController, StepDoesNotAllocate) {
+  {  // the counter sees an Eigen allocation (so the test below can fail)
+    const long before = svd_test_allocation_count();
+    Eigen::VectorXd probe = Eigen::VectorXd::Random(1000);
+    EXPECT_GT(svd_test_allocation_count() - before, 0);
+    EXPECT_GT(probe.size(), 0);
+  }
+  // n = 64, 1000: FFTW path; n = 5, 45: dense R (fourier_min_n = 64).
+  for (const int n : {5, 45, 64, 1000}) {
+    core::ProcessModel m;
+    m.n = n;
+    m.parameters = Eigen::Vector3d(1.0, 0.5, 0.2);
+    m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-4;
+    m.gains = core::circulant_gain_map(n, 3) * m.parameters;
+    m.gain_radius = Eigen::VectorXd::Constant(m.gains.size(), 0.05);
+    m.confident.assign(static_cast<std::size_t>(m.gains.size()), false);
+    for (int k = 0; k < m.gains.size(); ++k)
+      m.confident[static_cast<std::size_t>(k)] = std::abs(m.gains(k)) > 0.05;
+    SvdController c;
+    c.set_model(m);
+    Eigen::VectorXd y = Eigen::VectorXd::Constant(n, 0.1), u(n), ua = Eigen::VectorXd::Zero(n);
+    Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
+    c.start(ua);
+    limited(0) = true;  // exercise the anti-windup path too
+    const long before = svd_test_allocation_count();
+    for (int k = 0; k < 100; ++k) c.step(y, ua, limited, u);
+    EXPECT_EQ(svd_test_allocation_count() - before, 0) << "n = " << n;
+  }
+}
+
+TEST(SvdController, RejectsMisuse) {
+  SvdController c;
+  EXPECT_FALSE(c.has_model());
+  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(5)), std::logic_error);
+  c.set_model(table1_model());
+  Eigen::VectorXd u(5);
+  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
+  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), limited, u),
+               std::logic_error);
+  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(4)), std::invalid_argument);
+  c.start(Eigen::VectorXd::Zero(5));
+  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(4), Eigen::VectorXd::Zero(5), limited, u),
+               std::invalid_argument);
+  // A failing model keeps the old design.
+  core::ProcessModel bad = table1_model();
+  bad.tau = -1.0;
+  EXPECT_THROW(c.set_model(bad), std::invalid_argument);
+  EXPECT_EQ(c.design().info.controlled_directions, 3);
+}
+
+}  // namespace
+}  // namespace cdlab::svd

@@ -45,6 +45,7 @@ void SvdSettings::validate() const {
   if (points_per_decade < 2) fail("points_per_decade", points_per_decade, "must be >= 2");
   if (!std::isfinite(omega_rel_tol) || omega_rel_tol <= 0.0 || omega_rel_tol > 0.1)
     fail("omega_rel_tol", omega_rel_tol, "must be in (0, 0.1]");
+  if (fourier_min_n < 1) fail("fourier_min_n", fourier_min_n, "must be >= 1");
   if (!std::isfinite(tracking_time)) fail("tracking_time", tracking_time, "must be finite");
   if (!setpoint.allFinite()) fail("setpoint", setpoint.size(), "has non-finite entries (size)");
 }

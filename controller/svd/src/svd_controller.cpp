@@ -48,11 +48,16 @@ void SvdController::set_model(const core::ProcessModel& model) {
 
 void SvdController::install(SvdDesign d) {
   const int n = d.n;
-  if (d.structure == core::StructureKind::circulant) {
+  if (d.structure == core::StructureKind::circulant && n >= settings_.fourier_min_n) {
     if (!fft_ || fft_->size() != n) fft_ = std::make_unique<core::RealFourierTransform>(n);
     ut_.resize(0, 0);
     v_.resize(0, 0);
     vt_.resize(0, 0);
+  } else if (d.structure == core::StructureKind::circulant) {
+    fft_.reset();
+    v_ = core::real_fourier_matrix(n);
+    ut_ = v_.transpose();
+    vt_ = ut_;
   } else {
     fft_.reset();
     ut_ = d.u.transpose();

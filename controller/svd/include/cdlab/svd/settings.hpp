@@ -52,6 +52,10 @@ struct SvdSettings {
   /// Back-calculation tracking time T_t; <= 0 means sqrt(tau_I tau_D) (Astrom-Hagglund),
   /// never below Ts (so one sample moves the state by at most the full difference).
   double tracking_time = 0.0;
+  /// A circulant uses core::RealFourierTransform (O(n log n)) from this n on and dense
+  /// products with R below it: at small n the dense product is as fast, and FFTW's plans for
+  /// some sizes (e.g. 27, 45, 135) allocate inside fftw_execute, which step() must not do.
+  int fourier_min_n = 64;
   /// Setpoint profile r (length n); empty means r = 0 (flat profile, the paper's case).
   Eigen::VectorXd setpoint;
 

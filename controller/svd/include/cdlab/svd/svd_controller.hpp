@@ -6,8 +6,8 @@
 //     e_m = U^T e                          (modal error; R^T through FFTW for a circulant)
 //     m_k = per-direction IMC-PID (imc_pid.hpp, Tustin) of e_m; held value if uncontrolled
 //     u_k = V m_k                          (position form: m_k is the whole modal input)
-// O(n log n) per sample for a circulant (core::RealFourierTransform), O(n^2) dense
-// otherwise; no allocation in step().
+// O(n log n) per sample for a circulant with n >= SvdSettings::fourier_min_n
+// (core::RealFourierTransform), O(n^2) dense products otherwise; no allocation in step().
 //
 // Integral state: each direction's integrator x_I,i is its modal input level.
 // start(u_applied) sets x_I = V^T u_applied, filter states and past errors to zero, so with
@@ -69,7 +69,7 @@ class SvdController final : public core::ControllerCore {
 
   SvdSettings settings_;
   std::optional<SvdDesign> design_;
-  std::unique_ptr<core::RealFourierTransform> fft_;  // circulant only
+  std::unique_ptr<core::RealFourierTransform> fft_;  // circulant, n >= fourier_min_n
   Eigen::MatrixXd ut_;                               // U^T (dense structures)
   Eigen::MatrixXd v_;                                // V
   Eigen::MatrixXd vt_;                               // V^T
