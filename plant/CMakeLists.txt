@@ -1,0 +1,20 @@
+# Pure plant library (DESIGN §3): continuous-time CD process integrated with SUNDIALS CVODE,
+# transport delay, noise, disturbance and actuator limit enforcement. No DDS include here; the
+# DDS node (cdlab-plant) lives in node/ and only maps topics to this library.
+add_library(cdlab_plant STATIC
+  src/cd_process.cpp
+  src/cvode_integrator.cpp
+  src/delay_line.cpp
+  src/actuator_limiter.cpp
+  src/exact_discrete_plant.cpp
+  src/plant_simulator.cpp)
+target_include_directories(cdlab_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_plant
+  PUBLIC cdlab_core Eigen3::Eigen
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunnonlinsolfixedpoint_shared cdlab_options)
+set_target_properties(cdlab_plant PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
+  add_subdirectory(node)
+endif()

@@ -1,0 +1,120 @@
+#pragma once
+// Actuator limit enforcement on every command (DESIGN §3, paper Eq. 15), on a
+// core::ConstraintSet:
+//     u_min <= u_i <= u_max,       |u_{i-1} - 2 u_i + u_{i+1}| <= l_b   (bending rows)
+// (periodic neighbours on a circular die; interior rows only on a flat web).
+//
+// Policy, in this order:
+//  1. Validation. A command of the wrong length, or with a NaN or an Inf entry, is REJECTED:
+//     the applied input stays the last applied one and the reason is reported. Nothing of a
+//     bad command is ever applied.
+//  2. Min-max. The command is clipped to [u_min, u_max] componentwise.
+//  3. Bending. If the clipped command satisfies every bending row it is applied: it is then the
+//     Euclidean projection of the command onto the feasible set (the projection onto the box,
+//     which contains the feasible set, already lies in it). Otherwise bending violations are
+//     neither clipped (there is no componentwise clip for a coupling row) nor rejected (the
+//     controller's intent is still mostly right) but PROJECTED: the applied input is the
+//     Euclidean projection of the command onto box ∩ bending slabs, computed by Dykstra's
+//     cyclic projection algorithm (box, then slabs in row order, each sweep O(n)), which
+//     converges to the exact projection, unlike plain alternating projection.
+//     Dykstra stops when a sweep moves the iterate and its increments by less than `tolerance`
+//     (max norm) or after `max_sweeps`. Its iterate is then clipped to the box and, if a bending
+//     row is still violated by more than feasibility_tolerance (not converged), moved back along
+//     the segment toward a feasible anchor (the last applied input if it is feasible, else the
+//     constant clamp(0, u_min, u_max)) by the largest step that satisfies every row exactly: the
+//     result is always feasible to within feasibility_tolerance (to rounding after a fallback). The
+//     fixed order makes it deterministic; all workspaces are sized at construction, so enforce()
+//     never allocates.
+// Reported: per-actuator `limited` flags (applied differs from command by more than
+// flag_tolerance), whether min-max clipping changed the command, whether bending was enforced,
+// whether the fallback step was needed, sweeps used and whether Dykstra converged. Cost: O(n)
+// per sweep; the alternating worst case at n = 6 takes about 120 sweeps.
+
+#include <Eigen/Dense>
+
+#include "cdlab/core/constraints.hpp"
+
+namespace cdlab::plant {
+
+enum class LimitStatus {
+  accepted,  ///< applied exactly as commanded
+  limited,   ///< applied after clipping and/or bending projection
+  rejected   ///< not applied; the last applied input is kept
+};
+enum class RejectReason { none, wrong_length, not_a_number, infinite };
+
+const char* to_string(LimitStatus status);
+const char* to_string(RejectReason reason);
+
+struct LimiterSettings {
+  int max_sweeps = 2000;          ///< Dykstra sweep cap
+  double tolerance = 1e-12;       ///< Dykstra stop: max |change| of a sweep (actuator units)
+  double flag_tolerance = 1e-12;  ///< |applied_i - command_i| above this sets limited[i]
+  /// A bending row is "still violated" after Dykstra (and the fallback step is taken) when it
+  /// exceeds l_b by more than this (actuator units).
+  double feasibility_tolerance = 1e-9;
+  void validate() const;  ///< throws std::invalid_argument naming the field
+};
+
+struct LimitInfo {
+  RejectReason reason = RejectReason::none;
+  int bad_index = -1;               ///< first non-finite entry for NaN/Inf rejections
+  bool minmax_clipped = false;      ///< some command entry was outside [u_min, u_max]
+  bool bending_enforced = false;    ///< the clipped command violated a bending row
+  bool fallback_used = false;       ///< Dykstra did not converge; the anchor step was taken
+  int sweeps = 0;                   ///< Dykstra sweeps (0 when bending was not enforced)
+  bool converged = true;            ///< false when Dykstra hit max_sweeps (result feasible, not
+                                    ///< necessarily the closest feasible input)
+  double worst_bending_excess = 0;  ///< max(|bending| - l_b) of the clipped command, >= 0
+  int limited_count = 0;
+  Eigen::Array<bool, Eigen::Dynamic, 1> limited;  ///< per actuator
+};
+
+struct LimitResult {
+  LimitStatus status = LimitStatus::accepted;
+  LimitInfo info;
+};
+
+class ActuatorLimiter {
+ public:
+  ActuatorLimiter(int n, const core::ConstraintSet& constraints,
+                  const LimiterSettings& settings = {});
+
+  int size() const { return n_; }
+  const core::ConstraintSet& constraints() const { return cs_; }
+  int bending_rows() const { return rows_; }
+
+  /// Writes the input to apply into `applied` (length size()) and returns the result, which
+  /// stays valid until the next call. `command` may have any length (a wrong one is rejected).
+  /// `applied` may alias `last_applied`. Allocation-free.
+  const LimitResult& enforce(const Eigen::Ref<const Eigen::VectorXd>& command,
+                             const Eigen::Ref<const Eigen::VectorXd>& last_applied,
+                             Eigen::Ref<Eigen::VectorXd> applied);
+  const LimitResult& last_result() const { return result_; }
+
+  /// Whether u (length size()) satisfies every row to within tol.
+  bool feasible(const Eigen::Ref<const Eigen::VectorXd>& u, double tol = 1e-9) const;
+  /// Bending moment of row r (centre actuator r on a periodic die, r + 1 on a flat web).
+  double bending(const Eigen::Ref<const Eigen::VectorXd>& u, int r) const;
+
+ private:
+  void dykstra();
+  void fallback_toward_anchor(const Eigen::Ref<const Eigen::VectorXd>& last_applied);
+  void centre(int r, int& im, int& i, int& ip) const;
+
+  int n_;
+  int rows_;
+  core::ConstraintSet cs_;
+  LimiterSettings settings_;
+  LimitResult result_;
+  Eigen::VectorXd z_;       // validated command
+  Eigen::VectorXd x_;       // iterate
+  Eigen::VectorXd p_box_;   // Dykstra increment of the box
+  Eigen::VectorXd q_;       // Dykstra increments of the slabs (coefficient of a_r)
+  Eigen::VectorXd prev_;    // iterate at the start of a sweep
+  Eigen::VectorXd p_prev_;  // increments at the start of a sweep
+  Eigen::VectorXd q_prev_;
+  Eigen::VectorXd anchor_;
+};
+
+}  // namespace cdlab::plant

@@ -1,0 +1,241 @@
+#include "cdlab/plant/actuator_limiter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace cdlab::plant {
+
+const char* to_string(LimitStatus status) {
+  switch (status) {
+    case LimitStatus::accepted:
+      return "accepted";
+    case LimitStatus::limited:
+      return "limited";
+    case LimitStatus::rejected:
+      return "rejected";
+  }
+  return "unknown";
+}
+
+const char* to_string(RejectReason reason) {
+  switch (reason) {
+    case RejectReason::none:
+      return "none";
+    case RejectReason::wrong_length:
+      return "wrong_length";
+    case RejectReason::not_a_number:
+      return "not_a_number";
+    case RejectReason::infinite:
+      return "infinite";
+  }
+  return "unknown";
+}
+
+void LimiterSettings::validate() const {
+  if (max_sweeps < 1) {
+    throw std::invalid_argument("LimiterSettings.max_sweeps must be >= 1, got " +
+                                std::to_string(max_sweeps));
+  }
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
+    throw std::invalid_argument("LimiterSettings.tolerance must be > 0, got " +
+                                std::to_string(tolerance));
+  }
+  if (!(feasibility_tolerance >= 0.0) || !std::isfinite(feasibility_tolerance)) {
+    throw std::invalid_argument("LimiterSettings.feasibility_tolerance must be >= 0, got " +
+                                std::to_string(feasibility_tolerance));
+  }
+  if (!(flag_tolerance >= 0.0) || !std::isfinite(flag_tolerance)) {
+    throw std::invalid_argument("LimiterSettings.flag_tolerance must be >= 0, got " +
+                                std::to_string(flag_tolerance));
+  }
+}
+
+ActuatorLimiter::ActuatorLimiter(int n, const core::ConstraintSet& constraints,
+                                 const LimiterSettings& settings)
+    : n_(n), cs_(constraints), settings_(settings) {
+  if (n < 1)
+    throw std::invalid_argument("ActuatorLimiter: n must be >= 1, got " + std::to_string(n));
+  cs_.validate();
+  settings_.validate();
+  // Same row count as core::bending_row_count: n on a circular die, n - 2 on a flat web, none
+  // below three actuators.
+  rows_ = n < 3 ? 0 : (cs_.periodic ? n : n - 2);
+  result_.info.limited = Eigen::Array<bool, Eigen::Dynamic, 1>::Constant(n, false);
+  z_ = Eigen::VectorXd::Zero(n);
+  x_ = Eigen::VectorXd::Zero(n);
+  p_box_ = Eigen::VectorXd::Zero(n);
+  q_ = Eigen::VectorXd::Zero(std::max(rows_, 1));
+  prev_ = Eigen::VectorXd::Zero(n);
+  p_prev_ = Eigen::VectorXd::Zero(n);
+  q_prev_ = Eigen::VectorXd::Zero(std::max(rows_, 1));
+  anchor_ = Eigen::VectorXd::Zero(n);
+}
+
+void ActuatorLimiter::centre(int r, int& im, int& i, int& ip) const {
+  if (cs_.periodic) {
+    i = r;
+    im = r == 0 ? n_ - 1 : r - 1;
+    ip = r == n_ - 1 ? 0 : r + 1;
+  } else {
+    i = r + 1;
+    im = r;
+    ip = r + 2;
+  }
+}
+
+double ActuatorLimiter::bending(const Eigen::Ref<const Eigen::VectorXd>& u, int r) const {
+  int im = 0, i = 0, ip = 0;
+  centre(r, im, i, ip);
+  return u(im) - 2.0 * u(i) + u(ip);
+}
+
+bool ActuatorLimiter::feasible(const Eigen::Ref<const Eigen::VectorXd>& u, double tol) const {
+  if (u.size() != n_) return false;
+  for (int i = 0; i < n_; ++i) {
+    if (!(u(i) >= cs_.u_min - tol && u(i) <= cs_.u_max + tol)) return false;
+  }
+  for (int r = 0; r < rows_; ++r) {
+    if (!(std::abs(bending(u, r)) <= cs_.bend_limit + tol)) return false;
+  }
+  return true;
+}
+
+// Dykstra's algorithm for the projection of z_ onto box ∩ slab_0 ∩ ... ∩ slab_{R-1}, with
+// slab_r = {u : |a_r^T u| <= l_b}, a_r = (1, -2, 1) on (i-1, i, i+1), |a_r|^2 = 6. The slab
+// increments are multiples of a_r, so one scalar q_r per row suffices.
+void ActuatorLimiter::dykstra() {
+  const double lo = cs_.u_min, hi = cs_.u_max, lb = cs_.bend_limit;
+  x_ = z_;
+  p_box_.setZero();
+  q_.setZero();
+  int sweep = 0;
+  while (sweep < settings_.max_sweeps) {
+    ++sweep;
+    prev_ = x_;
+    p_prev_ = p_box_;
+    q_prev_ = q_;
+    for (int i = 0; i < n_; ++i) {
+      const double y = x_(i) + p_box_(i);
+      const double c = std::clamp(y, lo, hi);
+      p_box_(i) = y - c;
+      x_(i) = c;
+    }
+    for (int r = 0; r < rows_; ++r) {
+      int im = 0, i = 0, ip = 0;
+      centre(r, im, i, ip);
+      const double s = x_(im) - 2.0 * x_(i) + x_(ip) + 6.0 * q_(r);  // a_r^T (x + q_r a_r)
+      double c = 0.0;
+      if (s > lb) {
+        c = (lb - s) / 6.0;
+      } else if (s < -lb) {
+        c = (-lb - s) / 6.0;
+      }
+      const double step = q_(r) + c;
+      if (step != 0.0) {
+        x_(im) += step;
+        x_(i) -= 2.0 * step;
+        x_(ip) += step;
+      }
+      q_(r) = -c;
+    }
+    // The iterate alone can stand still for a sweep while the increments still move (the
+    // pattern then changes later), so convergence needs both to settle.
+    const double change =
+        std::max({(x_ - prev_).cwiseAbs().maxCoeff(), (p_box_ - p_prev_).cwiseAbs().maxCoeff(),
+                  rows_ > 0 ? (q_ - q_prev_).cwiseAbs().maxCoeff() : 0.0});
+    if (change < settings_.tolerance) {
+      result_.info.sweeps = sweep;
+      for (int i = 0; i < n_; ++i) x_(i) = std::clamp(x_(i), lo, hi);
+      return;
+    }
+  }
+  result_.info.sweeps = sweep;
+  result_.info.converged = false;
+  for (int i = 0; i < n_; ++i) x_(i) = std::clamp(x_(i), lo, hi);
+}
+
+void ActuatorLimiter::fallback_toward_anchor(
+    const Eigen::Ref<const Eigen::VectorXd>& last_applied) {
+  const double lb = cs_.bend_limit;
+  bool violated = false;
+  const double tol = settings_.feasibility_tolerance;
+  for (int r = 0; r < rows_ && !violated; ++r) violated = std::abs(bending(x_, r)) > lb + tol;
+  if (!violated) return;
+  result_.info.fallback_used = true;
+  if (last_applied.size() == n_ && last_applied.allFinite() && feasible(last_applied, 0.0)) {
+    anchor_ = last_applied;
+  } else {
+    anchor_.setConstant(std::clamp(0.0, cs_.u_min, cs_.u_max));
+  }
+  // Both x_ and the anchor are in the box, so every point between them is; bending is linear
+  // along the segment anchor + s (x - anchor), so each row bounds s independently.
+  double s = 1.0;
+  for (int r = 0; r < rows_; ++r) {
+    const double bx = bending(x_, r), ba = bending(anchor_, r);
+    if (bx > lb) s = std::min(s, (lb - ba) / (bx - ba));
+    if (bx < -lb) s = std::min(s, (-lb - ba) / (bx - ba));
+  }
+  s = std::max(0.0, s);
+  x_ = anchor_ + s * (x_ - anchor_);
+}
+
+const LimitResult& ActuatorLimiter::enforce(const Eigen::Ref<const Eigen::VectorXd>& command,
+                                            const Eigen::Ref<const Eigen::VectorXd>& last_applied,
+                                            Eigen::Ref<Eigen::VectorXd> applied) {
+  LimitInfo& info = result_.info;
+  info.reason = RejectReason::none;
+  info.bad_index = -1;
+  info.minmax_clipped = false;
+  info.bending_enforced = false;
+  info.fallback_used = false;
+  info.sweeps = 0;
+  info.converged = true;
+  info.worst_bending_excess = 0.0;
+  info.limited_count = 0;
+  info.limited.setConstant(false);
+
+  auto reject = [&](RejectReason reason, int index) -> const LimitResult& {
+    result_.status = LimitStatus::rejected;
+    info.reason = reason;
+    info.bad_index = index;
+    if (last_applied.size() == n_) applied = last_applied;
+    return result_;
+  };
+  if (command.size() != n_) return reject(RejectReason::wrong_length, -1);
+  for (int i = 0; i < n_; ++i) {
+    const double v = command(i);
+    if (std::isnan(v)) return reject(RejectReason::not_a_number, i);
+    if (std::isinf(v)) return reject(RejectReason::infinite, i);
+  }
+
+  z_ = command;
+  for (int i = 0; i < n_; ++i) {
+    const double c = std::clamp(z_(i), cs_.u_min, cs_.u_max);
+    if (c != z_(i)) info.minmax_clipped = true;
+    x_(i) = c;
+  }
+  double worst = 0.0;
+  for (int r = 0; r < rows_; ++r) {
+    worst = std::max(worst, std::abs(bending(x_, r)) - cs_.bend_limit);
+  }
+  info.worst_bending_excess = worst;
+  if (worst > 0.0) {
+    info.bending_enforced = true;
+    dykstra();
+    fallback_toward_anchor(last_applied);
+  }
+
+  for (int i = 0; i < n_; ++i) {
+    const bool changed = std::abs(x_(i) - z_(i)) > settings_.flag_tolerance;
+    info.limited(i) = changed;
+    info.limited_count += changed ? 1 : 0;
+  }
+  result_.status =
+      (info.minmax_clipped || info.bending_enforced) ? LimitStatus::limited : LimitStatus::accepted;
+  applied = x_;
+  return result_;
+}
+
+}  // namespace cdlab::plant

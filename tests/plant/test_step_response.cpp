@@ -1,0 +1,169 @@
+// Step responses of the CVODE plant against closed forms (DESIGN §3), for a delay that is a
+// multiple of Ts (theta = 1) and one that is not (theta = 0.37), and against the exact
+// discrete plant.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "cdlab/plant/exact_discrete_plant.hpp"
+#include "cdlab/plant/plant_simulator.hpp"
+#include "plant_test_util.hpp"
+
+namespace cdlab::plant {
+namespace {
+
+using test::closed_form;
+using test::paper_g;
+using test::paper_settings;
+
+struct StepErrors {
+  double worst_relative_after = 0.0;  // max_k |x_k - x(t_k)|_inf / |G u|_inf for t_k > theta
+  double worst_before = 0.0;          // max_k |x_k|_inf for t_k <= theta
+};
+
+StepErrors single_step(double theta, int samples) {
+  PlantSimulator plant(paper_settings(theta));
+  Eigen::VectorXd u(5);
+  u << 0.5, -0.3, 1.0, 0.2, -0.8;
+  const Eigen::VectorXd gu = paper_g() * u;
+  const double scale = gu.cwiseAbs().maxCoeff();
+  StepErrors e;
+  plant.apply(u);
+  for (int k = 0; k <= samples; ++k) {
+    const double t = plant.time();
+    if (t <= theta) {
+      e.worst_before = std::max(e.worst_before, plant.state().cwiseAbs().maxCoeff());
+    } else {
+      const Eigen::VectorXd exact = gu * (1.0 - std::exp(-(t - theta) / 1.0));
+      e.worst_relative_after =
+          std::max(e.worst_relative_after, (plant.state() - exact).cwiseAbs().maxCoeff() / scale);
+    }
+    plant.advance();
+  }
+  return e;
+}
+
+TEST(PlantStep, ThetaMultipleOfTsMatchesClosedForm) {
+  const StepErrors e = single_step(1.0, 80);
+  EXPECT_LE(e.worst_relative_after, 1e-6);
+  EXPECT_LE(e.worst_before, 1e-9);
+  RecordProperty("worst_relative_error", std::to_string(e.worst_relative_after));
+}
+
+TEST(PlantStep, FractionalThetaMatchesClosedForm) {
+  // 0.37 / 0.1 is not an integer: the input reaches the process between samples.
+  const StepErrors e = single_step(0.37, 80);
+  EXPECT_LE(e.worst_relative_after, 1e-6);
+  EXPECT_LE(e.worst_before, 1e-9);
+  RecordProperty("worst_relative_error", std::to_string(e.worst_relative_after));
+}
+
+TEST(PlantStep, FirstSampleAfterFractionalDelayIsPartial) {
+  // At t = 0.4 the input has acted for 0.03 time units only: x = G u (1 - e^{-0.03}). A plant
+  // that rounded the delay to 0.3 or 0.4 would be off by G u * 0.07 or G u * 0.03.
+  PlantSimulator plant(paper_settings(0.37));
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(5, 1.0);
+  plant.apply(u);
+  for (int k = 0; k < 4; ++k) plant.advance();
+  ASSERT_DOUBLE_EQ(plant.time(), 0.4);
+  const Eigen::VectorXd expected = paper_g() * u * (1.0 - std::exp(-0.03));
+  EXPECT_LE((plant.state() - expected).cwiseAbs().maxCoeff(), 1e-6 * expected.maxCoeff());
+}
+
+double two_step_error(double theta) {
+  PlantSimulator plant(paper_settings(theta));
+  Eigen::VectorXd u1(5), u2(5);
+  u1 << 0.5, -0.3, 1.0, 0.2, -0.8;
+  u2 << -1.0, 0.4, 0.0, 0.9, 0.3;
+  std::vector<Eigen::VectorXd> inputs;
+  double worst = 0.0;
+  const double scale = (paper_g() * u1).cwiseAbs().maxCoeff();
+  for (int k = 0; k <= 80; ++k) {
+    const Eigen::VectorXd& u = k < 7 ? u1 : u2;  // second step at t = 0.7
+    plant.apply(u);
+    inputs.push_back(u);
+    const Eigen::VectorXd exact = closed_form(paper_g(), 1.0, theta, 0.1, inputs, plant.time());
+    worst = std::max(worst, (plant.state() - exact).cwiseAbs().maxCoeff() / scale);
+    plant.advance();
+  }
+  return worst;
+}
+
+TEST(PlantStep, TwoStepsMatchSuperposition) {
+  EXPECT_LE(two_step_error(1.0), 1e-6);
+  EXPECT_LE(two_step_error(0.37), 1e-6);
+}
+
+// An input that changes every sample, for delays below, at and above Ts, integer and not.
+class PlantRandomInput : public ::testing::TestWithParam<double> {};
+
+TEST_P(PlantRandomInput, MatchesSuperpositionOfDelayedSteps) {
+  const double theta = GetParam();
+  PlantSimulator plant(paper_settings(theta));
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> dist(-1.0, 1.0);
+  std::vector<Eigen::VectorXd> inputs;
+  double worst = 0.0;
+  for (int k = 0; k <= 60; ++k) {
+    Eigen::VectorXd u(5);
+    for (int i = 0; i < 5; ++i) u(i) = dist(gen);
+    ASSERT_NE(plant.apply(u).status, LimitStatus::rejected);
+    inputs.push_back(plant.applied_input());
+    const Eigen::VectorXd exact = closed_form(paper_g(), 1.0, theta, 0.1, inputs, plant.time());
+    worst = std::max(worst, (plant.state() - exact).cwiseAbs().maxCoeff());
+    plant.advance();
+  }
+  // |G u| is O(1) here (|u_i| <= 1, row sums 4.2), so 1e-6 absolute is 1e-6 relative to the scale.
+  EXPECT_LE(worst, 1e-6) << "theta = " << theta;
+}
+
+INSTANTIATE_TEST_SUITE_P(PlantDelays, PlantRandomInput,
+                         ::testing::Values(0.0, 0.05, 0.1, 0.37, 1.0, 2.55));
+
+TEST(PlantExactDiscrete, AgreesWithCvodeForIntegerDelay) {
+  // Two independent solutions of the same equations: the closed-form recursion and CVODE.
+  PlantSimulator plant(paper_settings(1.0));
+  ExactDiscretePlant exact(paper_g(), 1.0, 0.1, ExactDiscretePlant::delay_samples_for(1.0, 0.1));
+  EXPECT_EQ(ExactDiscretePlant::delay_samples_for(1.0, 0.1), 10);
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> dist(-1.0, 1.0);
+  double worst = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    Eigen::VectorXd u(5);
+    for (int i = 0; i < 5; ++i) u(i) = dist(gen);
+    plant.apply(u);
+    exact.step(plant.applied_input());
+    plant.advance();
+    worst = std::max(worst, (plant.state() - exact.state()).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 1e-7);
+}
+
+TEST(PlantExactDiscrete, RejectsFractionalDelay) {
+  EXPECT_THROW(ExactDiscretePlant::delay_samples_for(0.37, 0.1), std::invalid_argument);
+}
+
+TEST(PlantStep, BdfWithCVDiagAlsoMatches) {
+  PlantSettings s = paper_settings(0.37);
+  s.cvode.method = CvodeMethod::bdf;
+  s.cvode.iteration = CvodeIteration::newton_diag;
+  PlantSimulator plant(s);
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(5, 0.5);
+  plant.apply(u);
+  const Eigen::VectorXd gu = paper_g() * u;
+  double worst = 0.0;
+  for (int k = 0; k <= 60; ++k) {
+    const double t = plant.time();
+    const Eigen::VectorXd exact =
+        t > 0.37 ? Eigen::VectorXd(gu * (1.0 - std::exp(-(t - 0.37)))) : Eigen::VectorXd::Zero(5);
+    worst = std::max(worst, (plant.state() - exact).cwiseAbs().maxCoeff() / gu.maxCoeff());
+    plant.advance();
+  }
+  EXPECT_LE(worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace cdlab::plant
