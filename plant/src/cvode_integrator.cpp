@@ -21,8 +21,25 @@ std::string owned_name(char* name) {
   return s;
 }
 
+// CVODE's own explanation of the last error (it would otherwise print it to stderr); read
+// only on the failure path, and only on the thread that made the failing call.
+thread_local std::string last_cvode_message;
+
+void error_handler(int error_code, const char* /*module*/, const char* function, char* msg,
+                   void* /*user_data*/) {
+  if (error_code < 0) {
+    last_cvode_message =
+        std::string(function != nullptr ? function : "") + ": " + (msg != nullptr ? msg : "");
+  }
+}
+
 void check_cvode(int flag, const char* call) {
-  if (flag < 0) throw SundialsError(call, flag, owned_name(CVodeGetReturnFlagName(flag)));
+  if (flag < 0) {
+    std::string name = owned_name(CVodeGetReturnFlagName(flag));
+    if (!last_cvode_message.empty()) name += " [" + last_cvode_message + "]";
+    last_cvode_message.clear();
+    throw SundialsError(call, flag, name);
+  }
 }
 
 void check_diag(int flag, const char* call) {
@@ -134,6 +151,7 @@ CvodeIntegrator::CvodeIntegrator(OdeSystem& system, const CvodeSettings& setting
   const int lmm = settings_.method == CvodeMethod::adams ? CV_ADAMS : CV_BDF;
   m.mem.reset(check_ptr(CVodeCreate(lmm, m.ctx.get()), "CVodeCreate"));
   void* mem = m.mem.get();
+  check_cvode(CVodeSetErrHandlerFn(mem, &error_handler, nullptr), "CVodeSetErrHandlerFn");
   check_cvode(CVodeInit(mem, &Impl::rhs, 0.0, m.y.get()), "CVodeInit");
   check_cvode(CVodeSetUserData(mem, &m), "CVodeSetUserData");
   check_cvode(CVodeSStolerances(mem, settings_.rtol, settings_.atol), "CVodeSStolerances");
