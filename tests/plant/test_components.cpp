@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 
 #include "cdlab/plant/cd_process.hpp"
@@ -90,6 +91,7 @@ TEST(PlantCvode, FailureNamesCallAndFlag) {
     EXPECT_NE(std::string(e.what()).find("CVode"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("CV_TOO_MUCH_WORK"), std::string::npos) << e.what();
     EXPECT_EQ(e.flag(), -1);
+    std::cout << "[ info ] " << e.what() << "\n";
   }
   CvodeSettings bad;
   bad.atol = -1.0;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <iostream>
 #include <vector>
 
 #include "cdlab/core/disturbance.hpp"
@@ -41,6 +42,8 @@ TEST(PlantNoise, SampleMeanAndVarianceMatchSigma) {
   const double se_mean = std::sqrt(sigma2 / n);
   const double se_var =
       sigma2 * std::sqrt(2.0 / (n - 1.0));  // Gaussian: Var(s^2) = 2 sigma^4/(n-1)
+  std::cout << "[ info ] " << draws.size() << " draws: mean " << mean << " (SE " << se_mean
+            << "), variance " << var << " (SE " << se_var << ")\n";
   EXPECT_LE(std::abs(mean), 4.0 * se_mean) << "mean " << mean;
   EXPECT_LE(std::abs(var - sigma2), 4.0 * se_var) << "variance " << var;
   // Independence between consecutive draws (across sensors and samples): |r1| <= 4 / sqrt(n).

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <vector>
 
@@ -50,7 +51,8 @@ TEST(PlantStep, ThetaMultipleOfTsMatchesClosedForm) {
   const StepErrors e = single_step(1.0, 80);
   EXPECT_LE(e.worst_relative_after, 1e-6);
   EXPECT_LE(e.worst_before, 1e-9);
-  RecordProperty("worst_relative_error", std::to_string(e.worst_relative_after));
+  std::cout << "[ info ] theta = 1: worst relative error " << e.worst_relative_after
+            << ", worst |x| at t <= theta " << e.worst_before << "\n";
 }
 
 TEST(PlantStep, FractionalThetaMatchesClosedForm) {
@@ -58,7 +60,8 @@ TEST(PlantStep, FractionalThetaMatchesClosedForm) {
   const StepErrors e = single_step(0.37, 80);
   EXPECT_LE(e.worst_relative_after, 1e-6);
   EXPECT_LE(e.worst_before, 1e-9);
-  RecordProperty("worst_relative_error", std::to_string(e.worst_relative_after));
+  std::cout << "[ info ] theta = 0.37: worst relative error " << e.worst_relative_after
+            << ", worst |x| at t <= theta " << e.worst_before << "\n";
 }
 
 TEST(PlantStep, FirstSampleAfterFractionalDelayIsPartial) {
@@ -93,8 +96,11 @@ double two_step_error(double theta) {
 }
 
 TEST(PlantStep, TwoStepsMatchSuperposition) {
-  EXPECT_LE(two_step_error(1.0), 1e-6);
-  EXPECT_LE(two_step_error(0.37), 1e-6);
+  const double e1 = two_step_error(1.0), e2 = two_step_error(0.37);
+  EXPECT_LE(e1, 1e-6);
+  EXPECT_LE(e2, 1e-6);
+  std::cout << "[ info ] two steps: worst relative error " << e1 << " (theta 1), " << e2
+            << " (theta 0.37)\n";
 }
 
 // An input that changes every sample, for delays below, at and above Ts, integer and not.
@@ -118,6 +124,7 @@ TEST_P(PlantRandomInput, MatchesSuperpositionOfDelayedSteps) {
   }
   // |G u| is O(1) here (|u_i| <= 1, row sums 4.2), so 1e-6 absolute is 1e-6 relative to the scale.
   EXPECT_LE(worst, 1e-6) << "theta = " << theta;
+  std::cout << "[ info ] random input, theta = " << theta << ": worst abs error " << worst << "\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(PlantDelays, PlantRandomInput,
@@ -140,6 +147,7 @@ TEST(PlantExactDiscrete, AgreesWithCvodeForIntegerDelay) {
     worst = std::max(worst, (plant.state() - exact.state()).cwiseAbs().maxCoeff());
   }
   EXPECT_LE(worst, 1e-7);
+  std::cout << "[ info ] CVODE vs exact discrete, 100 random samples: " << worst << "\n";
 }
 
 TEST(PlantExactDiscrete, RejectsFractionalDelay) {
