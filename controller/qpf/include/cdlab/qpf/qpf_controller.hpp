@@ -1,0 +1,128 @@
+#pragma once
+// The QPF controller core (DESIGN §6): a steady-state constrained least-squares move with
+// time-varying quadratic penalty weights on the actuator constraints, then a first-order
+// move filter. It uses ALL directions of the identified model G_m (no sign screening), which
+// is what the paper's comparison is about.
+//
+// With du = u - u_k, e = A u_k - b and the rows S active at du (a_j du + e_j > 0), the
+// objective
+//     J(du) = ||y + G du||^2 + beta ||du||^2 + sum_j rho_j max(0, a_j du + e_j)^2
+// is convex, C^1 and piecewise quadratic. Newton on the active set solves
+//     (G^T G + beta I + A_S^T diag(rho_S) A_S) du = -G^T y - A_S^T diag(rho_S) e_S,
+// one Cholesky factorisation per step, with an exact line search on J when the active set
+// changes (J is a convex piecewise quadratic along any line).
+// When the active set at the new iterate equals S, the iterate is the exact minimiser.
+// Then the weight schedule: rows violated by more than the tolerance get rho_j *= growth
+// (capped) and the scan is re-solved, warm-started; the weights persist to the next scan.
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+#include <string>
+
+#include "cdlab/core/constraints.hpp"
+#include "cdlab/core/controller.hpp"
+#include "cdlab/core/process_model.hpp"
+#include "cdlab/qpf/settings.hpp"
+
+namespace cdlab::qpf {
+
+enum class ScanStatus {
+  ok,                    ///< u* minimises J and satisfies every row within the tolerance
+  weights_exhausted,     ///< re-solves or the weight cap ran out with rows still violated
+  newton_limit,          ///< a solve hit max_newton_iterations (u* is the last iterate)
+  factorization_failed,  ///< the Hessian was not numerically positive definite; input held
+  bad_input,             ///< y or u_applied had the wrong size or a non-finite entry; held
+  not_ready,             ///< no model, or start() not called; input held
+};
+std::string to_string(ScanStatus status);
+
+/// What one scan did. Violations are max(0, max_j a_j u - b_j) in row units.
+struct ScanInfo {
+  ScanStatus status = ScanStatus::not_ready;
+  int newton_iterations = 0;  ///< over all solves of the scan (= factorisations)
+  int resolves = 0;           ///< solves after the first (weight schedule)
+  int active_rows = 0;        ///< rows with a_j u* > b_j at the final u*
+  int rows_grown = 0;         ///< weight increases applied during this scan
+  double violation_u_star = 0.0;
+  double violation_command = 0.0;
+  double largest_weight = 0.0;
+  double objective = 0.0;  ///< J at the final u*, with the weights used for that solve
+  double alpha = 0.0;      ///< move filter in use
+};
+
+class QpfController final : public core::ControllerCore {
+ public:
+  /// Validates settings and constraints; throws std::invalid_argument naming the field.
+  explicit QpfController(QpfSettings settings = {},
+                         core::ConstraintSet constraints = core::ConstraintSet::cs1());
+
+  std::string name() const override { return "qpf"; }
+  /// Precomputes G^T G and allocates every workspace. Strong guarantee: on a throw the
+  /// previous design stays. Resets the weights to rho_0 and requires a new start().
+  void set_model(const core::ProcessModel& model) override;
+  bool has_model() const override { return n_ > 0; }
+  /// Takes over from u_applied: warm start u* = u_applied, weights reset to rho_0.
+  void start(const Eigen::VectorXd& u_applied) override;
+  /// One scan; the applied input already carries the plant's limiting, so `limited` needs
+  /// no anti-windup here (the QPF has no integrator state). Does not allocate.
+  core::ControllerStepInfo step(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
+                                const Eigen::Ref<const Eigen::VectorX<bool>>& limited,
+                                Eigen::Ref<Eigen::VectorXd> u_next) override;
+
+  /// The steady-state part alone: computes u* for (y, u_k) with the weight schedule (the
+  /// weights change and persist exactly as in step()). Result in u_star(). Needs start().
+  const ScanInfo& solve(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied);
+
+  /// Switches constraint set at runtime (e.g. CS-1 <-> CS-2): rebuilds the rows and resets
+  /// every weight to rho_0. Validates first; throws std::invalid_argument and keeps the old
+  /// set on failure. Allocates (not a per-scan call).
+  void set_constraints(const core::ConstraintSet& constraints);
+  const core::ConstraintSet& constraints() const { return constraints_; }
+  const QpfSettings& settings() const { return settings_; }
+
+  const ScanInfo& last_scan() const { return info_; }
+  const Eigen::VectorXd& u_star() const { return u_star_; }
+  /// Penalty weights rho_j, one per row of rows().
+  const Eigen::VectorXd& weights() const { return rho_; }
+  const core::ConstraintRows& rows() const { return rows_; }
+  double alpha() const { return alpha_; }
+  const Eigen::MatrixXd& model_matrix() const { return g_; }
+
+  /// ||y + G (u - u_k)||^2 + beta ||u - u_k||^2 (no penalty): the least-squares cost the
+  /// constraints restrict. Allocates; for tests and reports.
+  double least_squares_cost(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
+                            const Eigen::VectorXd& u) const;
+
+ private:
+  void rebuild_rows();
+  void reset_weights();
+  // J(du) with the current weights and y_; fills s with A du + e.
+  double objective_at(const Eigen::VectorXd& du, Eigen::VectorXd& s);
+  // Newton on the active set for the current weights, from du_ (s_ must hold A du_ + e).
+  // Returns J at the result, or NaN when the factorisation failed.
+  double newton_solve(ScanInfo& info);
+  // Shared part of solve() and step(); inputs already checked.
+  void solve_checked(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied);
+  bool inputs_ok(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied) const;
+  bool row_sets_differ(const Eigen::VectorXd& s_old, const Eigen::VectorXd& s_new) const;
+  void hold(const Eigen::VectorXd& u_applied, Eigen::Ref<Eigen::VectorXd> u_next) const;
+
+  QpfSettings settings_;
+  core::ConstraintSet constraints_;
+  int n_ = 0;
+  bool started_ = false;
+  double alpha_ = 0.0;
+
+  Eigen::MatrixXd g_;   // G_m
+  Eigen::MatrixXd h0_;  // G^T G + beta I
+  Eigen::MatrixXd h_;   // Hessian / 2 of the active set, then its Cholesky factor
+  core::ConstraintRows rows_;
+  Eigen::VectorXd rho_;
+
+  // Per-scan workspaces (sized n or rows), allocated in set_model()/set_constraints().
+  Eigen::VectorXd y_, u_star_, du_, dn_, dir_, gty_, rhs_, resid_, gd_;
+  Eigen::VectorXd e_, s_, s_new_, s_try_;
+  ScanInfo info_;
+};
+
+}  // namespace cdlab::qpf
