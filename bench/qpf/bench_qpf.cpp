@@ -1,0 +1,108 @@
+// Time per QPF scan (DESIGN §6) in closed loop under CS-1, after a warm-up so the weights and
+// the warm start are in their steady state. Plant: exact discrete FOPDT (tau = theta = 1,
+// Ts = 0.1) with the model's own G, outside the timed region (manual timing of step() only).
+// n = 5: the paper's 5x5 (c = 1, 0.9, 0.7; disturbance rho 0.8, sigma 0.12);
+// n = 45, 1000: blown-film-like circulant c_j = exp(-(j-1)^2/8), j = 1..7 (rho 0.95, 0.38).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "cdlab/core/constraints.hpp"
+#include "cdlab/core/disturbance.hpp"
+#include "cdlab/core/process_model.hpp"
+#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/qpf/qpf_controller.hpp"
+
+namespace {
+
+using cdlab::core::ProcessModel;
+
+ProcessModel circulant_model(int n, const Eigen::VectorXd& c) {
+  ProcessModel m;
+  m.structure = cdlab::core::StructureKind::circulant;
+  m.n = n;
+  m.parameters = c;
+  m.gains = cdlab::core::circulant_gain_map(n, static_cast<int>(c.size())) * c;
+  m.gain_radius = Eigen::VectorXd::Zero(m.gains.size());
+  m.confident.assign(static_cast<size_t>(m.gains.size()), true);
+  return m;
+}
+
+// x_{k+1} = a x_k + (1 - a) G u_{k-D}, y = x + d.
+struct Plant {
+  Eigen::MatrixXd g;
+  Eigen::VectorXd d, x, gu;
+  std::vector<Eigen::VectorXd> past;
+  int head = 0;
+  double a = std::exp(-0.1);
+  Plant(const Eigen::MatrixXd& g_in, const Eigen::VectorXd& d_in)
+      : g(g_in),
+        d(d_in),
+        x(Eigen::VectorXd::Zero(g_in.rows())),
+        gu(g_in.rows()),
+        past(11, Eigen::VectorXd::Zero(g_in.rows())) {}
+  void output(Eigen::VectorXd& y) const { y = x + d; }
+  void advance(const Eigen::VectorXd& u) {
+    past[static_cast<size_t>(head)] = u;
+    head = (head + 1) % 11;
+    gu.noalias() = g * past[static_cast<size_t>(head)];
+    x = a * x + (1.0 - a) * gu;
+  }
+};
+
+void BM_QpfScan(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Eigen::VectorXd c;
+  double rho_d = 0.95, sigma_d = 0.38;
+  if (n == 5) {
+    c = Eigen::Vector3d(1.0, 0.9, 0.7);
+    rho_d = 0.8;
+    sigma_d = 0.12;
+  } else {
+    c.resize(7);
+    for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
+  }
+  const ProcessModel model = circulant_model(n, c);
+  cdlab::qpf::QpfController ctrl(cdlab::qpf::QpfSettings{}, cdlab::core::ConstraintSet::cs1());
+  ctrl.set_model(model);
+  cdlab::core::Rng rng(1997);
+  Plant plant(model.matrix(), cdlab::core::periodic_ar1(n, rho_d, sigma_d, rng));
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n), cmd(n), y(n);
+  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
+  ctrl.start(u);
+  const int warmup = static_cast<int>(state.range(1));
+  for (int k = 0; k < warmup; ++k) {
+    plant.output(y);
+    ctrl.step(y, u, limited, cmd);
+    u = cmd;
+    plant.advance(u);
+  }
+  long newton = 0, scans = 0, active = 0, resolves = 0;
+  for (auto _ : state) {
+    plant.output(y);
+    const auto t0 = std::chrono::steady_clock::now();
+    ctrl.step(y, u, limited, cmd);
+    const auto t1 = std::chrono::steady_clock::now();
+    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+    newton += ctrl.last_scan().newton_iterations;
+    resolves += ctrl.last_scan().resolves;
+    active += ctrl.last_scan().active_rows;
+    ++scans;
+    u = cmd;
+    plant.advance(u);
+  }
+  state.counters["newton_per_scan"] = static_cast<double>(newton) / static_cast<double>(scans);
+  state.counters["resolves_per_scan"] = static_cast<double>(resolves) / static_cast<double>(scans);
+  state.counters["active_rows"] = static_cast<double>(active) / static_cast<double>(scans);
+}
+
+// Args: n, warm-up scans (a few hundred = tens of time units for the small cases).
+BENCHMARK(BM_QpfScan)->Args({5, 300})->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QpfScan)->Args({45, 300})->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QpfScan)->Args({1000, 30})->UseManualTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
