@@ -56,7 +56,7 @@ endif()
 # Folders in dependency order; each holds a pure library and (where it has one) a thin node.
 # CDLAB_SKIP lists folders to leave out (development builds of one component).
 set(CDLAB_SKIP "" CACHE STRING "Folders (and tests/, bench/ subfolders) to leave out")
-foreach(dir core config idl plant identifier controller orchestrator)
+foreach(dir core config idl plant identifier controller experiment orchestrator)
   if(NOT dir IN_LIST CDLAB_SKIP AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
