@@ -225,6 +225,26 @@ TEST(SvdController, StepDoesNotAllocate) {
   }
 }
 
+TEST(SvdController, NewModelWhileRunningIsBumpless) {
+  SvdController c;
+  c.set_model(table1_model());
+  const Eigen::VectorXd d = (Eigen::VectorXd(5) << 0.1, -0.2, 0.05, 0.0, 0.3).finished();
+  simulate(c, true_plant(), d, Eigen::VectorXd::Zero(5), 50);  // leaves c running
+  Eigen::VectorXd u_last(5);
+  const Eigen::MatrixXd r = core::real_fourier_matrix(5);
+  u_last = r * c.modal_command();
+  core::ProcessModel m2 = table1_model();
+  m2.version = 2;
+  m2.gain_radius(1) = 0.53;  // relative radius 0.992: slower design in k = 1
+  c.set_model(m2);
+  ASSERT_TRUE(c.running());
+  EXPECT_GT(c.design().directions[1].tuning.lambda, 1.7);
+  Eigen::VectorXd u(5);
+  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
+  c.step(Eigen::VectorXd::Zero(5), u_last, limited, u);
+  EXPECT_LT((u - u_last).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(SvdController, RejectsMisuse) {
   SvdController c;
   EXPECT_FALSE(c.has_model());
