@@ -16,15 +16,23 @@
 // Count heap allocations of the calling thread while armed, to show that
 // RealFourierTransform::forward/inverse do not allocate. glibc's __libc_malloc is the real
 // allocator; free/realloc stay glibc's, which is consistent because the pool is the same.
-extern "C" void* __libc_malloc(std::size_t size);
+// AddressSanitizer owns malloc itself, so the counter is compiled out there.
+#if defined(__SANITIZE_ADDRESS__)
+#define CDLAB_COUNT_MALLOC 0
+#else
+#define CDLAB_COUNT_MALLOC 1
+#endif
 namespace {
 thread_local bool g_count_allocations = false;
 thread_local int g_allocations = 0;
 }  // namespace
+#if CDLAB_COUNT_MALLOC
+extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) noexcept {
   if (g_count_allocations) ++g_allocations;
   return __libc_malloc(size);
 }
+#endif
 
 namespace cdlab::core {
 namespace {
@@ -161,6 +169,7 @@ TEST(CorePseudoSvd, FftPathEqualsDensePath) {
 }
 
 TEST(CorePseudoSvd, FftDoesNotAllocateAndIsMovable) {
+  if (!CDLAB_COUNT_MALLOC) GTEST_SKIP() << "allocation counter disabled under AddressSanitizer";
   const int n = 45;
   RealFourierTransform a(n);
   std::mt19937_64 rng(14);
