@@ -53,6 +53,11 @@ void BumpPlan::validate() const {
   if (!(std::isfinite(settle_taus) && settle_taus > 5.0)) {
     fail(*this, "settle_taus = " + num(settle_taus) + " must be > 5 (wait > theta + 5 tau)");
   }
+  if (!(std::isfinite(wait) && wait >= 0.0)) fail(*this, "wait = " + num(wait) + " must be >= 0");
+  if (wait > 0.0 && !(wait > prior_theta + 5.0 * prior_tau)) {
+    fail(*this, "wait = " + num(wait) + " must exceed prior_theta + 5 prior_tau = " +
+                    num(prior_theta + 5.0 * prior_tau));
+  }
   if (actuators_per_test.empty()) {
     check_actuators(*this, actuators, "actuators");
   } else {
@@ -103,7 +108,7 @@ BumpPlan BumpPlan::blown_film_45() {
   BumpPlan plan;
   plan.name = "blown-film-45";
   plan.n = 45;
-  plan.actuators = {7, 22, 37};
+  plan.actuators = {0, 15, 30};
   plan.tests = 5;
   return plan;
 }

@@ -100,6 +100,7 @@ const Eigen::VectorXd& BumpTestRunner::on_sample(std::int64_t k, double t_k,
     return command_;
   }
   // End of the wait: scans taken, back to zero.
+  r.t_return = t_k;
   command_.setZero();
   if (test_ + 1 == plan_.tests) {
     phase_ = BumpPhase::done;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace cdlab::ident {
 namespace {
@@ -14,11 +16,18 @@ std::string num(double x) {
   return os.str();
 }
 
-// One selected measurement point: its predicted steady state and its sampled response.
-struct Series {
+// One input step seen at a point: amplitude (K change) and time relative to the series' t_step.
+struct Event {
   double k;
+  double at;
+};
+
+// One selected measurement point of one test: its sampled response and every step (this
+// test's and the earlier tests' ups and downs) that moves it.
+struct Series {
   const StepResponse* response;
   int point;
+  std::vector<Event> events;
 };
 
 // First time z(t) reaches `level` (linear interpolation between samples); NaN if never.
@@ -45,17 +54,18 @@ Accumulated accumulate(const std::vector<Series>& series, const Eigen::Vector3d&
     const Eigen::VectorXd& t = s.response->time;
     for (Eigen::Index j = 0; j < t.size(); ++j) {
       const double y = s.response->y(j, s.point);
-      const double dt = t(j) - theta;
-      double h = 0.0;
+      double model = 0.0;                           // sum_e K_e h(t - at_e)
       Eigen::Vector3d d = Eigen::Vector3d::Zero();  // dr/dp
-      if (dt > 0.0) {
+      for (const Event& ev : s.events) {
+        const double dt = t(j) - ev.at - theta;
+        if (dt <= 0.0) continue;
         const double e = std::exp(-dt / tau);
-        h = 1.0 - e;
-        d(0) = -s.k * h;
-        d(1) = g * s.k * e * dt / (tau * tau);
-        d(2) = g * s.k * e / tau;
+        model += ev.k * (1.0 - e);
+        d(1) += g * ev.k * e * dt / (tau * tau);
+        d(2) += g * ev.k * e / tau;
       }
-      const double r = y - g * s.k * h;
+      d(0) = -model;
+      const double r = y - g * model;
       acc.cost += r * r;
       if (jacobian) {
         acc.jtj.noalias() += d * d.transpose();
@@ -135,7 +145,17 @@ DynamicsFit fit_dynamics(const std::vector<StepResponse>& responses,
     for (int i = 0; i < steady_state[s].size(); ++i) {
       const double k = steady_state[s](i);
       if (std::abs(k) < settings.point_fraction * kmax) continue;
-      series.push_back({k, &responses[s], i});
+      Series se{&responses[s], i, {{k, 0.0}}};
+      for (std::size_t q = 0; q < responses.size(); ++q) {
+        const StepResponse& prev = responses[q];
+        const double kq = steady_state[q](i);
+        if (q == s || kq == 0.0 || !(prev.t_step < responses[s].t_step)) continue;
+        se.events.push_back({kq, prev.t_step - responses[s].t_step});
+        if (std::isfinite(prev.t_return)) {
+          se.events.push_back({-kq, prev.t_return - responses[s].t_step});
+        }
+      }
+      series.push_back(std::move(se));
       z.noalias() += k * responses[s].y.col(i);
       kk += k * k;
     }

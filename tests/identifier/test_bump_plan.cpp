@@ -40,6 +40,15 @@ TEST(BumpPlan, BlownFilmActuators15Apart) {
   EXPECT_EQ(p.input(4).sum(), 3.0);
 }
 
+TEST(BumpPlan, ExplicitWait) {
+  BumpPlan p = BumpPlan::paper_5x5();
+  p.wait = 12.0;
+  EXPECT_NO_THROW(p.validate());
+  EXPECT_EQ(p.wait_samples(), 120);
+  p.wait = 6.0;  // not > theta + 5 tau = 6
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
 TEST(BumpPlan, LargestAlphaClosedForm) {
   // A single bump of alpha: bending 2 alpha at its centre, so alpha <= min(u_max, l_b / 2).
   EXPECT_DOUBLE_EQ(largest_allowed_alpha(BumpPlan::paper_5x5(), ConstraintSet::cs1()), 1.0);
@@ -95,6 +104,9 @@ TEST(BumpPlan, FieldValidationNamesTheField) {
   p = BumpPlan::paper_5x5();
   p.alpha = 0.0;
   EXPECT_NE(msg_of(p).find("alpha"), std::string::npos);
+  p = BumpPlan::paper_5x5();
+  p.wait = 6.0;
+  EXPECT_NE(msg_of(p).find("wait = 6"), std::string::npos);
   p = BumpPlan::paper_5x5();
   p.actuators_per_test = {{1}, {2}};
   EXPECT_NE(msg_of(p).find("actuators_per_test"), std::string::npos);

@@ -73,6 +73,11 @@ TEST(IdentifierFit, NoiseFreeDynamicsWithinOnePercent) {
       ASSERT_EQ(dyn.status, DynamicsStatus::ok) << dyn.message;
       EXPECT_NEAR(dyn.tau, 1.0, 0.01) << cs.name << " theta " << theta;
       EXPECT_NEAR(dyn.theta, theta, 0.01 * theta) << cs.name << " theta " << theta;
+      // The fitted model (superposed FOPDT steps, common gain factor) is exact for these data,
+      // so the noise-free fit is in fact exact up to rounding.
+      EXPECT_NEAR(dyn.tau, 1.0, 1e-8) << cs.name << " theta " << theta;
+      EXPECT_NEAR(dyn.theta, theta, 1e-8) << cs.name << " theta " << theta;
+      EXPECT_NEAR(dyn.gain_factor, 1.0, 1e-3) << cs.name;  // 1 / (1 - e^-8) at most
     }
   }
 }
@@ -177,6 +182,22 @@ TEST(IdentifierFit, ToeplitzGainsAndFirstOrderJacobian) {
   }
   // Covariance is the propagated one.
   EXPECT_LT((est.covariance - j * fit.covariance * j.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+TEST(IdentifierFit, IdentifyToeplitzModelCarriesDirections) {
+  BumpPlan plan = BumpPlan::paper_5x5();
+  const core::ToeplitzStructure s(5, 3);
+  const BumpData data = run(plan, s.matrix(paper_c()), 1.0, 1.0, 0.2, 11);
+  IdentifierSettings settings;
+  settings.structure = core::StructureKind::toeplitz;
+  const IdentificationResult res = identify(data, 5, settings, paper_c());
+  ASSERT_EQ(res.status, IdentifyStatus::ok) << res.message;
+  EXPECT_NO_THROW(res.model.validate());
+  EXPECT_EQ(res.model.gains.size(), 5);
+  EXPECT_EQ(res.model.u.rows(), 5);
+  EXPECT_EQ(res.model.u.cols(), 5);
+  EXPECT_LT((res.model.matrix() - s.matrix(res.fit.c)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(res.report.truth.size(), 5);
 }
 
 TEST(IdentifierFit, GeneralStructureFromOneActuatorIsRankDeficient) {

@@ -46,6 +46,7 @@ TEST(BumpTestRunner, CommandSequenceAndPhases) {
     EXPECT_EQ(data.responses[i].y(0, 0), static_cast<double>(100 + 2 * w * i));
     EXPECT_EQ(data.responses[i].y(w, 0), static_cast<double>(k_scan));
     EXPECT_NEAR(data.responses[i].time(w), 9.0, 1e-12);
+    EXPECT_NEAR(data.responses[i].t_return, 0.1 * static_cast<double>(k_scan), 1e-12);
   }
   // Done: zero forever.
   EXPECT_EQ(runner.on_sample(100 + calls, 0.0, Eigen::VectorXd::Zero(5)), Eigen::VectorXd::Zero(5));

@@ -29,6 +29,9 @@ struct BumpPlan {
   double prior_tau = 1.0;    ///< a-priori time constant used only to size the wait
   double prior_theta = 1.0;  ///< a-priori dead time used only to size the wait
   double settle_taus = 8.0;  ///< wait = prior_theta + settle_taus * prior_tau; must be > 5
+  /// Explicit wait per test (time units); 0 = prior_theta + settle_taus * prior_tau. When set
+  /// it must exceed prior_theta + 5 prior_tau.
+  double wait = 0.0;
 
   /// Throws std::invalid_argument naming the field and value (n < 1, actuator out of range or
   /// repeated, alpha <= 0 or not finite, tests < 1, scans < 1 or more than the wait's samples,
@@ -36,7 +39,7 @@ struct BumpPlan {
   void validate() const;
 
   /// Wait per test (and per return to zero), time units.
-  double wait_time() const { return prior_theta + settle_taus * prior_tau; }
+  double wait_time() const { return wait > 0.0 ? wait : prior_theta + settle_taus * prior_tau; }
   /// Samples the step is held: ceil(wait_time / Ts) (rounding guards against 8.9999...).
   int wait_samples() const;
   /// Actuators stepped in test i.
@@ -48,9 +51,9 @@ struct BumpPlan {
   /// Paper 5x5 example: n = 5, centre actuator 2 (0-based, the paper's e_1 of Eq. 14),
   /// 5 tests, alpha = 1.
   static BumpPlan paper_5x5();
-  /// Blown film (DESIGN §7): n = 45, actuators {7, 22, 37} (15 apart, so the 13-point responses
-  /// of a 7-parameter circulant do not overlap; centred so the same plan also works on a flat
-  /// web), 5 tests, alpha = 1.
+  /// Blown film (DESIGN §7): n = 45, actuators {0, 15, 30} (15 apart, so the 13-point responses
+  /// of a 7-parameter circulant do not overlap on the circular die; as in
+  /// scenarios/blown-film-45.toml), 5 tests, alpha = 1.
   static BumpPlan blown_film_45();
 };
 

@@ -16,6 +16,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "cdlab/identifier/bump_plan.hpp"
@@ -36,7 +37,10 @@ struct SteadyStateScan {
 /// Sampled response to one test's step up (input 0 -> u at t_step).
 struct StepResponse {
   int test = 0;
-  double t_step = 0.0;   ///< time the step was commanded
+  double t_step = 0.0;  ///< time the step was commanded
+  /// Time the input went back to zero (infinity: not within the record). Earlier tests'
+  /// steps up and down still decay during later ones; the dynamics fit superposes them.
+  double t_return = std::numeric_limits<double>::infinity();
   Eigen::VectorXd u;     ///< step size
   Eigen::VectorXd time;  ///< t_k - t_step, j = 0..W (length W + 1)
   Eigen::MatrixXd y;     ///< (W + 1) x n measured profiles

@@ -3,8 +3,11 @@
 // (DESIGN §4, paper Eq. 7: g(s) = e^{-theta s} / (tau s + 1), g(0) = 1).
 //
 // Model of point i of test s at time t after the step (t = t_k - t_step, continuous in theta,
-// so a dead time between samples is recovered):
-//     y_si(t) = g K_si h(t),  h(t) = 0 for t <= theta,  1 - exp(-(t - theta) / tau) for t > theta
+// so a dead time between samples is recovered), superposing every earlier step of the
+// sequence (up at t_step', down at t_return' of each earlier test s') because their tails
+// (e^-8 of the step at the default wait) are still decaying when test s starts:
+//     y_si(t) = g [K_si h(t) + sum_{s' < s} K_s'i (h(t + t_step - t_step') - h(t + t_step -
+//     t_return'))] h(t) = 0 for t <= theta,  1 - exp(-(t - theta) / tau) for t > theta
 // K_si = (G(c_hat) u_s)_i, the steady state predicted by the parameter fit (it averages all
 // scans, so it is less noisy than dividing each point by its own last sample). Only points
 // with |K_si| >= point_fraction * max |K| are used (the bumped actuators and their strongest
