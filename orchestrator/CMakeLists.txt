@@ -1,5 +1,19 @@
-# The orchestrator: child-process supervision (also used by the integration tests) and, later,
-# the `cdlab` executable.
+# The orchestrator: child-process supervision (also used by the integration tests), the run
+# record, reports, Monte Carlo and the `cdlab` executable.
 add_library(cdlab_process STATIC src/child_process.cpp)
 target_include_directories(cdlab_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_process PRIVATE cdlab_options)
+
+add_library(cdlab_orchestrator STATIC src/run_record.cpp src/report.cpp src/dds_run.cpp
+            src/montecarlo.cpp)
+target_include_directories(cdlab_orchestrator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_orchestrator PUBLIC cdlab_experiment cdlab_dds cdlab_process
+                      nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads
+                      PRIVATE cdlab_options)
+
+add_executable(cdlab src/main.cpp)
+target_link_libraries(cdlab PRIVATE cdlab_orchestrator CLI11::CLI11 cdlab_options)
+
+install(TARGETS cdlab RUNTIME DESTINATION bin)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenarios/ DESTINATION share/cdlab/scenarios
+        FILES_MATCHING PATTERN "*.toml")

@@ -1,0 +1,148 @@
+// cdlab: the user's entry point. Runs the paper's experiments over DDS (starting every
+// component itself, or attaching to components running elsewhere), Monte Carlo studies with
+// the in-process cores, and live controller swaps.
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "cdlab/config/scenario.hpp"
+#include "cdlab/dds/cli_options.hpp"
+#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/orchestrator/dds_run.hpp"
+#include "cdlab/orchestrator/montecarlo.hpp"
+#include "cdlab/orchestrator/report.hpp"
+
+namespace fs = std::filesystem;
+using namespace cdlab;
+
+int main(int argc, char** argv) {
+  CLI::App app{"cdlab: cross-directional control testbed (Featherstone & Braatz 1997)"};
+  app.require_subcommand(1);
+
+  // ---- run
+  auto* run = app.add_subcommand("run", "run scenarios end to end over DDS and write reports");
+  std::vector<std::string> scenarios;
+  std::string out;
+  std::optional<std::uint64_t> seed;
+  orchestrator::RunOptions ro;
+  int domain = -1;
+  dds::DdsOptions dds_run;
+  run->add_option("scenario", scenarios, "shipped scenario name or TOML path (several allowed)")
+      ->required();
+  run->add_option("--out", out, "run folder (default runs/<scenario>-seed<N>; with several "
+                                "scenarios, one subfolder each)");
+  run->add_option("--seed", seed, "seed of every random draw (default: the scenario's run.seed)");
+  run->add_flag("--attach", ro.attach,
+                "use components already running (other hosts, docker compose) instead of "
+                "starting them");
+  dds::add_dds_options(*run, dds_run);
+  run->get_option("--domain")->default_str("100 + pid % 100 (own run), 0 with --attach");
+  run->add_option("--bin-dir", ro.bin_dir, "where cdlab-plant, cdlab-identifier, cdlab-svd, "
+                                           "cdlab-qpf are (default: beside cdlab)");
+  int discovery = 20;
+  run->add_option("--discovery-timeout", discovery, "seconds to wait for the components")
+      ->capture_default_str();
+  run->add_option("--swap-lead", ro.swap_lead,
+                  "live swaps take effect this many samples after the request")
+      ->capture_default_str();
+
+  // ---- montecarlo
+  auto* mc = app.add_subcommand("montecarlo", "N seeds of a scenario with the in-process cores");
+  std::string mc_scenario, mc_out;
+  orchestrator::MonteCarloOptions mo;
+  mc->add_option("scenario", mc_scenario, "shipped scenario name or TOML path")->required();
+  mc->add_option("--runs", mo.runs, "number of seeds")->capture_default_str();
+  mc->add_option("--jobs", mo.jobs, "worker threads")->capture_default_str();
+  mc->add_option("--first-seed", mo.first_seed, "seeds first..first+runs-1")->capture_default_str();
+  mc->add_option("--out", mc_out, "folder for montecarlo.json (default runs/<scenario>-mc)");
+  bool quiet = false;
+  mc->add_flag("--quiet", quiet, "no progress bar");
+
+  // ---- swap
+  auto* swap = app.add_subcommand("swap", "hand the loop of a running run to another controller");
+  std::string to;
+  dds::DdsOptions dds_swap;
+  swap->add_option("--to", to, "svd or qpf")->required()->check(CLI::IsMember({"svd", "qpf"}));
+  dds::add_dds_options(*swap, dds_swap);
+  int swap_timeout = 10;
+  swap->add_option("--timeout", swap_timeout, "seconds")->capture_default_str();
+
+  // ---- scenarios
+  auto* list = app.add_subcommand("scenarios", "list the shipped scenarios");
+  auto* check = app.add_subcommand("check", "validate a scenario file and exit");
+  std::string check_path;
+  check->add_option("scenario", check_path)->required();
+
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (*list) {
+      for (const auto& n : config::shipped_scenarios()) std::cout << n << "\n";
+      return 0;
+    }
+    if (*check) {
+      const auto s = config::load_scenario(check_path);
+      std::cout << s.origin << ": scenario " << s.name << " is valid\n";
+      return 0;
+    }
+    if (*swap) {
+      std::cout << orchestrator::request_swap(dds_swap, to, std::chrono::seconds(swap_timeout))
+                << "\n";
+      return 0;
+    }
+    if (*mc) {
+      const auto s = config::load_scenario(mc_scenario);
+      mo.progress = !quiet;
+      const auto j = orchestrator::run_montecarlo(s, mo);
+      const fs::path dir = mc_out.empty() ? fs::path("runs") / (s.name + "-mc") : fs::path(mc_out);
+      fs::create_directories(dir);
+      std::ofstream(dir / "montecarlo.json") << j.dump(2) << "\n";
+      std::cout << j.dump(2) << "\n" << "written to " << (dir / "montecarlo.json").string() << "\n";
+      return 0;
+    }
+    // run: validate every scenario before starting anything.
+    std::vector<config::Scenario> loaded;
+    for (const auto& name : scenarios) loaded.push_back(config::load_scenario(name));
+    ro.dds = dds_run;
+    if (run->get_option("--domain")->count() == 0)
+      ro.dds.domain = ro.attach ? 0 : 100 + static_cast<int>(::getpid() % 100);
+    (void)domain;
+    if (run->get_option("--partition")->count() == 0 && !ro.attach)
+      ro.dds.partition = "cdlab-" + std::to_string(::getpid());
+    if (ro.bin_dir.empty()) ro.bin_dir = orchestrator::executable_dir();
+    ro.discovery_timeout = std::chrono::seconds(discovery);
+    std::string tables;
+    for (const auto& s : loaded) {
+      ro.seed = seed.value_or(s.run.seed);
+      fs::path dir;
+      if (out.empty())
+        dir = fs::path("runs") / (s.name + "-seed" + std::to_string(ro.seed));
+      else
+        dir = loaded.size() > 1 ? fs::path(out) / s.name : fs::path(out);
+      ro.out_dir = dir.string();
+      std::fprintf(stderr, "cdlab: running %s (seed %llu) on DDS domain %d, partition %s\n",
+                   s.name.c_str(), static_cast<unsigned long long>(ro.seed), ro.dds.domain,
+                   ro.dds.partition.c_str());
+      const auto result = orchestrator::run_over_dds(s, ro);
+      orchestrator::write_run_folder(ro.out_dir, s, result);
+      const std::string table = orchestrator::sigma_table(s, result);
+      tables += table + "  run folder: " + ro.out_dir + "\n\n";
+      std::fprintf(stderr, "%s", table.c_str());
+    }
+    std::cout << "\nStandard deviation sigma of the profile (initial disturbance, final per arm)\n\n"
+              << tables;
+    return 0;
+  } catch (const config::ScenarioError& e) {
+    std::fprintf(stderr, "cdlab: scenario error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    orchestrator::terminate_all_children();
+    std::fprintf(stderr, "cdlab: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,262 @@
+#include "cdlab/orchestrator/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "cdlab/core/pseudo_svd.hpp"
+
+namespace cdlab::orchestrator {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+std::string num(double x, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+std::string paper_sigma(const config::Scenario& s, const std::string& key) {
+  const auto it = s.paper.sigma.find(key);
+  return it == s.paper.sigma.end() ? "—" : num(it->second);
+}
+
+void write_file(const fs::path& p, const std::string& text) {
+  std::ofstream out(p);
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+  out << text;
+}
+
+bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+}  // namespace
+
+json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r) {
+  json j;
+  j["scenario"] = s.name;
+  j["seed"] = r.seed;
+  json id;
+  id["params"] = vec(r.model.parameters);
+  id["gains"] = vec(r.model.gains);
+  id["true_gains"] = vec(r.true_gains);
+  id["ci_radius"] = vec(r.model.gain_radius);
+  id["confident"] = r.model.confident;
+  id["tau"] = r.model.tau;
+  id["theta"] = r.model.theta;
+  id["mode"] = s.identification.mode;
+  j["identification"] = id;
+  j["svd"] = {{"lambda", r.svd.lambda},
+              {"mu", r.svd.mu_total},
+              {"mu_per_direction", r.svd.mu},
+              {"controlled_directions", r.svd.controlled_directions}};
+  json arms = json::array();
+  for (const auto& a : r.arms)
+    arms.push_back({{"name", a.name},
+                    {"controller", a.controller},
+                    {"constraint_set", a.constraint_set},
+                    {"sigma_initial", a.sigma_initial},
+                    {"sigma_final", a.sigma_final},
+                    {"max_abs_u", a.max_abs_u},
+                    {"max_bending", a.max_bending},
+                    {"constraint_violations", a.constraint_violations}});
+  j["arms"] = arms;
+  return j;
+}
+
+std::string sigma_table(const config::Scenario& s, const experiment::ExperimentResult& r) {
+  std::ostringstream o;
+  o << s.name << " (seed " << r.seed << ")\n";
+  o << "  " << std::string(22, ' ') << "  cdlab     paper\n";
+  if (!r.arms.empty())
+    o << "  " << std::left << std::setw(22) << "initial disturbance" << "  "
+      << num(r.arms.front().sigma_initial) << "    " << paper_sigma(s, "initial") << "\n";
+  for (const auto& a : r.arms) {
+    std::string label = a.controller == "svd" ? "SVD" : "QPF at " + a.constraint_set;
+    if (a.name != "svd" && a.name != "qpf-cs1" && a.name != "qpf-cs2") label += " (" + a.name + ")";
+    o << "  " << std::left << std::setw(22) << label << "  " << num(a.sigma_final) << "    "
+      << paper_sigma(s, a.name) << "\n";
+  }
+  return o.str();
+}
+
+bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
+                      const experiment::ExperimentResult& r) {
+  const fs::path dir(dir_name);
+  const fs::path figs = dir / "figures";
+  fs::create_directories(figs);
+  write_file(dir / "summary.json", summary_json(s, r).dump(2) + "\n");
+
+  // ---- figure 6 / 12: gains with 95% intervals and true values
+  {
+    std::ostringstream d;
+    d << "# index spatial_frequency model_gain ci_radius true_gain\n";
+    for (Eigen::Index i = 0; i < r.model.gains.size(); ++i)
+      d << i + 1 << " " << i << " " << r.model.gains(i) << " " << r.model.gain_radius(i) << " "
+        << (i < r.true_gains.size() ? r.true_gains(i) : NAN) << "\n";
+    write_file(figs / "gains.dat", d.str());
+    write_file(figs / "gains.gp",
+               "# Paper Figures 6/12: model gains with 95% confidence intervals, true gains (*).\n"
+               "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+               "set output 'gains.svg'\n"
+               "set title '" + s.name + ": identified gains, 95% intervals, true gains'\n"
+               "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\n"
+               "set logscale y 10\nset yrange [1e-3:*]\n"
+               "set key top right\nset grid\n"
+               "set style fill transparent solid 0.3\n"
+               "plot 'gains.dat' using 1:(abs($3)):(abs($3)-$4 > 1e-3 ? abs($3)-$4 : 1e-3):(abs($3)+$4) "
+               "with yerrorbars title '|model gain| with 95% interval', \\\n"
+               "     'gains.dat' using 1:(abs($5)) with points pt 3 ps 1.5 title '|true gain| (*)'\n");
+    // A signed, linear-axis version: shows which intervals contain zero.
+    write_file(figs / "gains_signed.gp",
+               "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+               "set output 'gains_signed.svg'\n"
+               "set title '" + s.name + ": signed gains, 95% intervals (interval across 0: sign unsure)'\n"
+               "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\nset grid\n"
+               "set xzeroaxis lt -1\n"
+               "plot 'gains.dat' using 1:3:4 with yerrorbars title 'model gain +- radius', \\\n"
+               "     'gains.dat' using 1:5 with points pt 3 ps 1.5 title 'true gain'\n");
+  }
+  // ---- figures 8 / 13 / 14: final profiles per arm with the initial disturbance
+  if (!r.records.empty()) {
+    std::ostringstream d;
+    d << "# position disturbance";
+    for (const auto& rec : r.records) d << " " << rec.metrics().name;
+    d << "\n";
+    const auto& d0 = r.records.front().disturbance();
+    for (Eigen::Index i = 0; i < d0.size(); ++i) {
+      d << i + 1 << " " << d0(i);
+      for (const auto& rec : r.records)
+        d << " " << (rec.final_output().size() > i ? rec.final_output()(i) : NAN);
+      d << "\n";
+    }
+    write_file(figs / "final_profiles.dat", d.str());
+    std::string gp =
+        "# Paper Figures 8/13/14: steady-state profiles after control, initial disturbance dotted.\n"
+        "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set output 'final_profiles.svg'\n"
+        "set title '" + s.name + ": final profiles'\nset xlabel 'position'\nset ylabel 'y'\n"
+        "set grid\nset key outside right\n"
+        "plot 'final_profiles.dat' using 1:2 with lines dt 3 lw 2 title 'initial disturbance'";
+    for (std::size_t a = 0; a < r.records.size(); ++a)
+      gp += ", \\\n     'final_profiles.dat' using 1:" + std::to_string(a + 3) +
+            " with linespoints lw 2 title '" + r.records[a].metrics().name + "'";
+    write_file(figs / "final_profiles.gp", gp + "\n");
+  }
+  // ---- figures 9-11: time responses per arm
+  for (const auto& rec : r.records) {
+    if (rec.times().empty()) continue;
+    const std::string name = rec.metrics().name;
+    std::ostringstream d;
+    for (std::size_t k = 0; k < rec.times().size(); ++k) {
+      d << rec.times()[k];
+      for (Eigen::Index i = 0; i < rec.outputs()[k].size(); ++i) d << " " << rec.outputs()[k](i);
+      for (Eigen::Index i = 0; i < rec.inputs()[k].size(); ++i) d << " " << rec.inputs()[k](i);
+      d << "\n";
+    }
+    write_file(figs / ("time_" + name + ".dat"), d.str());
+    const long n = rec.outputs().front().size();
+    const long shown = std::min<long>(n, 12);  // a readable number of traces
+    const long stride = std::max<long>(1, n / shown);
+    std::string gp =
+        "# Paper Figures 9-11: time response of the profile (top) and inputs (bottom).\n"
+        "set terminal svg size 900,700 dynamic background rgb 'white'\n"
+        "set output 'time_" + name + ".svg'\n"
+        "set multiplot layout 2,1 title '" + s.name + ", " + name + "'\n"
+        "set grid\nunset key\nset ylabel 'y (noise free)'\n"
+        "plot for [i=2:" + std::to_string(n + 1) + ":" + std::to_string(stride) +
+        "] 'time_" + name + ".dat' using 1:i with lines\n"
+        "set xlabel 'time'\nset ylabel 'applied u'\n"
+        "plot for [i=" + std::to_string(n + 2) + ":" + std::to_string(2 * n + 1) + ":" +
+        std::to_string(stride) + "] 'time_" + name + ".dat' using 1:i with lines\n"
+        "unset multiplot\n";
+    write_file(figs / ("time_" + name + ".gp"), gp);
+  }
+
+  // ---- report.md
+  {
+    std::ostringstream md;
+    md << "# cdlab report: " << s.name << "\n\n" << s.description << "\n\n";
+    md << "Seed " << r.seed << " (every random draw derives from it; rerun with `cdlab run "
+       << s.name << " --seed " << r.seed << "`).\n\n";
+    md << "## Identification (paper Table 1, Figure " << (s.plant.n == 5 ? "6" : "12") << ")\n\n";
+    md << "Mode: " << s.identification.mode << ". Parameters c: ";
+    for (Eigen::Index i = 0; i < r.model.parameters.size(); ++i)
+      md << (i ? ", " : "") << num(r.model.parameters(i));
+    md << " (true: ";
+    for (Eigen::Index i = 0; i < s.plant.parameters.size(); ++i)
+      md << (i ? ", " : "") << num(s.plant.parameters(i));
+    md << "). tau = " << num(r.model.tau) << ", theta = " << num(r.model.theta) << ".\n\n";
+    md << "| gain | model | 95% radius | true | sign known | sign right |";
+    const bool paper_gains = !s.paper.model_gains.empty();
+    if (paper_gains) md << " paper model | paper radius |";
+    md << "\n|---|---|---|---|---|---|" << (paper_gains ? "---|---|" : "") << "\n";
+    int unsure = 0, wrong = 0;
+    for (Eigen::Index i = 0; i < r.model.gains.size(); ++i) {
+      const bool conf = r.model.confident[static_cast<std::size_t>(i)];
+      const bool right = i < r.true_gains.size() && r.model.gains(i) * r.true_gains(i) > 0;
+      unsure += !conf;
+      wrong += !right;
+      md << "| " << i + 1 << " | " << num(r.model.gains(i)) << " | " << num(r.model.gain_radius(i))
+         << " | " << (i < r.true_gains.size() ? num(r.true_gains(i)) : "—") << " | "
+         << (conf ? "yes" : "no") << " | " << (right ? "yes" : "**no**") << " |";
+      if (paper_gains)
+        md << " " << (static_cast<std::size_t>(i) < s.paper.model_gains.size() ? num(s.paper.model_gains[static_cast<std::size_t>(i)]) : "—")
+           << " | " << (static_cast<std::size_t>(i) < s.paper.gain_radius.size() ? num(s.paper.gain_radius[static_cast<std::size_t>(i)]) : "—") << " |";
+      md << "\n";
+    }
+    md << "\n" << unsure << " of " << r.model.gains.size() << " distinct gains are not known with "
+       << "confidence; " << wrong << " have the wrong sign.\n\n";
+    md << "![gains](figures/gains.svg)\n\n";
+    md << "## SVD controller design (paper Eqs. 9, 10, 18)\n\n";
+    md << r.svd.controlled_directions << " controlled directions; whole-system mu = "
+       << num(r.svd.mu_total) << (s.paper.mu ? " (paper: " + num(*s.paper.mu) + ")" : std::string())
+       << "; lambda_i = ";
+    for (std::size_t i = 0; i < r.svd.lambda.size(); ++i) md << (i ? ", " : "") << num(r.svd.lambda[i]);
+    md << " (lower bound " << num(s.svd.lambda_min_factor * s.plant.theta) << ").\n\n";
+    md << "## Closed loop (paper Table " << (s.plant.n == 5 ? "2" : "3") << ")\n\n";
+    md << "| arm | controller | constraint set | sigma initial | sigma final | paper | max abs u | "
+          "max bending | commands breaking a limit |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& a : r.arms)
+      md << "| " << a.name << " | " << a.controller << " | " << a.constraint_set << " | "
+         << num(a.sigma_initial) << " | " << num(a.sigma_final) << " | " << paper_sigma(s, a.name)
+         << " | " << num(a.max_abs_u) << " | " << num(a.max_bending) << " | "
+         << a.constraint_violations << " |\n";
+    md << "\nPaper initial disturbance sigma: " << paper_sigma(s, "initial")
+       << ". A single run matches the paper in kind (ordering, ratios), not digit for digit: "
+          "disturbance and noise are random.\n\n";
+    md << "![final profiles](figures/final_profiles.svg)\n\n";
+    for (const auto& rec : r.records) {
+      const auto m = rec.metrics();
+      md << "![" << m.name << "](figures/time_" << m.name << ".svg)\n\n";
+      for (const auto& e : rec.events())
+        md << "- event at t = " << num(e.t, 1) << " (k = " << e.k << "): " << e.kind << " "
+           << e.detail << "\n";
+    }
+    write_file(dir / "report.md", md.str());
+  }
+
+  if (!have_gnuplot()) {
+    std::fprintf(stderr, "cdlab: gnuplot not found; figure data and .gp scripts are in %s\n",
+                 figs.c_str());
+    return false;
+  }
+  bool ok = true;
+  for (const auto& e : fs::directory_iterator(figs))
+    if (e.path().extension() == ".gp") {
+      const std::string cmd = "cd '" + figs.string() + "' && gnuplot '" +
+                              e.path().filename().string() + "' 2>>gnuplot.log";
+      if (std::system(cmd.c_str()) != 0) ok = false;
+    }
+  if (!ok) std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", figs.c_str());
+  return ok;
+}
+
+}  // namespace cdlab::orchestrator
