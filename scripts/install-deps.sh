@@ -11,6 +11,7 @@ packages=(
   libsundials-dev libeigen3-dev libfftw3-dev libboost-math-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
+  libslicot-dev
   gnuplot-nox iproute2 procps clang-format
 )
 if [[ "${1:-}" == "--system" ]]; then
