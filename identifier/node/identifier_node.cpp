@@ -153,7 +153,7 @@ class IdentifierNode : public dds::Node {
     if (run != run_id()) version_ = 0;
     set_run_id(run);
     set_sample(0);
-    assign_string(command_->run_id, run);
+    dds::assign_string(command_->run_id, run);
     scenario_.reset();
     runner_.reset();
     active_ = false;
@@ -234,8 +234,7 @@ class IdentifierNode : public dds::Node {
     if (!same(run_id(), p.run_id)) return;
     if (!active_) return;
     last_profile_ = Clock::now();
-    const auto k = static_cast<std::int64_t>(p.k);
-    if (answered_ && k == answered_k_) {
+    if (answered_ && p.k == answered_k_) {
       commands_.write(command_);  // repeat: same command, no second step
       return;
     }
@@ -247,13 +246,13 @@ class IdentifierNode : public dds::Node {
     set_sample(p.k);
     try {
       dds::copy_to(p.y, y_);
-      const Eigen::VectorXd& u = runner_->on_sample(k, p.t, y_);
+      const Eigen::VectorXd& u = runner_->on_sample(static_cast<std::int64_t>(p.k), p.t, y_);
       command_->k = p.k;
       dds::assign(command_->u, u);
       commands_.write(command_);
       registered_ = true;
       answered_ = true;
-      answered_k_ = k;
+      answered_k_ = p.k;
     } catch (const std::exception& e) {
       fault_ = true;
       fault(std::string("bump test at sample ") + std::to_string(p.k) + ": " + e.what());
@@ -282,7 +281,7 @@ class IdentifierNode : public dds::Node {
         version_ = version;
         publish(r.model);
         status(cdlab_msg_STATUS_DONE, "idle", report_json(r.model, truth_, r.report, "bump"), 0,
-               static_cast<unsigned long long>(answered_k_));
+               answered_k_);
       }
     } catch (const std::exception& e) {
       fault_ = true;
@@ -351,7 +350,7 @@ class IdentifierNode : public dds::Node {
   bool fault_ = false;
   bool registered_ = false;  // the command instance was written and not unregistered
   bool answered_ = false;
-  std::int64_t answered_k_ = 0;
+  unsigned long long answered_k_ = 0;
   unsigned long long activate_at_ = 0;
   std::optional<unsigned long long> stop_at_;
   Clock::time_point last_profile_{};
