@@ -19,3 +19,14 @@ endfunction()
 
 cdlab_integration_test(integration_skeleton 10 skeleton_test.cpp)
 add_dependencies(integration_skeleton skeleton_plant skeleton_controller)
+
+# ---- cdlab-plant node tests (domain ids 20-29): the real executable driven over DDS, the test
+# acting as orchestrator and controller.
+cdlab_integration_test(integration_plant_faults 20 plant_faults_test.cpp)
+cdlab_integration_test(integration_plant_ownership 21 plant_ownership_test.cpp)
+cdlab_integration_test(integration_plant_determinism 22 plant_determinism_test.cpp)
+cdlab_integration_test(integration_plant_control 23 plant_control_test.cpp)
+foreach(t faults ownership determinism control)
+  target_link_libraries(integration_plant_${t} PRIVATE cdlab_dds cdlab_experiment)
+  add_dependencies(integration_plant_${t} cdlab-plant)
+endforeach()

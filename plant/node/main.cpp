@@ -1,0 +1,112 @@
+// cdlab-plant: the plant node (docs/PROTOCOL.md). Normally armed by a Control RESET from the
+// orchestrator; with --scenario it arms itself at start (and with --start also starts the
+// clock) so it can run standalone against any controller.
+//
+// Exit codes: 0 on SHUTDOWN or SIGINT/SIGTERM; 1 on an unrecoverable DDS error; 2 on a
+// malformed option or scenario (the message names the option or the scenario key).
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <optional>
+
+#include "plant_node.hpp"
+
+namespace {
+
+using cdlab::plant_node::PlantNode;
+using cdlab::plant_node::PlantNodeOptions;
+
+cdlab::experiment::ArmSetup standalone_setup(const cdlab::config::Scenario& s,
+                                             const std::string& arm) {
+  if (arm == "identification") return cdlab::experiment::identification_setup(s);
+  for (const auto& spec : s.run.arms)
+    if (spec.name == arm) return cdlab::experiment::arm_setup(s, spec);
+  std::string known = "identification";
+  for (const auto& spec : s.run.arms) known += ", " + spec.name;
+  throw std::invalid_argument("--arm: no arm named \"" + arm + "\" in scenario " + s.name +
+                              " (known: " + known + ")");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cdlab-plant: the CD plant over DDS (lockstep by default, --realtime optional)"};
+  PlantNodeOptions options;
+  std::string scenario_name;
+  std::optional<std::uint64_t> seed;
+  std::string arm = "identification";
+  std::string run_id = "standalone";
+  bool start = false;
+  cdlab::dds::add_dds_options(app, options.dds);
+  app.add_option("--id", options.id, "component id on Status")->capture_default_str();
+  app.add_flag("--realtime", options.realtime,
+               "pace to the wall clock (one sample per Ts/speed s) instead of lockstep");
+  app.add_option("--speed", options.speed, "wall-clock speed factor (real time, open loop)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--timeout-ms", options.timeout_ms,
+                 "lockstep: re-publish Profile k when no command answered it within this time")
+      ->check(CLI::Range(1, 600000))
+      ->capture_default_str();
+  app.add_option("--scenario", scenario_name,
+                 "scenario file or shipped name to arm with at start (standalone use)");
+  app.add_option("--seed", seed, "standalone: seed of the run (default: the scenario's)");
+  app.add_option("--arm", arm, "standalone: arm of the scenario (or \"identification\")")
+      ->capture_default_str();
+  app.add_option("--run-id", run_id, "standalone: run id")->capture_default_str();
+  app.add_flag("--start", start, "standalone: start the clock at once (needs --scenario)");
+  try {
+    app.parse(argc, argv);
+    if (start && scenario_name.empty()) throw CLI::ValidationError("--start", "needs --scenario");
+    options.dds.network.validate();
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "cdlab-plant: %s\n", e.what());
+    return 2;
+  }
+
+  std::optional<cdlab::config::Scenario> scenario;
+  cdlab::experiment::ArmSetup setup;
+  if (!scenario_name.empty()) {
+    try {
+      scenario = cdlab::config::load_scenario(scenario_name);
+      setup = standalone_setup(*scenario, arm);
+      // Resolve the constraint set now so a bad one is an option error, not a runtime fault.
+      (void)scenario->constraint_set(setup.constraint_set);
+    } catch (const cdlab::config::ScenarioError& e) {
+      std::fprintf(stderr, "cdlab-plant: scenario %s: %s (key %s)\n", scenario_name.c_str(),
+                   e.what(), e.key().c_str());
+      return 2;
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "cdlab-plant: %s\n", e.what());
+      return 2;
+    }
+  }
+
+  try {
+    PlantNode node(options);
+    if (scenario) {
+      const std::uint64_t s = seed.value_or(scenario->run.seed);
+      try {
+        node.arm(std::move(*scenario), s, setup, run_id);
+      } catch (const cdlab::config::ScenarioError& e) {
+        std::fprintf(stderr, "cdlab-plant: scenario %s: %s (key %s)\n", scenario_name.c_str(),
+                     e.what(), e.key().c_str());
+        return 2;
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "cdlab-plant: scenario %s: %s\n", scenario_name.c_str(), e.what());
+        return 2;
+      }
+      if (start) node.start();
+    }
+    return node.run();
+  } catch (const cdlab::dds::DdsError& e) {
+    std::fprintf(stderr, "cdlab-plant: DDS: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cdlab-plant: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,129 @@
+#pragma once
+// cdlab-plant: the DDS node around plant::PlantSimulator (docs/PROTOCOL.md, DESIGN §2-§3).
+//
+// The node only maps topics to the plant library; every number comes from the scenario text of
+// the Control RESET through experiment::plant_settings / experiment::reset_plant, so a run over
+// DDS is bit-identical to the in-process path fed the same commands.
+//
+// Modes after a RESET (state word on Status in brackets):
+//   armed      [armed]    plant at k = 0, clock stopped; commands are taken and dropped.
+//   lockstep   [running]  Profile k published; waits for the owning writer's command for k,
+//                         applies it, publishes AppliedInput k and Profile k + 1. Commands for
+//                         another sample are refused (FAULT) and the plant keeps waiting; a
+//                         NaN/Inf/wrong-length command for k is refused (FAULT), the last valid
+//                         input is held on [t_k, t_k+1) and the plant goes on. No command within
+//                         the timeout: Profile k is re-published with repeat = true; with no
+//                         live command writer the state is [holding] and the plant never
+//                         advances on its own.
+//   realtime   [running]  (--realtime) one sample per Ts/speed of wall time with the latest
+//                         valid command of any k; [holding] while no live writer exists.
+//   open loop  [running]  (Control OPEN_LOOP) one sample per Ts/speed of wall time with the
+//                         held input, AppliedInput flagged APPLIED_OPEN_LOOP.
+//
+// Allocation: every Sample and Eigen vector of the per-sample path is sized at RESET; taking,
+// checking, applying and publishing a command then allocates nothing in this code. Cyclone's
+// own serialisation (dds_write, dds_take) may allocate internally; that is outside our control.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cdlab/config/scenario.hpp"
+#include "cdlab/dds/node.hpp"
+#include "cdlab/experiment/setup.hpp"
+#include "cdlab/plant/plant_simulator.hpp"
+
+namespace cdlab::plant_node {
+
+struct PlantNodeOptions {
+  dds::DdsOptions dds;
+  std::string id = "plant";  ///< component id on Status
+  bool realtime = false;     ///< wall-clock pacing instead of lockstep
+  double speed = 1.0;        ///< wall pacing: one sample per Ts/speed seconds
+  int timeout_ms = 200;      ///< lockstep: re-publish Profile k after this long
+};
+
+class PlantNode : public dds::Node {
+ public:
+  explicit PlantNode(const PlantNodeOptions& options);
+
+  /// Arms the plant as a Control RESET would (throws config::ScenarioError or
+  /// std::invalid_argument when the scenario or the arm cannot be used).
+  void arm(config::Scenario scenario, std::uint64_t seed, const experiment::ArmSetup& setup,
+           const std::string& run_id);
+  /// Starts the clock as ACTIVATE plant would (Profile 0). Requires arm().
+  void start();
+
+  /// Runs until SHUTDOWN or SIGINT/SIGTERM (exit code 0), or an unrecoverable DDS error (1).
+  int run();
+
+ private:
+  enum class Mode { idle, armed, lockstep, realtime, open_loop };
+
+  std::string state_word() const;
+  std::chrono::nanoseconds wait_budget() const;
+
+  void handle_controls();
+  void handle_control(const cdlab_msg_Control& c);
+  void answer(bool ok, const std::string& detail, unsigned long long seq);
+  void on_reset(const cdlab_msg_Control& c);
+
+  void drop_commands();
+  void lockstep_commands();
+  void lockstep_timeout();
+  void realtime_commands();
+  void paced_ticks();
+
+  /// Applies `command` (limits enforced; a bad one rejected and the held input kept),
+  /// publishes AppliedInput k, advances and publishes Profile k + 1.
+  void step_with(const Eigen::Ref<const Eigen::VectorXd>& command, const char* controller_id,
+                 unsigned long long command_k);
+  /// Advances with the held input (open loop, or no new command in real time).
+  void step_held(std::uint32_t flags, const char* reason);
+  void finish_step(std::uint32_t flags, const char* reason);
+  void publish_profile(bool repeat);
+  void update_holding();
+  void safe_fault(const std::string& detail);
+
+  PlantNodeOptions options_;
+  dds::Topic<cdlab_msg_Profile> profile_topic_;
+  dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
+  dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
+  dds::Writer<cdlab_msg_Profile> profile_writer_;
+  dds::Reader<cdlab_msg_ActuatorCommand> command_reader_;
+  dds::Writer<cdlab_msg_AppliedInput> applied_writer_;
+
+  dds::Sample<cdlab_msg_Control> control_;
+  dds::Sample<cdlab_msg_ActuatorCommand> command_;
+  dds::Sample<cdlab_msg_Profile> profile_;
+  dds::Sample<cdlab_msg_AppliedInput> applied_;
+
+  std::optional<config::Scenario> scenario_;
+  std::unique_ptr<plant::PlantSimulator> plant_;
+  Mode mode_ = Mode::idle;
+  std::chrono::nanoseconds period_{};  // Ts / speed of wall time
+  std::chrono::steady_clock::time_point next_tick_{};
+  std::chrono::steady_clock::time_point last_profile_{};
+  bool holding_ = false;
+  long long repeated_k_ = -1;  // last sample re-published with repeat = true
+
+  // Real time: the latest valid command received since the last sample.
+  Eigen::VectorXd pending_u_;
+  bool pending_ = false;
+  unsigned long long pending_k_ = 0;
+  std::string pending_who_;
+  std::string last_who_;  // controller whose command is held
+  Eigen::Array<bool, Eigen::Dynamic, 1> no_limits_;
+
+  // Duplicate Control detection: the last handled (run, seq) and its answer.
+  std::string last_control_run_;
+  unsigned long long last_control_seq_ = 0;
+  bool last_answer_ok_ = true;
+  std::string last_answer_detail_;
+
+  int consecutive_dds_errors_ = 0;
+};
+
+}  // namespace cdlab::plant_node

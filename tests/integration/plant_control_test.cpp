@@ -1,0 +1,173 @@
+// cdlab-plant's command line and supervision: malformed options and scenarios exit with code 2
+// naming the problem; a malformed RESET is refused with a FAULT naming the key while the node
+// stays up; standalone real time paces Ts/speed; lockstep without a live command writer holds
+// (never advances) and re-publishes with repeat = true every --timeout-ms; SIGTERM exits 0.
+
+#include <signal.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "plant_harness.hpp"
+
+using namespace plant_test;
+using cdlab::orchestrator::ChildProcess;
+
+namespace {
+
+// Runs cdlab-plant with `args`, returns its exit code and what it printed.
+std::pair<std::optional<int>, std::string> run_plant(const std::vector<std::string>& args,
+                                                     const std::string& tag) {
+  const std::string log = std::filesystem::temp_directory_path() /
+                          ("plant_control_" + tag + "_" + std::to_string(::getpid()) + ".log");
+  std::vector<std::string> argv = {plant_exe(), "--domain", domain_arg(), "--partition",
+                                   "plant-cli-" + std::to_string(::getpid())};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::optional<int> rc;
+  {
+    ChildProcess p("cdlab-plant", argv, log);
+    rc = p.wait(15s);
+  }
+  std::string text;
+  try {
+    text = read_text(log);
+  } catch (const std::exception&) {
+  }
+  std::filesystem::remove(log);
+  return {rc, text};
+}
+
+std::string broken_scenario() {
+  std::string text = paper_5x5_text();
+  const std::string from = "n = 5\n";
+  const auto at = text.find(from);
+  if (at == std::string::npos) throw std::runtime_error("paper-5x5.toml has no 'n = 5' line");
+  text.replace(at, from.size(), "n = -3\n");
+  return text;
+}
+
+}  // namespace
+
+TEST(PlantNode, MalformedOptionsAndScenariosExitWithCode2NamingTheProblem) {
+  {
+    const auto [rc, out] = run_plant({"--speed", "0"}, "speed");
+    EXPECT_EQ(rc, std::optional<int>(2));
+    EXPECT_NE(out.find("--speed"), std::string::npos) << out;
+  }
+  {
+    const auto [rc, out] = run_plant({"--no-such-option"}, "unknown");
+    EXPECT_EQ(rc, std::optional<int>(2));
+    EXPECT_NE(out.find("no-such-option"), std::string::npos) << out;
+  }
+  {
+    const std::string path = std::filesystem::temp_directory_path() /
+                             ("plant_bad_" + std::to_string(::getpid()) + ".toml");
+    {
+      std::ofstream f(path);
+      f << broken_scenario();
+    }
+    const auto [rc, out] = run_plant({"--scenario", path}, "scenario");
+    std::filesystem::remove(path);
+    EXPECT_EQ(rc, std::optional<int>(2));
+    EXPECT_NE(out.find("plant.n"), std::string::npos) << out;
+  }
+  {
+    const auto [rc, out] = run_plant({"--scenario", "paper-5x5", "--arm", "nope"}, "arm");
+    EXPECT_EQ(rc, std::optional<int>(2));
+    EXPECT_NE(out.find("--arm"), std::string::npos) << out;
+  }
+}
+
+TEST(PlantNode, MalformedResetIsRefusedNamingTheKeyAndTheNodeStaysUp) {
+  PlantHarness h;
+  const auto bad = h.reset("bad", 1, {"svd", "CS-1", true, false}, broken_scenario());
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_EQ(bad->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_NE(bad->detail.find("plant.n"), std::string::npos) << bad->detail;
+  // Unknown constraint set: refused, naming it.
+  const auto bad_cs = h.reset("bad", 1, {"svd", "CS-9", true, false});
+  ASSERT_TRUE(bad_cs.has_value());
+  EXPECT_EQ(bad_cs->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_NE(bad_cs->detail.find("CS-9"), std::string::npos) << bad_cs->detail;
+  // Not armed: ACTIVATE is refused.
+  const auto early = h.control(cdlab_msg_CONTROL_ACTIVATE);
+  ASSERT_TRUE(early.has_value());
+  EXPECT_EQ(early->kind, cdlab_msg_STATUS_FAULT);
+  // A good RESET afterwards works; the plant reports armed.
+  const auto good = h.reset("good", 1, {"svd", "CS-1", true, false});
+  ASSERT_TRUE(good.has_value());
+  EXPECT_EQ(good->kind, cdlab_msg_STATUS_READY) << good->detail;
+  EXPECT_EQ(good->state, "armed");
+  const auto hb = h.wait_status(
+      [](const StatusRecord& s) {
+        return s.kind == cdlab_msg_STATUS_HEARTBEAT && s.state == "armed";
+      },
+      3s);
+  EXPECT_TRUE(hb.has_value()) << "no armed heartbeat within 3 s";
+  const auto bye = h.control(cdlab_msg_CONTROL_SHUTDOWN, "*");
+  ASSERT_TRUE(bye.has_value());
+  EXPECT_EQ(h.process().wait(10s), std::optional<int>(0));
+}
+
+TEST(PlantNode, StandaloneRealTimePacesTsOverSpeed) {
+  // paper-5x5: Ts = 0.1, speed 5 -> one sample every 20 ms.
+  PlantHarness h(
+      {"--scenario", "paper-5x5", "--run-id", "rt", "--start", "--realtime", "--speed", "5"});
+  std::optional<ProfileRecord> first;
+  Clock::time_point t_first{};
+  unsigned long long last_k = 0;
+  Clock::time_point t_last{};
+  int received = 0;
+  while (received < 40) {
+    const auto p = h.next_profile(5s);
+    ASSERT_TRUE(p.has_value()) << "no Profile in real time after " << received;
+    if (!first) {
+      first = p;
+      t_first = Clock::now();
+    } else {
+      EXPECT_EQ(p->k, last_k + 1);
+    }
+    last_k = p->k;
+    t_last = Clock::now();
+    ++received;
+  }
+  const double ms_per_sample = std::chrono::duration<double, std::milli>(t_last - t_first).count() /
+                               static_cast<double>(last_k - first->k);
+  EXPECT_GT(ms_per_sample, 15.0);
+  EXPECT_LT(ms_per_sample, 30.0);
+  h.process().signal(SIGTERM);
+  EXPECT_EQ(h.process().wait(10s), std::optional<int>(0));
+}
+
+TEST(PlantNode, LockstepWithoutLiveCommandWriterHoldsAndRepublishes) {
+  PlantHarness h({"--scenario", "paper-5x5", "--run-id", "hold", "--start", "--timeout-ms", "150"});
+  h.drop_command_writer();
+  const auto holding = h.wait_status(
+      [](const StatusRecord& s) {
+        return s.kind == cdlab_msg_STATUS_HEARTBEAT && s.state == "holding" &&
+               s.detail == "no live command writer; holding the last applied input";
+      },
+      5s);
+  ASSERT_TRUE(holding.has_value()) << "no holding Status";
+  // Every Profile is sample 0: the plant never advances on its own in lockstep.
+  int repeats = 0;
+  const auto t0 = Clock::now();
+  Clock::time_point t_first_repeat{}, t_last_repeat{};
+  while (repeats < 6) {
+    const auto p = h.next_profile(3s);
+    ASSERT_TRUE(p.has_value());
+    EXPECT_EQ(p->k, 0u);
+    if (p->repeat) {
+      if (repeats == 0) t_first_repeat = Clock::now();
+      t_last_repeat = Clock::now();
+      ++repeats;
+    }
+  }
+  const double spacing =
+      std::chrono::duration<double, std::milli>(t_last_repeat - t_first_repeat).count() / 5.0;
+  EXPECT_GT(spacing, 120.0);
+  EXPECT_LT(spacing, 300.0);
+  EXPECT_LT(Clock::now() - t0, 5s);
+  h.process().signal(SIGTERM);
+  EXPECT_EQ(h.process().wait(10s), std::optional<int>(0));
+}

@@ -1,0 +1,308 @@
+#pragma once
+// Test harness for the real cdlab-plant executable: the test acts as orchestrator (Control
+// writer, Status reader) and controller (ActuatorCommand writer, strength 20; Profile and
+// AppliedInput readers) through the typed DDS layer. Each harness uses its own partition
+// (pid-based) on the test's domain, so concurrent copies of a test never meet.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/waitset.hpp"
+#include "cdlab/experiment/setup.hpp"
+#include "cdlab/orchestrator/child_process.hpp"
+
+namespace plant_test {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+inline std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline std::string paper_5x5_text() {
+  return read_text(std::string(CDLAB_SOURCE_DIR) + "/scenarios/paper-5x5.toml");
+}
+
+inline std::string plant_exe() { return std::string(CDLAB_BIN_DIR) + "/cdlab-plant"; }
+inline std::string domain_arg() { return std::to_string(CDLAB_TEST_DOMAIN); }
+
+/// Bitwise equality of two vectors (same length, same bits).
+inline bool bits_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+struct StatusRecord {
+  cdlab_msg_StatusKind kind = cdlab_msg_STATUS_HEARTBEAT;
+  std::string component, run_id, state, detail;
+  unsigned long long control_seq = 0, k = 0;
+};
+
+struct ProfileRecord {
+  unsigned long long k = 0;
+  double t = 0;
+  Eigen::VectorXd y, y_clean, u_applied;
+  std::vector<bool> limited;
+  bool repeat = false;
+};
+
+struct AppliedRecord {
+  unsigned long long k = 0;
+  double t = 0;
+  std::string controller_id, reason;
+  Eigen::VectorXd u;
+  std::vector<bool> limited;
+  unsigned flags = 0;
+};
+
+inline Eigen::VectorXd to_vector(const dds_sequence_double& s) { return cdlab::dds::view(s); }
+inline std::vector<bool> to_bools(const dds_sequence_bool& s) {
+  return std::vector<bool>(s._buffer, s._buffer + s._length);
+}
+
+class PlantHarness {
+ public:
+  /// Starts cdlab-plant with `extra` arguments and waits until every endpoint matched.
+  explicit PlantHarness(const std::vector<std::string>& extra = {})
+      : partition_("plant-test-" + std::to_string(::getpid())),
+        p_(CDLAB_TEST_DOMAIN, partition_),
+        control_topic_(p_),
+        status_topic_(p_),
+        profile_topic_(p_),
+        command_topic_(p_),
+        applied_topic_(p_),
+        control_writer_(p_, control_topic_),
+        status_reader_(p_, status_topic_),
+        profile_reader_(p_, profile_topic_),
+        applied_reader_(p_, applied_topic_),
+        ws_status_(p_),
+        ws_profile_(p_),
+        ws_applied_(p_) {
+    commands_.emplace(p_, command_topic_, 20);
+    ws_status_.attach(status_reader_.condition(), 1);
+    ws_profile_.attach(profile_reader_.condition(), 1);
+    ws_applied_.attach(applied_reader_.condition(), 1);
+    std::vector<std::string> argv = {plant_exe(), "--domain", domain_arg(), "--partition",
+                                     partition_};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    plant_.emplace("cdlab-plant", argv);
+    if (!control_writer_.wait_for_readers(1, 20s) || !commands_->wait_for_readers(1, 20s) ||
+        !profile_reader_.wait_for_writers(1, 20s) || !applied_reader_.wait_for_writers(1, 20s) ||
+        !status_reader_.wait_for_writers(1, 20s))
+      throw std::runtime_error("cdlab-plant endpoints never matched");
+  }
+
+  cdlab::dds::Participant& participant() { return p_; }
+  cdlab::dds::Topic<cdlab_msg_ActuatorCommand>& command_topic() { return command_topic_; }
+  cdlab::dds::Writer<cdlab_msg_ActuatorCommand>& commands() { return *commands_; }
+  void drop_command_writer() { commands_.reset(); }
+  cdlab::orchestrator::ChildProcess& process() { return *plant_; }
+
+  /// Sends a Control command; returns its seq.
+  unsigned long long send(cdlab_msg_ControlCommand command, const std::string& target,
+                          const std::string& run_id, const std::string& scenario = {},
+                          std::uint64_t seed = 0, const cdlab::experiment::ArmSetup& setup = {}) {
+    cdlab::dds::Sample<cdlab_msg_Control> c;
+    cdlab::dds::assign_string(c->run_id, run_id);
+    c->seq = ++seq_;
+    c->command = command;
+    cdlab::dds::assign_string(c->target, target);
+    cdlab::dds::assign_string(c->scenario_toml, scenario);
+    c->seed = seed;
+    cdlab::dds::assign_string(c->arm, setup.arm);
+    cdlab::dds::assign_string(c->constraint_set, setup.constraint_set);
+    c->disturbance_on = setup.disturbance_on;
+    c->noise_on = setup.noise_on;
+    control_writer_.write(c);
+    return c->seq;
+  }
+
+  /// The plant's READY/FAULT answering `seq`, or nullopt on timeout.
+  std::optional<StatusRecord> answer(unsigned long long seq,
+                                     std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    std::size_t seen = 0;
+    for (;;) {
+      poll_status();
+      for (; seen < statuses_.size(); ++seen) {
+        const auto& s = statuses_[seen];
+        if (s.control_seq == seq &&
+            (s.kind == cdlab_msg_STATUS_READY || s.kind == cdlab_msg_STATUS_FAULT))
+          return s;
+      }
+      if (Clock::now() >= deadline) return std::nullopt;
+      ws_status_.wait(20ms);
+    }
+  }
+
+  std::optional<StatusRecord> reset(const std::string& run_id, std::uint64_t seed,
+                                    const cdlab::experiment::ArmSetup& setup,
+                                    const std::string& scenario = paper_5x5_text()) {
+    run_id_ = run_id;
+    last_k_ = -1;
+    return answer(send(cdlab_msg_CONTROL_RESET, "*", run_id, scenario, seed, setup));
+  }
+  std::optional<StatusRecord> control(cdlab_msg_ControlCommand command,
+                                      const std::string& target = "plant") {
+    return answer(send(command, target, run_id_));
+  }
+
+  /// Collects every Status received so far.
+  const std::vector<StatusRecord>& poll_status() {
+    while (status_reader_.take_valid(status_)) {
+      StatusRecord r;
+      r.kind = status_->kind;
+      r.component = status_->component ? status_->component : "";
+      r.run_id = status_->run_id ? status_->run_id : "";
+      r.state = status_->state ? status_->state : "";
+      r.detail = status_->detail ? status_->detail : "";
+      r.control_seq = status_->control_seq;
+      r.k = status_->k;
+      statuses_.push_back(r);
+    }
+    return statuses_;
+  }
+  /// FAULTs not answering a Control command (data-path faults), in arrival order.
+  std::vector<StatusRecord> data_faults() {
+    poll_status();
+    std::vector<StatusRecord> out;
+    for (const auto& s : statuses_)
+      if (s.kind == cdlab_msg_STATUS_FAULT && s.control_seq == 0) out.push_back(s);
+    return out;
+  }
+  /// Waits for a Status matching `pred`.
+  template <class Pred>
+  std::optional<StatusRecord> wait_status(Pred pred, std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    std::size_t seen = 0;
+    for (;;) {
+      poll_status();
+      for (; seen < statuses_.size(); ++seen)
+        if (pred(statuses_[seen])) return statuses_[seen];
+      if (Clock::now() >= deadline) return std::nullopt;
+      ws_status_.wait(20ms);
+    }
+  }
+
+  std::optional<ProfileRecord> next_profile(std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    while (!profile_reader_.take_valid(profile_)) {
+      if (Clock::now() >= deadline) return std::nullopt;
+      ws_profile_.wait(20ms);
+    }
+    ProfileRecord r;
+    r.k = profile_->k;
+    r.t = profile_->t;
+    r.y = to_vector(profile_->y);
+    r.y_clean = to_vector(profile_->y_clean);
+    r.u_applied = to_vector(profile_->u_applied);
+    r.limited = to_bools(profile_->limited);
+    r.repeat = profile_->repeat;
+    return r;
+  }
+
+  /// The Profile of sample k (re-sends the last command if the plant repeats the sample it
+  /// answered). Repeats of k itself count in repeats().
+  std::optional<ProfileRecord> profile(unsigned long long k,
+                                       std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      auto p = next_profile(left);
+      if (!p) return std::nullopt;
+      if (p->repeat) ++repeats_;
+      if (p->k == k && static_cast<long long>(k) > last_k_) {
+        last_k_ = static_cast<long long>(k);
+        return p;
+      }
+      if (p->repeat && last_command_ && p->k == (*last_command_)->k)
+        commands_->write(*last_command_);
+    }
+  }
+
+  std::optional<AppliedRecord> next_applied(std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    while (!applied_reader_.take_valid(applied_)) {
+      if (Clock::now() >= deadline) return std::nullopt;
+      ws_applied_.wait(20ms);
+    }
+    AppliedRecord r;
+    r.k = applied_->k;
+    r.t = applied_->t;
+    r.controller_id = applied_->controller_id ? applied_->controller_id : "";
+    r.reason = applied_->reason ? applied_->reason : "";
+    r.u = to_vector(applied_->u);
+    r.limited = to_bools(applied_->limited);
+    r.flags = applied_->flags;
+    return r;
+  }
+
+  /// Writes a command through `writer` (default: the harness's strength-20 writer).
+  void command(unsigned long long k, const Eigen::VectorXd& u,
+               const std::string& controller_id = "tester",
+               cdlab::dds::Writer<cdlab_msg_ActuatorCommand>* writer = nullptr) {
+    cdlab::dds::Sample<cdlab_msg_ActuatorCommand> c;
+    cdlab::dds::assign_string(c->run_id, run_id_);
+    c->k = k;
+    cdlab::dds::assign_string(c->controller_id, controller_id);
+    cdlab::dds::assign(c->u, u);
+    (writer != nullptr ? *writer : *commands_).write(c);
+    if (writer == nullptr) {
+      last_command_.emplace();
+      auto& last = **last_command_;
+      cdlab::dds::assign_string(last.run_id, run_id_);
+      last.k = k;
+      cdlab::dds::assign_string(last.controller_id, controller_id);
+      cdlab::dds::assign(last.u, u);
+    }
+  }
+
+  int repeats() const { return repeats_; }
+  const std::string& run_id() const { return run_id_; }
+
+ private:
+  std::string partition_;
+  cdlab::dds::Participant p_;
+  cdlab::dds::Topic<cdlab_msg_Control> control_topic_;
+  cdlab::dds::Topic<cdlab_msg_Status> status_topic_;
+  cdlab::dds::Topic<cdlab_msg_Profile> profile_topic_;
+  cdlab::dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
+  cdlab::dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
+  cdlab::dds::Writer<cdlab_msg_Control> control_writer_;
+  cdlab::dds::Reader<cdlab_msg_Status> status_reader_;
+  cdlab::dds::Reader<cdlab_msg_Profile> profile_reader_;
+  cdlab::dds::Reader<cdlab_msg_AppliedInput> applied_reader_;
+  std::optional<cdlab::dds::Writer<cdlab_msg_ActuatorCommand>> commands_;
+  cdlab::dds::WaitSet ws_status_, ws_profile_, ws_applied_;
+  cdlab::dds::Sample<cdlab_msg_Status> status_;
+  cdlab::dds::Sample<cdlab_msg_Profile> profile_;
+  cdlab::dds::Sample<cdlab_msg_AppliedInput> applied_;
+  std::optional<cdlab::dds::Sample<cdlab_msg_ActuatorCommand>> last_command_;
+  std::vector<StatusRecord> statuses_;
+  std::string run_id_ = "test";
+  unsigned long long seq_ = 0;
+  long long last_k_ = -1;
+  int repeats_ = 0;
+  // Declared last: destroyed first, so the plant stops before our endpoints go away.
+  std::optional<cdlab::orchestrator::ChildProcess> plant_;
+};
+
+}  // namespace plant_test
