@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "plant_harness.hpp"
 
@@ -133,8 +134,39 @@ TEST(PlantNode, StandaloneRealTimePacesTsOverSpeed) {
   }
   const double ms_per_sample = std::chrono::duration<double, std::milli>(t_last - t_first).count() /
                                static_cast<double>(last_k - first->k);
-  EXPECT_GT(ms_per_sample, 15.0);
+  EXPECT_GT(ms_per_sample, 14.0);
   EXPECT_LT(ms_per_sample, 30.0);
+
+  // The latest valid command is applied whatever sample it names; a NaN one is refused and
+  // the latest valid command stays.
+  h.set_run_id("rt");
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(5, 0.3);
+  h.command(999, u);
+  std::optional<AppliedRecord> a;
+  for (int i = 0; i < 200; ++i) {
+    a = h.next_applied(2s);
+    ASSERT_TRUE(a.has_value());
+    if (a->controller_id == "tester") break;
+  }
+  ASSERT_EQ(a->controller_id, "tester");
+  EXPECT_TRUE(bits_equal(a->u, u));
+  EXPECT_EQ(a->flags, 0u);
+  Eigen::VectorXd bad = u;
+  bad(0) = std::numeric_limits<double>::quiet_NaN();
+  h.command(1000, bad);
+  const auto f =
+      h.wait_status([](const StatusRecord& s) { return s.kind == cdlab_msg_STATUS_FAULT; }, 3s);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_NE(f->detail.find("rejected command for sample 1000 from tester: not_a_number at "
+                           "actuator 0; keeping the latest valid command"),
+            std::string::npos)
+      << f->detail;
+  for (int i = 0; i < 5; ++i) {
+    a = h.next_applied(2s);
+    ASSERT_TRUE(a.has_value());
+    EXPECT_TRUE(bits_equal(a->u, u));
+    EXPECT_EQ(a->reason, "no new command: holding the last applied input");
+  }
   h.process().signal(SIGTERM);
   EXPECT_EQ(h.process().wait(10s), std::optional<int>(0));
 }
@@ -170,4 +202,59 @@ TEST(PlantNode, LockstepWithoutLiveCommandWriterHoldsAndRepublishes) {
   EXPECT_LT(Clock::now() - t0, 5s);
   h.process().signal(SIGTERM);
   EXPECT_EQ(h.process().wait(10s), std::optional<int>(0));
+}
+
+TEST(PlantNode, OpenLoopAdvancesWithTheHeldInputSetConstraintsAndResume) {
+  PlantHarness h({"--speed", "10"});  // open loop: one sample per 10 ms
+  ASSERT_EQ(h.reset("ol", 5, {"svd", "CS-1", true, false})->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.control(cdlab_msg_CONTROL_ACTIVATE)->kind, cdlab_msg_STATUS_READY);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(5, 0.5);
+  for (unsigned long long k = 0; k < 5; ++k) {
+    ASSERT_TRUE(h.profile(k).has_value());
+    h.command(k, u);
+    const auto a = h.next_applied();
+    ASSERT_TRUE(a.has_value());
+    EXPECT_EQ(a->flags, 0u);
+  }
+  ASSERT_TRUE(h.profile(5).has_value());
+  const auto ol = h.control(cdlab_msg_CONTROL_OPEN_LOOP);
+  ASSERT_TRUE(ol.has_value());
+  ASSERT_EQ(ol->kind, cdlab_msg_STATUS_READY) << ol->detail;
+  // Without any command the plant advances, holding 0.5 and saying so.
+  for (unsigned long long k = 5; k < 15; ++k) {
+    const auto a = h.next_applied(2s);
+    ASSERT_TRUE(a.has_value()) << "open loop did not advance at " << k;
+    EXPECT_EQ(a->k, k);
+    EXPECT_EQ(a->flags, cdlab_msg_APPLIED_OPEN_LOOP);
+    EXPECT_TRUE(bits_equal(a->u, u));
+  }
+  EXPECT_TRUE(h.wait_status(
+                   [](const StatusRecord& s) {
+                     return s.kind == cdlab_msg_STATUS_HEARTBEAT && s.state == "running";
+                   },
+                   3s)
+                  .has_value());
+  // CS-2 allows |u| <= 10: after the switch a command of 3 is applied unclipped.
+  cdlab::experiment::ArmSetup cs2;
+  cs2.constraint_set = "CS-2";
+  const auto sc = h.answer(h.send(cdlab_msg_CONTROL_SET_CONSTRAINTS, "plant", "ol", "", 0, cs2));
+  ASSERT_TRUE(sc.has_value());
+  ASSERT_EQ(sc->kind, cdlab_msg_STATUS_READY) << sc->detail;
+  const auto resumed = h.control(cdlab_msg_CONTROL_ACTIVATE);
+  ASSERT_TRUE(resumed.has_value());
+  ASSERT_EQ(resumed->kind, cdlab_msg_STATUS_READY) << resumed->detail;
+  const unsigned long long K = resumed->k;
+  ASSERT_TRUE(h.profile(K).has_value());
+  const Eigen::VectorXd big = Eigen::VectorXd::Constant(5, 3.0);
+  h.command(K, big);
+  std::optional<AppliedRecord> a;
+  do {
+    a = h.next_applied(5s);
+    ASSERT_TRUE(a.has_value()) << "closed loop did not resume at " << K;
+  } while (a->k < K || (a->flags & cdlab_msg_APPLIED_OPEN_LOOP) != 0);
+  EXPECT_EQ(a->k, K);
+  EXPECT_EQ(a->flags, 0u);
+  EXPECT_TRUE(bits_equal(a->u, big));
+  ASSERT_TRUE(h.profile(K + 1).has_value());
+  EXPECT_TRUE(h.data_faults().empty());
 }

@@ -276,6 +276,8 @@ class PlantHarness {
   }
 
   int repeats() const { return repeats_; }
+  /// Run id of the commands and Controls (set by reset(); for a standalone plant, by hand).
+  void set_run_id(const std::string& run_id) { run_id_ = run_id; }
   const std::string& run_id() const { return run_id_; }
 
  private:
