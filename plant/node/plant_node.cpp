@@ -96,6 +96,7 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed,
   dds::assign_string(applied_->run_id, run_id);
   dds::reserve(applied_->u, un);
   dds::reserve(applied_->limited, un);
+  dds::reserve(applied_->command, un);
   dds::assign_string(applied_->reason, "");
   dds::reserve(command_->u, un);
   pending_u_ = Eigen::VectorXd::Zero(n);
@@ -157,6 +158,7 @@ void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
   dds::assign(applied_->limited, r.info.limited);
   if (r.status == plant::LimitStatus::rejected) {
     flags |= cdlab_msg_APPLIED_REJECTED;
+    applied_->command._length = 0;  // nothing of it was applied: the held input is
     // The held input stays attributed to whoever produced it; the reason names the culprit.
     std::string why = "rejected command for sample " + std::to_string(command_k) + " from " +
                       controller_id + ": " + plant::to_string(r.info.reason);
@@ -173,11 +175,13 @@ void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
     return;
   }
   last_who_ = controller_id;
+  dds::assign(applied_->command, command);
   finish_step(flags, "");
 }
 
 void PlantNode::step_held(std::uint32_t flags, const char* reason) {
   dds::assign(applied_->limited, no_limits_);
+  applied_->command._length = 0;  // no command: the held input is applied
   finish_step(flags, reason);
 }
 

@@ -20,6 +20,9 @@
 //   open loop  [running]  (Control OPEN_LOOP) one sample per Ts/speed of wall time with the
 //                         held input, AppliedInput flagged APPLIED_OPEN_LOOP.
 //
+// AppliedInput.command is the command as received when one was applied (clipped or not) and
+// empty when the held input was applied (rejected command, open loop, no new command).
+//
 // Allocation: every Sample and Eigen vector of the per-sample path is sized at RESET; taking,
 // checking, applying and publishing a command then allocates nothing in this code. Cyclone's
 // own serialisation (dds_write, dds_take) may allocate internally; that is outside our control.

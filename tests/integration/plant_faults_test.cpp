@@ -89,9 +89,11 @@ TEST(PlantNode, BadCommandsAreRefusedAndTheOutputIsUnaffected) {
       if (r.info.bending_enforced) expected |= cdlab_msg_APPLIED_BENDING_ENFORCED;
       EXPECT_EQ(a->flags, expected) << k;
       EXPECT_EQ(a->reason, "") << k;
+      EXPECT_TRUE(bits_equal(a->command, u)) << "command as received differs at " << k;
       clipped += (a->flags & cdlab_msg_APPLIED_MINMAX_CLIPPED) ? 1 : 0;
     } else {
       EXPECT_EQ(a->flags, cdlab_msg_APPLIED_REJECTED) << k;
+      EXPECT_EQ(a->command.size(), 0) << "a rejected command is not reported as applied";
       EXPECT_NE(a->reason.find("rejected command for sample " + std::to_string(k)),
                 std::string::npos)
           << a->reason;

@@ -66,7 +66,7 @@ struct AppliedRecord {
   unsigned long long k = 0;
   double t = 0;
   std::string controller_id, reason;
-  Eigen::VectorXd u;
+  Eigen::VectorXd u, command;
   std::vector<bool> limited;
   unsigned flags = 0;
 };
@@ -250,6 +250,7 @@ class PlantHarness {
     r.controller_id = applied_->controller_id ? applied_->controller_id : "";
     r.reason = applied_->reason ? applied_->reason : "";
     r.u = to_vector(applied_->u);
+    r.command = to_vector(applied_->command);
     r.limited = to_bools(applied_->limited);
     r.flags = applied_->flags;
     return r;
