@@ -119,7 +119,8 @@ class ControllerNode : public dds::Node {
           request_stop();
         }
         return;
-      default: break;
+      default:
+        break;
     }
     if (!run_id().empty() && !same(run_id(), c.run_id)) return;  // another run's command
     switch (c.command) {

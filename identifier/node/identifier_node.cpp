@@ -135,7 +135,8 @@ class IdentifierNode : public dds::Node {
     if (c.command == cdlab_msg_CONTROL_ACTIVATE && target != "plant" && target != "*" && !mine) {
       // Another command writer takes over at K: answer only k < K.
       if (active_) stop_at_ = c.at_sample;
-      if (active_ && answered_ && answered_k_ + 1 >= c.at_sample) abort("another writer (" + target + ") took over");
+      if (active_ && answered_ && answered_k_ + 1 >= c.at_sample)
+        abort("another writer (" + target + ") took over");
       return;
     }
     if (c.command == cdlab_msg_CONTROL_DEACTIVATE && mine) {
@@ -259,7 +260,8 @@ class IdentifierNode : public dds::Node {
       stop();
       return;
     }
-    if (runner_->done()) finish();
+    if (runner_->done())
+      finish();
     else if (stop_at_ && p.k + 1 >= *stop_at_)
       abort("another writer took over at sample " + std::to_string(*stop_at_));
   }
