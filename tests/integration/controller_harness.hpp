@@ -234,6 +234,10 @@ class Harness {
 
   dds::Writer<cdlab_msg_ProcessModel>& model_writer() { return model_writer_; }
   const std::vector<AppliedRecord>& applied_log() const { return applied_log_; }
+  void clear_applied() {
+    pump();
+    applied_log_.clear();
+  }
 
   /// Waits until AppliedInput samples up to `k` arrived.
   bool wait_applied(unsigned long long k, std::chrono::milliseconds timeout) {
@@ -252,9 +256,12 @@ class Harness {
   /// with repeat = true every 200 ms), applies it and advances. Runs `samples` samples, or
   /// until `stop_when_done` says so; returns the commands it applied per sample, or stops
   /// early (returned size < samples) after `silence` without a command.
+  /// With `duplicate`, every Profile is published twice (the second with repeat = true) and
+  /// both answers are awaited; answers to one k that differ count in mismatched_repeats().
   std::vector<Eigen::VectorXd> run_plant(const config::Scenario& s, std::uint64_t seed,
                                          const experiment::ArmSetup& setup, long samples,
-                                         std::chrono::milliseconds silence = 3s) {
+                                         std::chrono::milliseconds silence = 3s,
+                                         bool duplicate = false) {
     plant::PlantSimulator plant(experiment::plant_settings(s, setup.constraint_set));
     experiment::reset_plant(plant, s, seed, setup);
     dds::WaitSet ws(p_);
@@ -274,19 +281,28 @@ class Harness {
       dds::assign(y->limited, limited);
       y->repeat = false;
       profile_writer_.write(y);
-      bool got = false;
+      if (duplicate) {
+        y->repeat = true;
+        profile_writer_.write(y);
+      }
+      int got = 0;
+      const int wanted = duplicate ? 2 : 1;
       auto last_publish = Clock::now();
       const auto give_up = Clock::now() + silence;
-      while (!got) {
+      while (got < wanted) {
         ws.wait(20ms);
         while (commands_.take_valid(cmd))
           if (cmd->k == static_cast<unsigned long long>(k) && str(cmd->run_id) == run_id_) {
-            dds::copy_to(cmd->u, u);
-            got = true;
-            commands_from_.push_back(str(cmd->controller_id));
+            if (got == 0) {
+              dds::copy_to(cmd->u, u);
+              commands_from_.push_back(str(cmd->controller_id));
+            } else if (!(dds::view(cmd->u) == u)) {
+              ++mismatched_repeats_;
+            }
+            ++got;
           }
         pump();
-        if (got) break;
+        if (got >= wanted) break;
         if (Clock::now() >= give_up) return applied;
         if (Clock::now() - last_publish >= 200ms) {
           y->repeat = true;
@@ -304,6 +320,7 @@ class Harness {
     return applied;
   }
   int repeats() const { return repeats_; }
+  int mismatched_repeats() const { return mismatched_repeats_; }
   const std::vector<std::string>& commands_from() const { return commands_from_; }
 
  private:
@@ -331,6 +348,7 @@ class Harness {
   StatusRecord found_;
   unsigned long long seq_ = 0;
   int repeats_ = 0;
+  int mismatched_repeats_ = 0;
 };
 
 /// Bit-for-bit equality of two vectors, with the first difference in the message.

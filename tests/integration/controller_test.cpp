@@ -214,6 +214,31 @@ TEST(ControllerNode, ClosedLoopSvdArmEqualsInProcessWithTestPlant) {
   EXPECT_EQ(ident->wait(5s), std::optional<int>(0));
 }
 
+// Protocol rule 5: a repeated Profile k is answered with the same command, without a second
+// step (a second step would move the SVD integrators and break the equality).
+TEST(ControllerNode, RepeatedProfilesGetTheSameCommandWithoutSecondStep) {
+  const long samples = 60;
+  const std::uint64_t seed = 5;
+  const std::string toml = scenario_text("paper-5x5-table1");
+  const config::Scenario s = config::parse_scenario(toml, "paper-5x5-table1");
+  const auto want = experiment::run_in_process(s, seed, true).records.front().inputs();
+  Harness h("ctrl-repeat");
+  auto ident = start_node("cdlab-identifier");
+  auto svd = start_node("cdlab-svd");
+  auto qpf = start_node("cdlab-qpf");
+  bring_up_arm(h, toml, s, seed, false);
+  if (HasFatalFailure()) return;
+  ASSERT_TRUE(h.answer("svd", h.activate("svd", 0)));
+  const auto got =
+      h.run_plant(s, seed, experiment::arm_setup(s, s.run.arms.front()), samples, 3s, true);
+  ASSERT_EQ(static_cast<long>(got.size()), samples) << h.dump_log();
+  EXPECT_EQ(h.mismatched_repeats(), 0);
+  for (long k = 0; k < samples; ++k)
+    ASSERT_TRUE(bit_equal(got[static_cast<std::size_t>(k)], want[static_cast<std::size_t>(k)]))
+        << "sample " << k;
+  EXPECT_TRUE(h.faults().empty()) << h.dump_log();
+}
+
 // (3) with the real plant process: AppliedInput of 100 samples equals run_in_process.
 TEST(ControllerNode, ClosedLoopSvdArmEqualsInProcessWithRealPlant) {
   if (!have_executable("cdlab-plant")) GTEST_SKIP() << "cdlab-plant not built";
@@ -232,21 +257,45 @@ TEST(ControllerNode, ClosedLoopSvdArmEqualsInProcessWithRealPlant) {
   if (HasFatalFailure()) return;
   ASSERT_TRUE(h.answer("svd", h.activate("svd", 0)));
   h.activate("plant", 0);
-  ASSERT_TRUE(h.wait_applied(samples - 1, 30s)) << h.dump_log();
-  std::vector<Eigen::VectorXd> got(static_cast<std::size_t>(samples));
-  std::vector<bool> have(static_cast<std::size_t>(samples), false);
-  for (const auto& a : h.applied_log())
-    if (a.k < static_cast<unsigned long long>(samples)) {
-      EXPECT_FALSE(have[a.k]) << "AppliedInput " << a.k << " twice";
-      got[a.k] = a.u;
-      have[a.k] = true;
-      EXPECT_EQ(a.controller_id, "svd") << "sample " << a.k;
+  auto compare = [&](const std::vector<Eigen::VectorXd>& expected, long swap_at) {
+    ASSERT_TRUE(h.wait_applied(samples - 1, 30s)) << h.dump_log();
+    std::vector<Eigen::VectorXd> got(static_cast<std::size_t>(samples));
+    std::vector<bool> have(static_cast<std::size_t>(samples), false);
+    for (const auto& a : h.applied_log())
+      if (a.k < static_cast<unsigned long long>(samples)) {
+        EXPECT_FALSE(have[a.k]) << "AppliedInput " << a.k << " twice";
+        got[a.k] = a.u;
+        have[a.k] = true;
+        EXPECT_EQ(a.controller_id, static_cast<long>(a.k) < swap_at ? "svd" : "qpf")
+            << "sample " << a.k;
+      }
+    for (long k = 0; k < samples; ++k) {
+      ASSERT_TRUE(have[static_cast<std::size_t>(k)]) << "no AppliedInput " << k;
+      ASSERT_TRUE(
+          bit_equal(got[static_cast<std::size_t>(k)], expected[static_cast<std::size_t>(k)]))
+          << "sample " << k;
     }
-  for (long k = 0; k < samples; ++k) {
-    ASSERT_TRUE(have[static_cast<std::size_t>(k)]) << "no AppliedInput " << k;
-    ASSERT_TRUE(bit_equal(got[static_cast<std::size_t>(k)], want[static_cast<std::size_t>(k)]))
-        << "sample " << k;
+  };
+  compare(want, samples);
+  EXPECT_TRUE(h.faults().empty()) << h.dump_log();
+
+  // Again with a live swap svd -> qpf at sample 50, ownership passing on the real plant.
+  const std::string swap_toml = with_swap(toml, 5.0);
+  const config::Scenario s2 = config::parse_scenario(swap_toml, "swap");
+  const auto want2 = experiment::run_in_process(s2, seed, true).records.front().inputs();
+  const auto setup = experiment::arm_setup(s2, s2.run.arms.front());
+  const auto reset = h.reset(swap_toml, seed, setup.arm, setup.constraint_set, setup.disturbance_on,
+                             setup.noise_on);
+  for (const char* c : {"plant", "identifier", "svd", "qpf"}) {
+    const auto r = h.answer(c, reset);
+    ASSERT_TRUE(r) << c;
+    ASSERT_EQ(r->kind, cdlab_msg_STATUS_READY) << c << ": " << r->detail;
   }
+  h.clear_applied();
+  ASSERT_TRUE(h.answer("svd", h.activate("svd", 0)));
+  ASSERT_TRUE(h.answer("qpf", h.activate("qpf", 50)));
+  h.activate("plant", 0);
+  compare(want2, 50);
   EXPECT_TRUE(h.faults().empty()) << h.dump_log();
   h.send(cdlab_msg_CONTROL_SHUTDOWN, "*");
   EXPECT_EQ(svd->wait(5s), std::optional<int>(0));
