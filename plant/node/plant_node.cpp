@@ -158,7 +158,7 @@ void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
   dds::assign(applied_->limited, r.info.limited);
   if (r.status == plant::LimitStatus::rejected) {
     flags |= cdlab_msg_APPLIED_REJECTED;
-    applied_->command._length = 0;  // nothing of it was applied: the held input is
+    applied_->command._length = 0;  // none of it is applied, only the held input
     // The held input stays attributed to whoever produced it; the reason names the culprit.
     std::string why = "rejected command for sample " + std::to_string(command_k) + " from " +
                       controller_id + ": " + plant::to_string(r.info.reason);
