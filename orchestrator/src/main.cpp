@@ -132,7 +132,6 @@ int main(int argc, char** argv) {
       orchestrator::write_run_folder(ro.out_dir, s, result);
       const std::string table = orchestrator::sigma_table(s, result);
       tables += table + "  run folder: " + ro.out_dir + "\n\n";
-      std::fprintf(stderr, "%s", table.c_str());
     }
     std::cout << "\nStandard deviation sigma of the profile (initial disturbance, final per arm)\n\n"
               << tables;
