@@ -42,3 +42,10 @@ foreach(t identifier controller)
     add_dependencies(integration_${t} cdlab-plant)
   endif()
 endforeach()
+
+# ---- orchestrator (domain ids 50-59)
+cdlab_integration_test(integration_orchestrator 50 orchestrator_test.cpp)
+target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-svd cdlab-qpf)
+set_tests_properties(integration_orchestrator PROPERTIES TIMEOUT 900)
