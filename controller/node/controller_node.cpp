@@ -21,6 +21,8 @@
 //   Profile k (run)      remembered always (hot standby); when active and not yet answered:
 //                        step and write ActuatorCommand{k}; a repeat of an answered k gets
 //                        the same command again, without a second step.
+//                        After a RESET of everyone, Profiles count from k = 0 on (older
+//                        ones belong to the previous arm of the same run).
 //   SET_CONSTRAINTS      QPF: set_constraints (weights reset); SVD: nothing to do.
 //   SHUTDOWN             exit 0.
 // Per sample nothing is allocated here: Samples and Eigen vectors are sized at RESET.
@@ -157,6 +159,11 @@ class ControllerNode : public dds::Node {
     until_.reset();
     need_start_ = true;
     seen_ = false;
+    // Profiles of the previous arm (same run id, the plant not yet reset) may still be queued
+    // or in flight: after a RESET of everyone the plant restarts at k = 0, so wait for it.
+    // A RESET of this node alone (a restarted controller joining a running plant) takes the
+    // plant's samples as they come.
+    synced_ = text(c.target) == component();
     answered_ = false;
     fault_ = false;
     core_.reset();
@@ -302,6 +309,10 @@ class ControllerNode : public dds::Node {
 
   void on_profile(const cdlab_msg_Profile& p) {
     if (!core_ || !same(run_id(), p.run_id)) return;
+    if (!synced_) {
+      if (p.k != 0) return;
+      synced_ = true;
+    }
     if (!seen_ || p.k != seen_k_) {
       // A new sample (or the repeat of one we missed): remember it, active or not.
       try {
@@ -407,6 +418,7 @@ class ControllerNode : public dds::Node {
   std::optional<unsigned long long> until_;  // ... and k < until_
   bool need_start_ = true;
   bool seen_ = false;
+  bool synced_ = false;  // a Profile of the current arm has been seen (see on_reset)
   unsigned long long seen_k_ = 0;
   bool answered_ = false;
   unsigned long long answered_k_ = 0;

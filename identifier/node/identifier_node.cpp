@@ -159,6 +159,9 @@ class IdentifierNode : public dds::Node {
     runner_.reset();
     active_ = false;
     answered_ = false;
+    // Profiles of the previous arm (same run id) may still arrive: after a RESET of everyone
+    // the plant restarts at k = 0, so the samples count from there.
+    synced_ = text(c.target) == component();
     stop_at_.reset();
     fault_ = false;
     try {
@@ -233,6 +236,10 @@ class IdentifierNode : public dds::Node {
 
   void on_profile(const cdlab_msg_Profile& p) {
     if (!same(run_id(), p.run_id)) return;
+    if (!synced_) {
+      if (p.k != 0) return;
+      synced_ = true;
+    }
     if (!active_) return;
     last_profile_ = Clock::now();
     if (answered_ && p.k == answered_k_) {
@@ -352,6 +359,7 @@ class IdentifierNode : public dds::Node {
   bool fault_ = false;
   bool registered_ = false;  // the command instance was written and not unregistered
   bool answered_ = false;
+  bool synced_ = false;  // a Profile of the current arm has been seen (see on_reset)
   unsigned long long answered_k_ = 0;
   unsigned long long activate_at_ = 0;
   std::optional<unsigned long long> stop_at_;

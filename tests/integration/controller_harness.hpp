@@ -319,6 +319,19 @@ class Harness {
     }
     return applied;
   }
+  /// Publishes one Profile k of size n (zeros, u_applied = 1): a late sample of an earlier arm.
+  void publish_stale_profile(unsigned long long k, int n) {
+    dds::Sample<cdlab_msg_Profile> y;
+    dds::assign_string(y->run_id, run_id_);
+    y->k = k;
+    y->t = 0.1 * static_cast<double>(k);
+    dds::assign(y->y, Eigen::VectorXd::Constant(n, 0.5));
+    dds::assign(y->y_clean, Eigen::VectorXd::Constant(n, 0.5));
+    dds::assign(y->u_applied, Eigen::VectorXd::Ones(n));
+    dds::assign(y->limited, Eigen::VectorX<bool>::Zero(n));
+    y->repeat = false;
+    profile_writer_.write(y);
+  }
   int repeats() const { return repeats_; }
   int mismatched_repeats() const { return mismatched_repeats_; }
   const std::vector<std::string>& commands_from() const { return commands_from_; }

@@ -192,6 +192,10 @@ TEST(ControllerNode, ClosedLoopSvdArmEqualsInProcessWithTestPlant) {
     ASSERT_TRUE(r) << c;
     ASSERT_EQ(r->kind, cdlab_msg_STATUS_READY) << c << ": " << r->detail;
   }
+  // A late Profile of the previous arm (same run id) reaching the controllers after their
+  // RESET must not be taken for a sample of this arm.
+  h.publish_stale_profile(321, s2.plant.n);
+  std::this_thread::sleep_for(50ms);
   ASSERT_TRUE(h.answer("svd", h.activate("svd", 0)));
   ASSERT_TRUE(h.answer("qpf", h.activate("qpf", 50)));
   std::this_thread::sleep_for(200ms);  // both controllers have the ACTIVATEs
