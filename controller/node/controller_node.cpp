@@ -16,7 +16,8 @@
 //                        force is reported but not redesigned (no restart mid-run).
 //   ACTIVATE target=me   at_sample K: answer every Profile k >= K; the first answered sample
 //                        starts the core bumplessly from that Profile's u_applied.
-//   ACTIVATE other       (not "plant"): answer only k < K, unregister right after K - 1.
+//   ACTIVATE other       (not "plant" or "orchestrator", whose ACTIVATE is a swap request
+//                        to the orchestrator): answer only k < K, unregister after K - 1.
 //   DEACTIVATE me        the same as another writer's ACTIVATE.
 //   Profile k (run)      remembered always (hot standby); when active and not yet answered:
 //                        step and write ActuatorCommand{k}; a repeat of an answered k gets
@@ -129,7 +130,7 @@ class ControllerNode : public dds::Node {
       case cdlab_msg_CONTROL_ACTIVATE:
         if (mine) {
           activate(c);
-        } else if (target != "plant" && target != "*") {
+        } else if (target != "plant" && target != "orchestrator" && target != "*") {
           hand_over(c.at_sample);
         }
         return;

@@ -132,7 +132,8 @@ class IdentifierNode : public dds::Node {
       activate(c);
       return;
     }
-    if (c.command == cdlab_msg_CONTROL_ACTIVATE && target != "plant" && target != "*" && !mine) {
+    if (c.command == cdlab_msg_CONTROL_ACTIVATE && target != "plant" && target != "orchestrator" &&
+        target != "*" && !mine) {
       // Another command writer takes over at K: answer only k < K.
       if (active_) stop_at_ = c.at_sample;
       if (active_ && answered_ && answered_k_ + 1 >= c.at_sample)
