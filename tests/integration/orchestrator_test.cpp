@@ -179,3 +179,47 @@ TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
   EXPECT_NE(report.find("swap"), std::string::npos);
   fs::remove_all(dir);
 }
+
+// `cdlab swap` from another process switches a running run: at the announced sample, from
+// the applied input, recorded.
+TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
+  const fs::path dir = fresh_dir("live");
+  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
+  // A long first arm so the request lands while it runs.
+  const auto run_at = toml.find("duration = 60.0");
+  ASSERT_NE(run_at, std::string::npos);
+  toml.replace(run_at, std::string("duration = 60.0").size(), "duration = 600.0");
+  std::ofstream(dir / "live.toml") << toml;
+  const std::string domain = std::to_string(kDomain + 3);
+  const std::string partition = "live-" + std::to_string(::getpid());
+  ChildProcess run("cdlab",
+                   {kBin + "/cdlab", "run", (dir / "live.toml").string(), "--out",
+                    (dir / "run").string(), "--domain", domain, "--partition", partition},
+                   (dir / "cdlab.log").string());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (slurp(dir / "cdlab.log").find("arm svd") == std::string::npos) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
+    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ChildProcess swap("cdlab swap",
+                    {kBin + "/cdlab", "swap", "--to", "qpf", "--domain", domain, "--partition",
+                     partition},
+                    (dir / "swap.log").string());
+  const auto swap_rc = swap.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(swap_rc.has_value());
+  ASSERT_EQ(*swap_rc, 0) << slurp(dir / "swap.log");
+  const std::string answer = slurp(dir / "swap.log");
+  const auto at = answer.find("at sample ");
+  ASSERT_NE(at, std::string::npos) << answer;
+  const long long K = std::stoll(answer.substr(at + 10));
+  const auto rc = run.wait(std::chrono::seconds(600));
+  ASSERT_TRUE(rc.has_value());
+  ASSERT_EQ(*rc, 0) << slurp(dir / "cdlab.log");
+  const auto rows = applied_rows(dir / "run" / "run.sqlite", "svd");
+  ASSERT_GT(rows.size(), static_cast<std::size_t>(K + 1));
+  for (const auto& r : rows) EXPECT_EQ(r.controller, r.k < K ? "svd" : "qpf") << r.k;
+  const std::string report = slurp(dir / "run" / "report.md");
+  EXPECT_NE(report.find("to qpf at k = " + std::to_string(K)), std::string::npos) << report;
+  fs::remove_all(dir);
+}
