@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -272,6 +273,9 @@ class Orchestrator {
         ++repeats_;
         continue;
       }
+      // The plant runs on past the arm's last sample until the next RESET reaches it; those
+      // samples belong to no arm.
+      if (in_arm_ && k >= samples_) continue;
       last_k_ = k;
       last_t_ = profile_->t;
       record_->profile(arm_, k, profile_->t, view(profile_->y), view(profile_->y_clean));
@@ -294,6 +298,7 @@ class Orchestrator {
       Eigen::VectorX<bool> limited(static_cast<Eigen::Index>(applied_msg_->limited._length));
       for (std::uint32_t i = 0; i < applied_msg_->limited._length; ++i) limited(i) = applied_msg_->limited._buffer[i];
       const std::string ctrl = str(applied_msg_->controller_id);
+      if (in_arm_ && k >= samples_) continue;
       record_->applied(arm_, k, applied_msg_->t, ctrl, cmd, u, limited, applied_msg_->flags,
                        str(applied_msg_->reason));
       if (k > applied_k_) {
@@ -337,19 +342,8 @@ class Orchestrator {
     while (control_r_.take_valid(control_in_)) {
       if (str(control_in_->target) != "orchestrator") continue;
       if (control_in_->command != cdlab_msg_CONTROL_ACTIVATE) continue;
-      const std::string to = str(control_in_->arm);
-      std::string answer;
-      if (to != "svd" && to != "qpf") {
-        answer = "cannot swap to \"" + to + "\": svd or qpf";
-      } else if (!recorder_) {
-        answer = "no closed-loop arm is running now (phase: " + arm_ + ")";
-      } else {
-        const long long K = std::max(last_k_, 0ll) + o_.swap_lead;
-        send(cdlab_msg_CONTROL_ACTIVATE, to, arm_, "", false, false, static_cast<unsigned long long>(K));
-        swap_at_[K] = to;
-        record_->event(arm_, K, K * s_.plant.sample_time, "swap-requested", "to " + to);
-        answer = "swap to " + to + " at sample " + std::to_string(K) + " of arm " + arm_;
-      }
+      const std::string answer = swap_request(str(control_in_->controller), str(control_in_->arm),
+                                              static_cast<long long>(control_in_->at_sample));
       Sample<cdlab_msg_Status> st;
       assign_string(st->component, "orchestrator");
       assign_string(st->run_id, run_id_);
@@ -360,6 +354,40 @@ class Orchestrator {
       assign_string(st->detail, answer);
       status_w_.write(st);
     }
+  }
+
+  // A live swap request (cdlab swap). For the running arm it takes effect at `at` (or
+  // swap_lead samples ahead); for a later arm it is kept and sent before that arm starts, so
+  // it lands at a defined sample whatever the timing.
+  std::string swap_request(const std::string& to, const std::string& arm, long long at) {
+    if (to != "svd" && to != "qpf") return "refused: cannot swap to \"" + to + "\" (svd or qpf)";
+    const std::string where = arm.empty() ? arm_ : arm;
+    int current = -1, requested = -1;
+    for (std::size_t i = 0; i < s_.run.arms.size(); ++i) {
+      if (s_.run.arms[i].name == arm_) current = static_cast<int>(i);
+      if (s_.run.arms[i].name == where) requested = static_cast<int>(i);
+    }
+    if (requested < 0) return "refused: no arm \"" + where + "\" in scenario " + s_.name;
+    const bool later = requested > current || (requested == current && !recorder_);
+    const long long samples = std::lround(s_.run.duration / s_.plant.sample_time);
+    if (at < 0 || at >= samples)
+      return "refused: sample " + std::to_string(at) + " is outside the arm (0.." +
+             std::to_string(samples - 1) + ")";
+    if (later) {
+      const long long K = at > 0 ? at : o_.swap_lead;
+      pending_swaps_[where].push_back({K, to});
+      record_->event(where, K, K * s_.plant.sample_time, "swap-requested", "to " + to + " (pending)");
+      return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + where + " (pending)";
+    }
+    if (requested < current) return "refused: arm " + where + " is over (running: " + arm_ + ")";
+    const long long K = at > 0 ? at : std::max(last_k_, 0ll) + o_.swap_lead;
+    if (K <= last_k_ + 1)
+      return "refused: sample " + std::to_string(K) + " has passed (arm " + arm_ + " is at " +
+             std::to_string(last_k_) + ")";
+    send(cdlab_msg_CONTROL_ACTIVATE, to, arm_, "", false, false, static_cast<unsigned long long>(K));
+    swap_at_[K] = to;
+    record_->event(arm_, K, K * s_.plant.sample_time, "swap-requested", "to " + to);
+    return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + arm_;
   }
 
   // ---------------------------------------------------------------- phases
@@ -452,6 +480,7 @@ class Orchestrator {
 
   void run_arm(const config::ArmSpec& arm, experiment::ExperimentResult& res) {
     arm_ = arm.name;
+    in_arm_ = true;
     faults_.clear();
     const auto setup = experiment::arm_setup(s_, arm);
     samples_ = std::lround(s_.run.duration / s_.plant.sample_time);
@@ -473,8 +502,12 @@ class Orchestrator {
         experiment::disturbance(s_, o_.seed), s_.run.duration, s_.run.settle_window, true);
     const auto a = send(cdlab_msg_CONTROL_ACTIVATE, arm.controller, arm_, "", false, false, 0);
     wait_ready(a, {arm.controller}, "activate " + arm.controller);
-    for (const auto& sw : arm.swaps) {
-      const long long K = std::lround(sw.at / s_.plant.sample_time);
+    std::vector<std::pair<long long, std::string>> swaps;
+    for (const auto& sw : arm.swaps) swaps.emplace_back(std::lround(sw.at / s_.plant.sample_time), sw.to);
+    for (const auto& p : pending_swaps_[arm.name]) swaps.push_back(p);
+    std::sort(swaps.begin(), swaps.end());
+    for (const auto& [K, to] : swaps) {
+      const config::SwapSpec sw{K * s_.plant.sample_time, to};
       const auto q = send(cdlab_msg_CONTROL_ACTIVATE, sw.to, arm_, "", false, false,
                           static_cast<unsigned long long>(K));
       wait_ready(q, {sw.to}, "scheduled swap to " + sw.to);
@@ -537,6 +570,7 @@ class Orchestrator {
   bool waiting_for_heartbeats_ = false;
 
   std::string arm_ = "startup";
+  bool in_arm_ = false;  ///< a closed-loop arm (fixed length) rather than identification
   long long samples_ = 0;
   long long last_k_ = -1;
   long long applied_k_ = -1;
@@ -548,6 +582,7 @@ class Orchestrator {
   std::unique_ptr<experiment::ArmRecorder> recorder_;
   std::map<long long, PendingSample> pending_;
   std::map<long long, std::string> swap_at_;
+  std::map<std::string, std::vector<std::pair<long long, std::string>>> pending_swaps_;
 };
 
 }  // namespace
@@ -571,8 +606,8 @@ experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOp
   return orch.run();
 }
 
-std::string request_swap(const dds::DdsOptions& o, const std::string& to,
-                         std::chrono::seconds timeout) {
+std::string request_swap(const dds::DdsOptions& o, const std::string& to, const std::string& arm,
+                         unsigned long long at_sample, std::chrono::seconds timeout) {
   Participant p(o.domain, o.partition, o.network);
   Topic<cdlab_msg_Control> control_topic(p);
   Topic<cdlab_msg_Status> status_topic(p);
@@ -598,11 +633,17 @@ std::string request_swap(const dds::DdsOptions& o, const std::string& to,
   c->seq = (1ull << 40) + static_cast<unsigned long long>(::getpid());
   c->command = cdlab_msg_CONTROL_ACTIVATE;
   assign_string(c->target, "orchestrator");
-  assign_string(c->arm, to);
+  assign_string(c->controller, to);
+  assign_string(c->arm, arm);
+  c->at_sample = at_sample;
   control_w.write(c);
   while (Clock::now() < deadline) {
     while (status_r.take_valid(st))
-      if (str(st->component) == "orchestrator" && st->control_seq == c->seq) return str(st->detail);
+      if (str(st->component) == "orchestrator" && st->control_seq == c->seq) {
+        const std::string answer = str(st->detail);
+        if (answer.rfind("refused", 0) == 0) throw std::runtime_error(answer);
+        return answer;
+      }
     dds_sleepfor(DDS_MSECS(20));
   }
   throw std::runtime_error("the orchestrator of run " + run_id + " did not answer the swap request");

@@ -69,6 +69,12 @@ int main(int argc, char** argv) {
   dds::DdsOptions dds_swap;
   swap->add_option("--to", to, "svd or qpf")->required()->check(CLI::IsMember({"svd", "qpf"}));
   dds::add_dds_options(*swap, dds_swap);
+  std::string swap_arm;
+  unsigned long long swap_at = 0;
+  swap->add_option("--arm", swap_arm, "arm to swap in (default: the one running; a later arm "
+                                      "gets the swap when it starts)");
+  swap->add_option("--at-sample", swap_at, "sample of the arm at which the swap takes effect "
+                                           "(default: --swap-lead samples ahead)");
   int swap_timeout = 10;
   swap->add_option("--timeout", swap_timeout, "seconds")->capture_default_str();
 
@@ -91,7 +97,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*swap) {
-      std::cout << orchestrator::request_swap(dds_swap, to, std::chrono::seconds(swap_timeout))
+      std::cout << orchestrator::request_swap(dds_swap, to, swap_arm, swap_at,
+                                              std::chrono::seconds(swap_timeout))
                 << "\n";
       return 0;
     }

@@ -213,12 +213,33 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   const auto at = answer.find("at sample ");
   ASSERT_NE(at, std::string::npos) << answer;
   const long long K = std::stoll(answer.substr(at + 10));
+  // A swap for a later arm at a chosen sample: kept, and sent before that arm starts.
+  ChildProcess later("cdlab swap",
+                     {kBin + "/cdlab", "swap", "--to", "svd", "--arm", "qpf-cs1", "--at-sample",
+                      "100", "--domain", domain, "--partition", partition},
+                     (dir / "swap2.log").string());
+  const auto later_rc = later.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(later_rc.has_value());
+  ASSERT_EQ(*later_rc, 0) << slurp(dir / "swap2.log");
+  EXPECT_NE(slurp(dir / "swap2.log").find("at sample 100 of arm qpf-cs1"), std::string::npos);
+  // A swap for a sample that has passed is refused with a reason.
+  ChildProcess late("cdlab swap",
+                    {kBin + "/cdlab", "swap", "--to", "svd", "--at-sample", "1", "--domain",
+                     domain, "--partition", partition},
+                    (dir / "swap3.log").string());
+  const auto late_rc = late.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(late_rc.has_value());
+  EXPECT_EQ(*late_rc, 1);
+  EXPECT_NE(slurp(dir / "swap3.log").find("refused"), std::string::npos) << slurp(dir / "swap3.log");
   const auto rc = run.wait(std::chrono::seconds(600));
   ASSERT_TRUE(rc.has_value());
   ASSERT_EQ(*rc, 0) << slurp(dir / "cdlab.log");
   const auto rows = applied_rows(dir / "run" / "run.sqlite", "svd");
   ASSERT_GT(rows.size(), static_cast<std::size_t>(K + 1));
   for (const auto& r : rows) EXPECT_EQ(r.controller, r.k < K ? "svd" : "qpf") << r.k;
+  const auto rows2 = applied_rows(dir / "run" / "run.sqlite", "qpf-cs1");
+  ASSERT_GT(rows2.size(), 101u);
+  for (const auto& r : rows2) EXPECT_EQ(r.controller, r.k < 100 ? "qpf" : "svd") << r.k;
   const std::string report = slurp(dir / "run" / "report.md");
   EXPECT_NE(report.find("to qpf at k = " + std::to_string(K)), std::string::npos) << report;
   fs::remove_all(dir);

@@ -30,9 +30,11 @@ struct RunOptions {
 /// never appeared, fault, timeout); children are stopped in every case.
 experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOptions& options);
 
-/// `cdlab swap --to X`: asks the orchestrator of the run on this domain/partition to hand the
-/// loop to controller X. Returns when the orchestrator confirmed (or throws on timeout).
-std::string request_swap(const dds::DdsOptions& dds, const std::string& to,
-                         std::chrono::seconds timeout);
+/// `cdlab swap --to X [--arm A] [--at-sample K]`: asks the orchestrator of the run on this
+/// domain/partition to hand the loop to controller X at sample K of arm A (defaults: the arm
+/// running, swap_lead samples ahead). Returns the orchestrator's answer; throws when it
+/// refused or did not answer.
+std::string request_swap(const dds::DdsOptions& dds, const std::string& to, const std::string& arm,
+                         unsigned long long at_sample, std::chrono::seconds timeout);
 
 }  // namespace cdlab::orchestrator
