@@ -1,7 +1,8 @@
 // One Profile -> ActuatorCommand round trip through the typed DDS layer, beside the same
 // round trip written directly against the Cyclone C API, n = 45 and n = 1000, in one run.
 // The echo side runs in a child process (this executable with --echo), on loopback, so the
-// numbers include the real RTPS path. Prints both and their ratio.
+// numbers include the real RTPS path. Prints both and their ratio. closed_loop.cpp adds, in the
+// same run, one closed-loop sample with the real plant and SVD processes and a whole run.
 
 #include <benchmark/benchmark.h>
 #include <dds/dds.h>
@@ -200,8 +201,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs)
-      if (r.aggregate_name == "median")
-        times_[r.run_name.function_name + "/" + r.run_name.args] = r.GetAdjustedRealTime();
+      if (r.aggregate_name == "median" || r.repetitions <= 1)
+        if (!r.error_occurred)
+          times_[r.run_name.function_name + "/" + r.run_name.args] = r.GetAdjustedRealTime();
     ConsoleReporter::ReportRuns(runs);
   }
   void Finalize() override {
@@ -212,6 +214,10 @@ class RatioReporter : public benchmark::ConsoleReporter {
       if (raw > 0)
         std::printf("round trip n=%-5s raw %8.1f us  typed %8.1f us  typed/raw %.3f (median)\n", n, raw,
                     typed, typed / raw);
+      const double loop = times_[std::string("BM_ClosedLoopSampleOverDds/") + n];
+      if (raw > 0 && loop > 0)
+        std::printf("closed-loop sample n=%-5s %8.1f us over DDS = %.1f raw round trips\n", n, loop,
+                    loop / raw);
     }
   }
 
@@ -233,8 +239,16 @@ int main(int argc, char** argv) {
     }
     return typed_echo(domain);
   }
-  benchmark::Initialize(&argc, argv);
-  const std::string self = "/proc/self/exe";
+  // Repetitions of raw and typed runs are interleaved in random order (unless the user says
+  // otherwise), so load that comes and goes on a small machine hits both alike.
+  std::vector<char*> args(argv, argv + argc);
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  bool user_set = false;
+  for (int i = 1; i < argc; ++i)
+    user_set |= std::strncmp(argv[i], "--benchmark_enable_random_interleaving", 38) == 0;
+  if (!user_set) args.push_back(interleave.data());
+  int nargs = static_cast<int>(args.size());
+  benchmark::Initialize(&nargs, args.data());
   const std::string exe = cdlab::orchestrator::executable_dir() + "/bench_dds_roundtrip";
   cdlab::orchestrator::ChildProcess typed_echo_proc("typed echo", {exe, "--echo", "typed"});
   cdlab::orchestrator::ChildProcess raw_echo_proc("raw echo", {exe, "--echo", "raw"});

@@ -1,0 +1,154 @@
+// Issue 8's benchmark, in the same run as the raw and typed round trips: the wall time of one
+// closed-loop sample over DDS with the real cdlab-plant and cdlab-svd processes (lockstep:
+// Profile k -> SVD step -> ActuatorCommand k -> limits, CVODE to t_{k+1} -> AppliedInput k),
+// n = 45 (blown film) and n = 1000, and the wall time of a whole `cdlab run paper-5x5`.
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/waitset.hpp"
+#include "cdlab/orchestrator/child_process.hpp"
+
+namespace {
+
+using namespace cdlab::dds;
+using cdlab::orchestrator::ChildProcess;
+
+constexpr int kLoopDomain = 203;
+constexpr int kRunDomain = 204;
+
+// A circulant plant with the blown-film parameters c_j = exp(-(j-1)^2/8) on n points and the
+// exact model given (no bump tests), so the SVD controls every direction with a clear sign.
+std::string scenario_text(int n) {
+  Eigen::VectorXd c(7);
+  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
+  const Eigen::VectorXd gains = cdlab::core::circulant_gain_map(n, 7) * c;
+  std::ostringstream s;
+  s.precision(17);
+  s << "[scenario]\nname = \"bench-" << n << "\"\n[plant]\nn = " << n << "\nparameters = [";
+  for (int j = 0; j < 7; ++j) s << (j ? ", " : "") << c(j);
+  s << "]\n[identification]\nmode = \"given\"\nparameters = [";
+  for (int j = 0; j < 7; ++j) s << (j ? ", " : "") << c(j);
+  s << "]\ngain_radius = [";
+  for (Eigen::Index i = 0; i < gains.size(); ++i) s << (i ? ", " : "") << 0.1 * std::abs(gains(i));
+  s << "]\n[disturbance]\nrho = 0.95\nsigma = 0.38\n[run]\nduration = 100000.0\n";
+  return s.str();
+}
+
+struct Loop {
+  std::vector<ChildProcess> children;
+  std::unique_ptr<Participant> p;
+  std::unique_ptr<Topic<cdlab_msg_Control>> control_topic;
+  std::unique_ptr<Topic<cdlab_msg_Status>> status_topic;
+  std::unique_ptr<Topic<cdlab_msg_AppliedInput>> applied_topic;
+  std::unique_ptr<Writer<cdlab_msg_Control>> control;
+  std::unique_ptr<Reader<cdlab_msg_Status>> status;
+  std::unique_ptr<Reader<cdlab_msg_AppliedInput>> applied;
+  std::unique_ptr<WaitSet> ws;
+  Sample<cdlab_msg_AppliedInput> sample;
+  unsigned long long seq = 0;
+
+  void send(cdlab_msg_ControlCommand cmd, const std::string& target, const std::string& toml) {
+    Sample<cdlab_msg_Control> c;
+    assign_string(c->run_id, "bench");
+    c->seq = ++seq;
+    c->command = cmd;
+    assign_string(c->target, target);
+    assign_string(c->scenario_toml, toml);
+    c->seed = 1;
+    assign_string(c->arm, "svd");
+    assign_string(c->constraint_set, "CS-1");
+    c->disturbance_on = true;
+    control->write(c);
+  }
+  // Waits for a Status of `component` matching `pred`; false on timeout.
+  template <class Pred>
+  bool wait_status(const std::string& component, Pred pred, std::chrono::seconds timeout) {
+    Sample<cdlab_msg_Status> st;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      while (status->take_valid(st))
+        if (std::string(st->component ? st->component : "") == component && pred(*st)) return true;
+      dds_sleepfor(DDS_MSECS(5));
+    }
+    return false;
+  }
+  bool start(int n) {
+    const std::string bin = cdlab::orchestrator::executable_dir();
+    for (const char* exe : {"cdlab-plant", "cdlab-identifier", "cdlab-svd"})
+      children.emplace_back(exe, std::vector<std::string>{bin + "/" + exe, "--domain",
+                                                          std::to_string(kLoopDomain),
+                                                          "--partition", "bench-loop"},
+                            "/dev/null");
+    p = std::make_unique<Participant>(kLoopDomain, "bench-loop");
+    control_topic = std::make_unique<Topic<cdlab_msg_Control>>(*p);
+    status_topic = std::make_unique<Topic<cdlab_msg_Status>>(*p);
+    applied_topic = std::make_unique<Topic<cdlab_msg_AppliedInput>>(*p);
+    control = std::make_unique<Writer<cdlab_msg_Control>>(*p, *control_topic);
+    status = std::make_unique<Reader<cdlab_msg_Status>>(*p, *status_topic);
+    applied = std::make_unique<Reader<cdlab_msg_AppliedInput>>(*p, *applied_topic);
+    ws = std::make_unique<WaitSet>(*p);
+    ws->attach(applied->condition(), 1);
+    if (!control->wait_for_readers(3, std::chrono::seconds(20))) return false;
+    send(cdlab_msg_CONTROL_RESET, "*", scenario_text(n));
+    const unsigned long long reset = seq;
+    if (!wait_status("svd", [](const cdlab_msg_Status& s) {
+          return s.kind == cdlab_msg_STATUS_INFO;  // the design of the given model
+        }, std::chrono::seconds(60)))
+      return false;
+    (void)reset;
+    send(cdlab_msg_CONTROL_ACTIVATE, "svd", "");
+    if (!wait_status("svd", [&](const cdlab_msg_Status& s) {
+          return s.kind == cdlab_msg_STATUS_READY && s.control_seq == seq;
+        }, std::chrono::seconds(20)))
+      return false;
+    send(cdlab_msg_CONTROL_ACTIVATE, "plant", "");
+    return true;
+  }
+  // Blocks until the next AppliedInput (one closed-loop sample) arrives.
+  void next() {
+    for (;;) {
+      if (applied->take_valid(sample)) return;
+      ws->wait(std::chrono::seconds(10));
+    }
+  }
+};
+
+void BM_ClosedLoopSampleOverDds(benchmark::State& state) {
+  Loop loop;
+  if (!loop.start(static_cast<int>(state.range(0)))) {
+    state.SkipWithError("components did not come up");
+    return;
+  }
+  for (int i = 0; i < 20; ++i) loop.next();  // past the start-up transient of discovery
+  for (auto _ : state) loop.next();
+  state.counters["n"] = static_cast<double>(state.range(0));
+}
+
+void BM_WholeRunPaper5x5(benchmark::State& state) {
+  const std::string bin = cdlab::orchestrator::executable_dir();
+  const auto out = std::filesystem::temp_directory_path() / "cdlab-bench-run";
+  for (auto _ : state) {
+    ChildProcess run("cdlab", {bin + "/cdlab", "run", "paper-5x5", "--out", out.string(),
+                               "--domain", std::to_string(kRunDomain)},
+                     "/dev/null");
+    const auto rc = run.wait(std::chrono::seconds(300));
+    if (!rc || *rc != 0) {
+      state.SkipWithError("cdlab run paper-5x5 failed");
+      break;
+    }
+  }
+  std::filesystem::remove_all(out);
+}
+
+}  // namespace
+
+BENCHMARK(BM_ClosedLoopSampleOverDds)->Arg(45)->Arg(1000)->Unit(benchmark::kMicrosecond)
+    ->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WholeRunPaper5x5)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
