@@ -53,10 +53,12 @@ LOGS="$WORK/logs"
 mkdir -p "$LOGS"
 PIDS=()
 CREATED=()
+PASSED=0 # set on the last line: any other way out of this script is a failure
 
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
+  ((rc == 0 && !PASSED)) && rc=1
   for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done
   for _ in $(seq 50); do
     local alive=0
@@ -65,6 +67,11 @@ cleanup() {
     sleep 0.1
   done
   for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  # Anything still inside our namespaces was started by this script (a component whose
+  # timeout wrapper died first): end it by its pid.
+  for ns in "${CREATED[@]}"; do
+    for p in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$p" 2>/dev/null; done
+  done
   wait 2>/dev/null
   # Deleting the switch namespace destroys the bridge and every veth pair with it.
   for ns in "${CREATED[@]}"; do ip netns del "$ns" 2>/dev/null; done
@@ -274,3 +281,4 @@ EOF
 
 secs() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
 say "PASS: netns run (start to end of cdlab run) $(secs "$T0" "$T1") s, single-host reference $(secs "$T2" "$T3") s"
+PASSED=1
