@@ -103,7 +103,7 @@ for ns in "$NS_SW" "$NS_A" "$NS_B" "$NS_C"; do
   ip -n "$ns" link set lo up || fail "cannot bring up lo in $ns"
 done
 ip -n "$NS_SW" link add br0 type bridge || fail "cannot create the bridge"
-ip -n "$NS_SW" link set br0 up
+ip -n "$NS_SW" link set br0 up || fail "cannot bring up the bridge"
 for h in a b c; do
   ns="cdlab-$S-$h"
   case $h in a) addr=$A ;; b) addr=$B ;; c) addr=$C ;; esac
@@ -111,9 +111,10 @@ for h in a b c; do
   # host namespace, so the root namespace never sees it.
   ip -n "$NS_SW" link add "port-$h" type veth peer name veth0 netns "$ns" ||
     fail "cannot create the veth pair of host $h"
-  ip -n "$NS_SW" link set "port-$h" master br0 up
-  ip -n "$ns" addr add "$addr/24" dev veth0
-  ip -n "$ns" link set veth0 up
+  if ! ip -n "$NS_SW" link set "port-$h" master br0 up ||
+    ! ip -n "$ns" addr add "$addr/24" dev veth0 || ! ip -n "$ns" link set veth0 up; then
+    fail "cannot set up the veth pair of host $h"
+  fi
 done
 
 # Only IPv4 between the three host addresses (and ARP to resolve them) may cross the switch;
@@ -199,7 +200,7 @@ fi
 if ((FILTER)); then
   allowed=$(counter allowed) other=$(counter other)
   say "switch: $allowed frames between host addresses, $other other frames (dropped)"
-  [[ "$allowed" =~ ^[0-9]+$ ]] && ((allowed > 0)) || fail "no traffic crossed the switch"
+  if ! [[ "$allowed" =~ ^[0-9]+$ ]] || ((allowed == 0)); then fail "no traffic crossed the switch"; fi
   [[ "$other" == 0 ]] || fail "$other frames crossed the switch that are not host-to-host IPv4"
 fi
 
