@@ -85,6 +85,9 @@ class Orchestrator {
     fs::create_directories(o.out_dir);
     record_ = std::make_unique<RunRecord>((fs::path(o.out_dir) / "run.sqlite").string());
     record_->run(run_id_, s.name, o.seed, o.dds.domain, o.dds.partition, s.source);
+    // Announce the run at once (Status is transient-local), so `cdlab swap` can queue a swap
+    // for a later arm even before the components are up.
+    heartbeat_status("starting", "waiting for the components");
   }
 
   ~Orchestrator() { g_guard.store(0); }
