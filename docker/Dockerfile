@@ -1,0 +1,47 @@
+# cdlab image: every component (cdlab-plant, cdlab-identifier, cdlab-svd, cdlab-qpf) and the
+# orchestrator `cdlab` with the shipped scenarios, on Debian 12 slim, run as a non-root user.
+# Build from the repository root:   docker build -f docker/Dockerfile -t cdlab .
+# Offline (no registry): docker/make-base-image.sh first provides debian:bookworm-slim.
+ARG BASE_IMAGE=debian:bookworm-slim
+
+# ---- build: the project's own dependency script, a Release build without tests/benchmarks
+FROM ${BASE_IMAGE} AS build
+COPY scripts/install-deps.sh /src/scripts/install-deps.sh
+RUN /src/scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+COPY . /src
+ARG JOBS=2
+RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+      -DCDLAB_BUILD_TESTS=OFF -DCDLAB_BUILD_BENCHMARKS=OFF -DCMAKE_INSTALL_PREFIX=/opt/cdlab \
+ && cmake --build /build -j"${JOBS}" \
+ && cmake --install /build --strip \
+ && install -m 0755 -s /build/bin/cdlab /build/bin/cdlab-plant /build/bin/cdlab-identifier \
+      /build/bin/cdlab-svd /build/bin/cdlab-qpf /opt/cdlab/bin/
+# The Debian packages the executables link against (from their own ldd), so the runtime stage
+# installs exactly those and follows any library the code starts to use.
+RUN set -eu; out=/opt/cdlab/share/cdlab/runtime-packages.txt; : >"$out.tmp"; \
+    for lib in $(ldd /opt/cdlab/bin/* | awk '/=> \// {print $3}' | sort -u); do \
+      pkg=""; \
+      for cand in "$lib" "$(readlink -f "$lib")" "${lib#/usr}" "/usr${lib}"; do \
+        pkg=$(dpkg -S "$cand" 2>/dev/null | head -n1 | cut -d: -f1) && [ -n "$pkg" ] && break; \
+      done; \
+      [ -n "$pkg" ] || { echo "no package owns $lib" >&2; exit 1; }; \
+      echo "$pkg" >>"$out.tmp"; \
+    done; \
+    sort -u "$out.tmp" >"$out"; rm "$out.tmp"; echo "runtime packages:"; cat "$out"
+
+# ---- runtime: the executables, their shared libraries, gnuplot for the report figures
+FROM ${BASE_IMAGE}
+COPY --from=build /opt/cdlab /opt/cdlab
+RUN apt-get update -q \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      $(cat /opt/cdlab/share/cdlab/runtime-packages.txt) gnuplot-nox \
+ && rm -rf /var/lib/apt/lists/* \
+ && ! ldd /opt/cdlab/bin/* | grep -q "not found" \
+ && groupadd --system --gid 10001 cdlab \
+ && useradd --system --uid 10001 --gid cdlab --create-home --home-dir /home/cdlab cdlab \
+ && mkdir -p /runs && chown cdlab:cdlab /runs
+ENV PATH=/opt/cdlab/bin:$PATH
+USER cdlab
+WORKDIR /runs
+# The compose file names the command of each service; alone, the image lists its scenarios.
+CMD ["cdlab", "scenarios"]
