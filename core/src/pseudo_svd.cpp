@@ -150,30 +150,34 @@ PseudoSvd pseudo_svd(const Eigen::MatrixXd& g, double symmetry_tolerance) {
 
 // ---------------------------------------------------------------- RealFourierTransform
 
+// Real-to-real half-complex plans (FFTW_R2HC / FFTW_HC2R) that may destroy their input (the
+// input arrays are our own scratch copies): the r2c/c2r DFT plans, and r2r plans that must
+// preserve their input, allocate scratch memory (memalign) inside fftw_execute for many sizes
+// (27, 45, 135, 1000, 1001 were seen); these execute without allocating, which the control
+// loop requires.
 struct RealFourierTransform::Impl {
   int n = 0;
-  double* real = nullptr;
-  fftw_complex* spec = nullptr;
-  fftw_plan r2c = nullptr;
-  fftw_plan c2r = nullptr;
+  double* real = nullptr;  // x
+  double* hc = nullptr;    // half-complex spectrum r_0, r_1, ..., r_{n/2}, i_{(n+1)/2-1}, ..., i_1
+  fftw_plan r2hc = nullptr;
+  fftw_plan hc2r = nullptr;
   double a0 = 0.0;  // 1/sqrt(n)
   double a = 0.0;   // sqrt(2/n)
 
   explicit Impl(int size) : n(size) {
-    const int half = n / 2 + 1;
     a0 = 1.0 / std::sqrt(static_cast<double>(n));
     a = std::sqrt(2.0 / n);
     std::lock_guard<std::mutex> lock(fftw_planner_mutex());
     real = fftw_alloc_real(static_cast<size_t>(n));
-    spec = fftw_alloc_complex(static_cast<size_t>(half));
-    if (real == nullptr || spec == nullptr) {
+    hc = fftw_alloc_real(static_cast<size_t>(n));
+    if (real == nullptr || hc == nullptr) {
       release_locked();
       throw std::bad_alloc();
     }
     // FFTW_ESTIMATE: the plan does not depend on timing, so results are reproducible.
-    r2c = fftw_plan_dft_r2c_1d(n, real, spec, FFTW_ESTIMATE);
-    c2r = fftw_plan_dft_c2r_1d(n, spec, real, FFTW_ESTIMATE);
-    if (r2c == nullptr || c2r == nullptr) {
+    r2hc = fftw_plan_r2r_1d(n, real, hc, FFTW_R2HC, FFTW_ESTIMATE | FFTW_DESTROY_INPUT);
+    hc2r = fftw_plan_r2r_1d(n, hc, real, FFTW_HC2R, FFTW_ESTIMATE | FFTW_DESTROY_INPUT);
+    if (r2hc == nullptr || hc2r == nullptr) {
       release_locked();
       throw std::runtime_error("RealFourierTransform: FFTW could not plan n = " +
                                std::to_string(n));
@@ -187,13 +191,12 @@ struct RealFourierTransform::Impl {
   Impl& operator=(const Impl&) = delete;
 
   void release_locked() {
-    if (r2c != nullptr) fftw_destroy_plan(r2c);
-    if (c2r != nullptr) fftw_destroy_plan(c2r);
+    if (r2hc != nullptr) fftw_destroy_plan(r2hc);
+    if (hc2r != nullptr) fftw_destroy_plan(hc2r);
     if (real != nullptr) fftw_free(real);
-    if (spec != nullptr) fftw_free(spec);
-    r2c = c2r = nullptr;
-    real = nullptr;
-    spec = nullptr;
+    if (hc != nullptr) fftw_free(hc);
+    r2hc = hc2r = nullptr;
+    real = hc = nullptr;
   }
 };
 
@@ -221,7 +224,8 @@ RealFourierTransform& RealFourierTransform::operator=(RealFourierTransform&& oth
   return *this;
 }
 
-// X_k = sum_i x_i e^{-2 pi i k i/n}; sum x_i cos = Re X_k, sum x_i sin = -Im X_k.
+// X_k = sum_i x_i e^{-2 pi i k i/n} = r_k + i i_k (half-complex: r_k = hc[k], i_k = hc[n-k]);
+// sum x_i cos = r_k, sum x_i sin = -i_k.
 void RealFourierTransform::forward(const Eigen::Ref<const Eigen::VectorXd>& in,
                                    Eigen::Ref<Eigen::VectorXd> out) {
   if (impl_ == nullptr || in.size() != n_ || out.size() != n_) {
@@ -230,22 +234,23 @@ void RealFourierTransform::forward(const Eigen::Ref<const Eigen::VectorXd>& in,
   }
   Impl& p = *impl_;
   for (int i = 0; i < n_; ++i) p.real[i] = in(i);
-  fftw_execute(p.r2c);
-  out(0) = p.a0 * p.spec[0][0];
+  fftw_execute(p.r2hc);
+  out(0) = p.a0 * p.hc[0];
   for (int col = 1; col < n_; ++col) {
     const int k = (col + 1) / 2;
     if (n_ % 2 == 0 && col == n_ - 1) {
-      out(col) = p.a0 * p.spec[k][0];
+      out(col) = p.a0 * p.hc[n_ / 2];
     } else if (col % 2 == 1) {
-      out(col) = p.a * p.spec[k][0];
+      out(col) = p.a * p.hc[k];
     } else {
-      out(col) = -p.a * p.spec[k][1];
+      out(col) = -p.a * p.hc[n_ - k];
     }
   }
 }
 
-// c2r computes x_i = Y_0 + sum_k 2 Re(Y_k e^{+2 pi i k i/n}) (+ Y_{n/2} (-1)^i for even n),
-// so Y_k = (a_{2k-1} - i a_{2k}) sqrt(2/n) / 2 reproduces the cos/sin columns of R.
+// HC2R computes x_j = r_0 + 2 sum_k (r_k cos(2 pi j k/n) - i_k sin(2 pi j k/n))
+// (+ r_{n/2} (-1)^j for even n), so r_k = a_{2k-1} sqrt(2/n)/2 and i_k = -a_{2k} sqrt(2/n)/2
+// reproduce the cos/sin columns of R.
 void RealFourierTransform::inverse(const Eigen::Ref<const Eigen::VectorXd>& in,
                                    Eigen::Ref<Eigen::VectorXd> out) {
   if (impl_ == nullptr || in.size() != n_ || out.size() != n_) {
@@ -253,19 +258,13 @@ void RealFourierTransform::inverse(const Eigen::Ref<const Eigen::VectorXd>& in,
         "RealFourierTransform::inverse: size mismatch (n = " + std::to_string(n_) + ")");
   }
   Impl& p = *impl_;
-  const int half = n_ / 2 + 1;
-  p.spec[0][0] = p.a0 * in(0);
-  p.spec[0][1] = 0.0;
-  for (int k = 1; k < half; ++k) {
-    if (n_ % 2 == 0 && k == n_ / 2) {
-      p.spec[k][0] = p.a0 * in(n_ - 1);
-      p.spec[k][1] = 0.0;
-    } else {
-      p.spec[k][0] = 0.5 * p.a * in(2 * k - 1);
-      p.spec[k][1] = -0.5 * p.a * in(2 * k);
-    }
+  p.hc[0] = p.a0 * in(0);
+  for (int k = 1; 2 * k < n_; ++k) {
+    p.hc[k] = 0.5 * p.a * in(2 * k - 1);
+    p.hc[n_ - k] = -0.5 * p.a * in(2 * k);
   }
-  fftw_execute(p.c2r);
+  if (n_ % 2 == 0) p.hc[n_ / 2] = p.a0 * in(n_ - 1);
+  fftw_execute(p.hc2r);
   for (int i = 0; i < n_; ++i) out(i) = p.real[i];
 }
 

@@ -28,9 +28,24 @@ thread_local int g_allocations = 0;
 }  // namespace
 #if CDLAB_COUNT_MALLOC
 extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* __libc_memalign(std::size_t alignment, std::size_t size);
 extern "C" void* malloc(std::size_t size) noexcept {
   if (g_count_allocations) ++g_allocations;
   return __libc_malloc(size);
+}
+// FFTW's scratch buffers come from fftw_malloc, i.e. the aligned allocators: count them too.
+extern "C" void* memalign(std::size_t alignment, std::size_t size) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_memalign(alignment, size);
+}
+extern "C" void* aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_memalign(alignment, size);
+}
+extern "C" int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  *out = __libc_memalign(alignment, size);
+  return *out == nullptr ? 12 : 0;
 }
 #endif
 
@@ -170,17 +185,27 @@ TEST(CorePseudoSvd, FftPathEqualsDensePath) {
 
 TEST(CorePseudoSvd, FftDoesNotAllocateAndIsMovable) {
   if (!CDLAB_COUNT_MALLOC) GTEST_SKIP() << "allocation counter disabled under AddressSanitizer";
+  // Sizes for which FFTW's r2c/c2r plans were seen to allocate inside fftw_execute.
+  std::mt19937_64 rng(14);
+  for (const int size : {27, 45, 135, 1000, 1001}) {
+    RealFourierTransform t(size);
+    const Eigen::VectorXd xs = random_vector(size, rng);
+    Eigen::VectorXd ys(size), zs(size);
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (int rep = 0; rep < 3; ++rep) {
+      t.forward(xs, ys);
+      t.inverse(ys, zs);
+    }
+    g_count_allocations = false;
+    EXPECT_EQ(g_allocations, 0) << "n = " << size;
+  }
   const int n = 45;
   RealFourierTransform a(n);
-  std::mt19937_64 rng(14);
   const Eigen::VectorXd x = random_vector(n, rng);
   Eigen::VectorXd y(n), z(n);
-  g_allocations = 0;
-  g_count_allocations = true;
   a.forward(x, y);
   a.inverse(y, z);
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations, 0);
   // The counter itself works (otherwise the check above could not fail).
   g_allocations = 0;
   g_count_allocations = true;
