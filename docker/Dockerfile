@@ -32,13 +32,14 @@ RUN set -eu; out=/opt/cdlab/share/cdlab/runtime-packages.txt; : >"$out.tmp"; \
 # ---- runtime: the executables, their shared libraries, gnuplot for the report figures
 FROM ${BASE_IMAGE}
 COPY --from=build /opt/cdlab /opt/cdlab
+COPY docker/cdlab-env.sh /opt/cdlab/bin/cdlab-env
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       $(cat /opt/cdlab/share/cdlab/runtime-packages.txt) gnuplot-nox \
  && rm -rf /var/lib/apt/lists/* \
  && ! ldd /opt/cdlab/bin/* | grep -q "not found" \
- && groupadd --system --gid 10001 cdlab \
- && useradd --system --uid 10001 --gid cdlab --create-home --home-dir /home/cdlab cdlab \
+ && groupadd --gid 10001 cdlab \
+ && useradd --uid 10001 --gid cdlab --create-home --home-dir /home/cdlab cdlab \
  && mkdir -p /runs && chown cdlab:cdlab /runs
 ENV PATH=/opt/cdlab/bin:$PATH
 USER cdlab
