@@ -43,6 +43,6 @@ RUN apt-get update -q \
  && mkdir -p /runs && chown cdlab:cdlab /runs
 ENV PATH=/opt/cdlab/bin:$PATH
 USER cdlab
-WORKDIR /runs
+WORKDIR /home/cdlab
 # The compose file names the command of each service; alone, the image lists its scenarios.
 CMD ["cdlab", "scenarios"]
