@@ -98,6 +98,7 @@ EOF
 rm -rf "$root"/usr/share/doc/* "$root"/usr/share/man/* "$root"/usr/share/info/* \
   "$root"/var/cache/apt/*.bin "$root"/var/cache/apt/archives/*.deb "$root"/var/lib/apt/lists/* \
   "$root"/var/log/*.log "$root"/var/log/apt/* "$root"/tmp/*
+find "$root/usr/share/locale" -mindepth 1 -maxdepth 1 ! -name locale.alias -exec rm -rf {} +
 # The container supplies these at run time.
 : >"$root/etc/hostname"
 : >"$root/etc/resolv.conf"
