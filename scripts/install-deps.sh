@@ -15,7 +15,8 @@ packages=(
   gnuplot-nox iproute2 procps clang-format
 )
 if [[ "${1:-}" == "--system" ]]; then
-  packages+=(docker.io docker-compose debootstrap)
+  # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.
+  packages+=(docker.io docker-compose debootstrap apparmor cgroupfs-mount)
 fi
 
 missing=()

@@ -427,12 +427,13 @@ std::vector<std::string> shipped_scenarios() {
 
 Scenario load_scenario(const std::string& name_or_path) {
   fs::path path(name_or_path);
-  if (!fs::exists(path)) {
+  // A directory named like a shipped scenario (a run folder, say) is not a scenario file.
+  if (!fs::is_regular_file(path)) {
     bool found = false;
     if (name_or_path.find('/') == std::string::npos) {
       for (const auto& d : scenario_search_path()) {
         const fs::path candidate = fs::path(d) / (name_or_path + ".toml");
-        if (fs::exists(candidate)) {
+        if (fs::is_regular_file(candidate)) {
           path = candidate;
           found = true;
           break;
