@@ -345,17 +345,39 @@ class Orchestrator {
     while (control_r_.take_valid(control_in_)) {
       if (str(control_in_->target) != "orchestrator") continue;
       if (control_in_->command != cdlab_msg_CONTROL_ACTIVATE) continue;
-      const std::string answer = swap_request(str(control_in_->controller), str(control_in_->arm),
-                                              static_cast<long long>(control_in_->at_sample));
+      // Handled by the phase loops (process_swap_requests), not here: the hand-over waits for
+      // answers, which pumps events again.
+      swap_requests_.push_back({control_in_->seq, str(control_in_->controller),
+                                str(control_in_->arm),
+                                static_cast<long long>(control_in_->at_sample)});
+    }
+  }
+
+  void process_swap_requests() {
+    while (!swap_requests_.empty()) {
+      const SwapRequest r = swap_requests_.front();
+      swap_requests_.erase(swap_requests_.begin());
+      const std::string answer = swap_request(r.to, r.arm, r.at);
       Sample<cdlab_msg_Status> st;
       assign_string(st->component, "orchestrator");
       assign_string(st->run_id, run_id_);
       st->kind = cdlab_msg_STATUS_INFO;
-      st->control_seq = control_in_->seq;
+      st->control_seq = r.seq;
       st->k = static_cast<unsigned long long>(std::max(last_k_, 0ll));
       assign_string(st->state, "swap");
       assign_string(st->detail, answer);
       status_w_.write(st);
+    }
+  }
+
+  /// The answer of `who` to Control `seq`: "" for READY, the detail for FAULT.
+  std::string wait_answer(unsigned long long seq, const std::string& who, const std::string& what) {
+    const auto deadline = Clock::now() + std::chrono::seconds(30);
+    for (;;) {
+      const auto r = ready_.find({who, seq});
+      if (r != ready_.end()) return r->second;
+      if (Clock::now() > deadline) throw std::runtime_error("no answer to " + what + " from component " + who);
+      pump(std::chrono::milliseconds(20));
     }
   }
 
@@ -383,14 +405,46 @@ class Orchestrator {
       return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + where + " (pending)";
     }
     if (requested < current) return "refused: arm " + where + " is over (running: " + arm_ + ")";
-    const long long K = at > 0 ? at : std::max(last_k_, 0ll) + o_.swap_lead;
-    if (K <= last_k_ + 1)
-      return "refused: sample " + std::to_string(K) + " has passed (arm " + arm_ + " is at " +
-             std::to_string(last_k_) + ")";
-    send(cdlab_msg_CONTROL_ACTIVATE, to, arm_, "", false, false, static_cast<unsigned long long>(K));
-    swap_at_[K] = to;
-    record_->event(arm_, K, K * s_.plant.sample_time, "swap-requested", "to " + to);
-    return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + arm_;
+    if (!plant_running_) {  // the arm is being set up: its swaps are sent before the start
+      const long long K = at > 0 ? at : o_.swap_lead;
+      pending_swaps_[where].push_back({K, to});
+      record_->event(where, K, K * s_.plant.sample_time, "swap-requested", "to " + to + " (pending)");
+      return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + where + " (pending)";
+    }
+    // Hand-over at a defined sample whatever the timing: the plant pauses before Profile K
+    // until both controllers have acknowledged the change, then resumes.
+    const std::string outgoing = active_controller_now();
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      const long long K = at > 0 ? at : std::max(last_k_, 0ll) + o_.swap_lead;
+      const auto pause = send(cdlab_msg_CONTROL_ACTIVATE, "plant", arm_, "", false, false,
+                              static_cast<unsigned long long>(K));
+      const std::string refused = wait_answer(pause, "plant", "pause before sample " + std::to_string(K));
+      if (!refused.empty()) {
+        if (at > 0) return "refused: sample " + std::to_string(K) + " has passed (arm " + arm_ + ")";
+        continue;  // the plant was faster: choose a later sample
+      }
+      const auto a = send(cdlab_msg_CONTROL_ACTIVATE, to, arm_, "", false, false,
+                          static_cast<unsigned long long>(K));
+      wait_ready(a, {to}, "swap to " + to);
+      if (outgoing != to) {
+        const auto d = send(cdlab_msg_CONTROL_DEACTIVATE, outgoing, arm_, "", false, false,
+                            static_cast<unsigned long long>(K));
+        wait_ready(d, {outgoing}, "hand-over by " + outgoing);
+      }
+      swap_at_[K] = to;
+      record_->event(arm_, K, K * s_.plant.sample_time, "swap-requested", "to " + to);
+      const auto resume = send(cdlab_msg_CONTROL_ACTIVATE, "plant", arm_, "");
+      wait_ready(resume, {"plant"}, "resume after the swap");
+      return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + arm_;
+    }
+    return "refused: the plant kept passing the chosen sample";
+  }
+
+  std::string active_controller_now() const {
+    std::string who = current_controller_;
+    for (const auto& [k, to] : swap_at_)
+      if (k <= last_k_ + 1) who = to;
+    return who;
   }
 
   // ---------------------------------------------------------------- phases
@@ -398,6 +452,7 @@ class Orchestrator {
     const auto deadline = Clock::now() + o_.discovery_timeout;
     for (;;) {
       pump(std::chrono::milliseconds(100));
+      process_swap_requests();
       std::string missing;
       for (const auto& c : o_.components)
         if (!components_[c].seen) missing += (missing.empty() ? "" : ", ") + c;
@@ -436,6 +491,7 @@ class Orchestrator {
     last_progress_ = Clock::now();
     while (!done_.count("identifier") || !model_) {
       pump(std::chrono::milliseconds(100));
+      process_swap_requests();
       for (const auto& f : faults_)
         if (f.first == "identifier") throw std::runtime_error("component identifier: " + f.second);
       if (Clock::now() - last_progress_ > std::chrono::seconds(30))
@@ -484,6 +540,7 @@ class Orchestrator {
   void run_arm(const config::ArmSpec& arm, experiment::ExperimentResult& res) {
     arm_ = arm.name;
     in_arm_ = true;
+    current_controller_ = arm.controller;
     faults_.clear();
     const auto setup = experiment::arm_setup(s_, arm);
     samples_ = std::lround(s_.run.duration / s_.plant.sample_time);
@@ -518,9 +575,11 @@ class Orchestrator {
       record_->event(arm_, K, sw.at, "swap-scheduled", "to " + sw.to);
     }
     send(cdlab_msg_CONTROL_ACTIVATE, "plant", arm_, "");
+    plant_running_ = true;
     last_progress_ = last_applied_progress_ = Clock::now();
     while (next_k_ < samples_) {
       pump(std::chrono::milliseconds(100));
+      process_swap_requests();
       if (Clock::now() - last_progress_ > std::chrono::seconds(30))
         throw std::runtime_error("component plant made no progress for 30 s in arm " + arm.name +
                                  " (last sample " + std::to_string(last_k_) + ")");
@@ -532,6 +591,7 @@ class Orchestrator {
                                  std::to_string(last_k_) + ")");
     }
     repeats_ = 0;
+    plant_running_ = false;
     res.arms.push_back(recorder_->metrics());
     res.records.push_back(std::move(*recorder_));
     recorder_.reset();
@@ -586,6 +646,14 @@ class Orchestrator {
   std::map<long long, PendingSample> pending_;
   std::map<long long, std::string> swap_at_;
   std::map<std::string, std::vector<std::pair<long long, std::string>>> pending_swaps_;
+  struct SwapRequest {
+    unsigned long long seq;
+    std::string to, arm;
+    long long at;
+  };
+  std::vector<SwapRequest> swap_requests_;
+  bool plant_running_ = false;
+  std::string current_controller_;
 };
 
 }  // namespace

@@ -75,6 +75,8 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed,
   // Whatever happens below, the previous run is over.
   mode_ = Mode::idle;
   holding_ = false;
+  paused_ = false;
+  pause_at_ = 0;
   pending_ = false;
   repeated_k_ = -1;
   auto settings = experiment::plant_settings(scenario, setup.constraint_set);
@@ -146,6 +148,13 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   // Profile k + 1 carries the input held on [t_k, t_k+1) and its limit mask.
   profile_->limited._length = applied_->limited._length;
   std::copy_n(applied_->limited._buffer, applied_->limited._length, profile_->limited._buffer);
+  if (mode_ == Mode::lockstep && pause_at_ > 0 &&
+      static_cast<unsigned long long>(p.sample()) >= pause_at_) {
+    paused_ = true;  // Profile k is published on resume
+    status(cdlab_msg_STATUS_HEARTBEAT, "paused", "paused before sample " + std::to_string(p.sample()),
+           0, static_cast<unsigned long long>(p.sample()));
+    return;
+  }
   publish_profile(false);
 }
 
@@ -229,6 +238,7 @@ void PlantNode::lockstep_commands() {
 }
 
 void PlantNode::lockstep_timeout() {
+  if (paused_) return;
   if (Clock::now() - last_profile_ < std::chrono::milliseconds(options_.timeout_ms)) return;
   update_holding();
   publish_profile(true);
@@ -395,7 +405,23 @@ void PlantNode::handle_control(const cdlab_msg_Control& c) {
         next_tick_ = Clock::now() + period_;
         publish_profile(true);
         answer(true, "closed loop resumed at sample " + std::to_string(plant_->sample()), c.seq);
+      } else if (mode_ == Mode::lockstep && c.at_sample > 0) {
+        // Pause before Profile at_sample (live swap): refused when that sample has passed.
+        const auto k = static_cast<unsigned long long>(plant_->sample());
+        if (c.at_sample <= k) {
+          answer(false, "pause refused: sample " + std::to_string(c.at_sample) +
+                            " has passed (at " + std::to_string(k) + ")", c.seq);
+        } else {
+          pause_at_ = c.at_sample;
+          answer(true, "will pause before sample " + std::to_string(c.at_sample), c.seq);
+        }
+      } else if (mode_ == Mode::lockstep && paused_) {
+        paused_ = false;
+        pause_at_ = 0;
+        publish_profile(false);
+        answer(true, "resumed at sample " + std::to_string(plant_->sample()), c.seq);
       } else {
+        pause_at_ = 0;
         answer(true, "already running", c.seq);
       }
       return;

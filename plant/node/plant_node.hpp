@@ -110,6 +110,10 @@ class PlantNode : public dds::Node {
   std::chrono::steady_clock::time_point next_tick_{};
   std::chrono::steady_clock::time_point last_profile_{};
   bool holding_ = false;
+  // Lockstep pause (for live swaps): Profile pause_at_ is not published until resumed, so the
+  // orchestrator can hand the loop over at exactly that sample whatever the timing.
+  unsigned long long pause_at_ = 0;  ///< 0: no pause requested
+  bool paused_ = false;
   long long repeated_k_ = -1;  // last sample re-published with repeat = true
 
   // Real time: the latest valid command received since the last sample.
