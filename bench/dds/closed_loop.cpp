@@ -97,12 +97,10 @@ struct Loop {
     ws->attach(applied->condition(), 1);
     if (!control->wait_for_readers(3, std::chrono::seconds(20))) return false;
     send(cdlab_msg_CONTROL_RESET, "*", scenario_text(n));
-    const unsigned long long reset = seq;
     if (!wait_status("svd", [](const cdlab_msg_Status& s) {
           return s.kind == cdlab_msg_STATUS_INFO;  // the design of the given model
         }, std::chrono::seconds(60)))
       return false;
-    (void)reset;
     send(cdlab_msg_CONTROL_ACTIVATE, "svd", "");
     if (!wait_status("svd", [&](const cdlab_msg_Status& s) {
           return s.kind == cdlab_msg_STATUS_READY && s.control_seq == seq;

@@ -393,19 +393,15 @@ class Orchestrator {
       if (s_.run.arms[i].name == where) requested = static_cast<int>(i);
     }
     if (requested < 0) return "refused: no arm \"" + where + "\" in scenario " + s_.name;
-    const bool later = requested > current || (requested == current && !recorder_);
+    if (requested < current) return "refused: arm " + where + " is over (running: " + arm_ + ")";
+    // A later arm, or this one before its plant starts: the swap is sent with the arm's
+    // scheduled swaps, before the start.
+    const bool later = requested > current || !plant_running_;
     const long long samples = std::lround(s_.run.duration / s_.plant.sample_time);
     if (at < 0 || at >= samples)
       return "refused: sample " + std::to_string(at) + " is outside the arm (0.." +
              std::to_string(samples - 1) + ")";
     if (later) {
-      const long long K = at > 0 ? at : o_.swap_lead;
-      pending_swaps_[where].push_back({K, to});
-      record_->event(where, K, K * s_.plant.sample_time, "swap-requested", "to " + to + " (pending)");
-      return "swap to " + to + " at sample " + std::to_string(K) + " of arm " + where + " (pending)";
-    }
-    if (requested < current) return "refused: arm " + where + " is over (running: " + arm_ + ")";
-    if (!plant_running_) {  // the arm is being set up: its swaps are sent before the start
       const long long K = at > 0 ? at : o_.swap_lead;
       pending_swaps_[where].push_back({K, to});
       record_->event(where, K, K * s_.plant.sample_time, "swap-requested", "to " + to + " (pending)");

@@ -30,7 +30,6 @@ int main(int argc, char** argv) {
   std::string out;
   std::optional<std::uint64_t> seed;
   orchestrator::RunOptions ro;
-  int domain = -1;
   dds::DdsOptions dds_run;
   run->add_option("scenario", scenarios, "shipped scenario name or TOML path (several allowed)")
       ->required();
@@ -118,7 +117,6 @@ int main(int argc, char** argv) {
     ro.dds = dds_run;
     if (run->get_option("--domain")->count() == 0)
       ro.dds.domain = ro.attach ? 0 : 100 + static_cast<int>(::getpid() % 100);
-    (void)domain;
     if (run->get_option("--partition")->count() == 0 && !ro.attach)
       ro.dds.partition = "cdlab-" + std::to_string(::getpid());
     if (ro.bin_dir.empty()) ro.bin_dir = orchestrator::executable_dir();
