@@ -13,41 +13,9 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/structure.hpp"
 
-// Count heap allocations of the calling thread while armed, to show that
-// RealFourierTransform::forward/inverse do not allocate. glibc's __libc_malloc is the real
-// allocator; free/realloc stay glibc's, which is consistent because the pool is the same.
-// AddressSanitizer owns malloc itself, so the counter is compiled out there.
-#if defined(__SANITIZE_ADDRESS__)
-#define CDLAB_COUNT_MALLOC 0
-#else
-#define CDLAB_COUNT_MALLOC 1
-#endif
-namespace {
-thread_local bool g_count_allocations = false;
-thread_local int g_allocations = 0;
-}  // namespace
-#if CDLAB_COUNT_MALLOC
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* __libc_memalign(std::size_t alignment, std::size_t size);
-extern "C" void* malloc(std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  return __libc_malloc(size);
-}
-// FFTW's scratch buffers come from fftw_malloc, i.e. the aligned allocators: count them too.
-extern "C" void* memalign(std::size_t alignment, std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  return __libc_memalign(alignment, size);
-}
-extern "C" void* aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  return __libc_memalign(alignment, size);
-}
-extern "C" int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  *out = __libc_memalign(alignment, size);
-  return *out == nullptr ? 12 : 0;
-}
-#endif
+// The shared counter (tests/support) sees malloc and the aligned allocators FFTW's scratch
+// buffers come from, to show that RealFourierTransform::forward/inverse do not allocate.
+#include "alloc_counter.hpp"
 
 namespace cdlab::core {
 namespace {
@@ -184,21 +152,20 @@ TEST(CorePseudoSvd, FftPathEqualsDensePath) {
 }
 
 TEST(CorePseudoSvd, FftDoesNotAllocateAndIsMovable) {
-  if (!CDLAB_COUNT_MALLOC) GTEST_SKIP() << "allocation counter disabled under AddressSanitizer";
+  if (!cdlab::test::allocation_counting_available())
+    GTEST_SKIP() << "allocation counter disabled under AddressSanitizer";
   // Sizes for which FFTW's r2c/c2r plans were seen to allocate inside fftw_execute.
   std::mt19937_64 rng(14);
   for (const int size : {27, 45, 135, 1000, 1001}) {
     RealFourierTransform t(size);
     const Eigen::VectorXd xs = random_vector(size, rng);
     Eigen::VectorXd ys(size), zs(size);
-    g_allocations = 0;
-    g_count_allocations = true;
+    const long before = cdlab::test::allocation_count();
     for (int rep = 0; rep < 3; ++rep) {
       t.forward(xs, ys);
       t.inverse(ys, zs);
     }
-    g_count_allocations = false;
-    EXPECT_EQ(g_allocations, 0) << "n = " << size;
+    EXPECT_EQ(cdlab::test::allocation_count() - before, 0) << "n = " << size;
   }
   const int n = 45;
   RealFourierTransform a(n);
@@ -207,12 +174,11 @@ TEST(CorePseudoSvd, FftDoesNotAllocateAndIsMovable) {
   a.forward(x, y);
   a.inverse(y, z);
   // The counter itself works (otherwise the check above could not fail).
-  g_allocations = 0;
-  g_count_allocations = true;
-  Eigen::VectorXd* tmp = new Eigen::VectorXd(100);
-  g_count_allocations = false;
+  const long before = cdlab::test::allocation_count();
+  Eigen::VectorXd* volatile tmp = new Eigen::VectorXd(100);
+  const long seen = cdlab::test::allocation_count() - before;
   delete tmp;
-  EXPECT_GE(g_allocations, 1);
+  EXPECT_GE(seen, 1);
 
   RealFourierTransform b(std::move(a));
   Eigen::VectorXd y2(n);

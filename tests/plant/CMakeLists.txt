@@ -11,5 +11,5 @@ target_link_libraries(cdlab_plant_tests PRIVATE cdlab_plant cdlab_core GTest::gt
 gtest_discover_tests(cdlab_plant_tests TEST_PREFIX "plant.")
 
 add_executable(cdlab_plant_alloc_tests test_allocation.cpp)
-target_link_libraries(cdlab_plant_alloc_tests PRIVATE cdlab_plant cdlab_core GTest::gtest cdlab_options)
+target_link_libraries(cdlab_plant_alloc_tests PRIVATE cdlab_plant cdlab_core cdlab_alloc_counter GTest::gtest cdlab_options)
 gtest_discover_tests(cdlab_plant_alloc_tests TEST_PREFIX "plant.")

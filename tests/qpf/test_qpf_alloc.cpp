@@ -1,7 +1,6 @@
-// The QPF scan must not allocate (preamble rule; DESIGN §6 workspaces). This binary replaces
-// the global operator new/delete AND the C allocation functions (Eigen's internal blocking
-// buffers come from std::malloc, which an operator new counter alone would miss), and counts
-// calls during steady-state scans.
+// The QPF scan must not allocate (DESIGN §6 workspaces). The shared counter (tests/support)
+// replaces the C allocation functions, so it sees Eigen's internal blocking buffers (from
+// std::malloc) and operator new alike, during steady-state scans.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -13,90 +12,22 @@
 #include "cdlab/core/disturbance.hpp"
 #include "qpf_test_support.hpp"
 
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-inline void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t size) {
-  note();
-  return __libc_malloc(size);
-}
-void* calloc(size_t n, size_t size) {
-  note();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t size) {
-  note();
-  return __libc_realloc(p, size);
-}
-void* memalign(size_t align, size_t size) {
-  note();
-  return __libc_memalign(align, size);
-}
-void* aligned_alloc(size_t align, size_t size) {
-  note();
-  return __libc_memalign(align, size);
-}
-int posix_memalign(void** out, size_t align, size_t size) {
-  note();
-  void* p = __libc_memalign(align, size);
-  if (p == nullptr) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void free(void* p) { __libc_free(p); }
-}
-
-void* operator new(std::size_t size) {
-  note();
-  void* p = __libc_malloc(size == 0 ? 1 : size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  note();
-  void* p = __libc_memalign(static_cast<size_t>(align), size == 0 ? 1 : size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
+#include "alloc_counter.hpp"
 
 namespace cdlab::qpf::test {
 namespace {
 
 // The counter itself works (otherwise a zero below would prove nothing).
 TEST(QpfAlloc, CounterSeesOperatorNewAndMalloc) {
-  g_allocations = 0;
-  g_counting = true;
-  auto* p = new double[4];
-  void* q = std::malloc(32);
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
+  const long before = cdlab::test::allocation_count();
+  double* volatile p = new double[4];
+  void* volatile q = std::malloc(32);
   Eigen::MatrixXd big(300, 300);
-  g_counting = false;
+  const long seen = cdlab::test::allocation_count() - before;
   delete[] p;
   std::free(q);
-  EXPECT_GE(g_allocations.load(), 3);
+  EXPECT_GE(seen, 3);
 }
 
 // Closed loop under CS-1 with a disturbance large enough that rows bind and weights grow;
@@ -118,14 +49,10 @@ long count_steady_state(int n, const Eigen::VectorXd& c, double rho_d, double si
   int newton = 0;
   for (int k = 0; k < warmup + counted; ++k) {
     y = plant.output();
-    if (k >= warmup) {
-      g_allocations = 0;
-      g_counting = true;
-    }
+    const long before = cdlab::test::allocation_count();
     ctrl.step(y, u_applied, limited, u_cmd);
     if (k >= warmup) {
-      g_counting = false;
-      total += g_allocations.load();
+      total += cdlab::test::allocation_count() - before;
       newton += ctrl.last_scan().newton_iterations;
     }
     u_applied = u_cmd;
@@ -140,12 +67,14 @@ long count_steady_state(int n, const Eigen::VectorXd& c, double rho_d, double si
 }
 
 TEST(QpfAlloc, NoAllocationPerScanN5) {
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
   qpf::ScanInfo last;
   EXPECT_EQ(count_steady_state(5, vec({1.0, 0.9, 0.7}), 0.8, 0.36, 100, 200, &last), 0);
   EXPECT_GT(last.largest_weight, 1.0);  // the weight schedule ran during the run
 }
 
 TEST(QpfAlloc, NoAllocationPerScanN45) {
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
   qpf::ScanInfo last;
   EXPECT_EQ(count_steady_state(45, blown_film_c(), 0.95, 0.38, 100, 100, &last), 0);
   EXPECT_GT(last.largest_weight, 1.0);
@@ -153,6 +82,7 @@ TEST(QpfAlloc, NoAllocationPerScanN45) {
 
 // Large n: the trailing updates are many tile products (Eigen's own blocked LLT mallocs here).
 TEST(QpfAlloc, NoAllocationPerScanN400) {
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
   qpf::ScanInfo last;
   EXPECT_EQ(count_steady_state(400, blown_film_c(), 0.95, 0.38, 20, 10, &last), 0);
 }

@@ -14,9 +14,10 @@
 #include "cdlab/core/structure.hpp"
 #include "cdlab/svd/svd_controller.hpp"
 
-// Counts every operator new of the program (alloc_counter.cpp), to check that step() never
+// Counts every heap allocation of the program (tests/support), to check that step() never
 // allocates.
-long svd_test_allocation_count();
+#include "alloc_counter.hpp"
+using cdlab::test::allocation_count;
 
 namespace cdlab::svd {
 namespace {
@@ -196,10 +197,11 @@ TEST(SvdController, DenseAndFourierPathsAgree) {
 }
 
 TEST(SvdController, StepDoesNotAllocate) {
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
   {  // the counter sees an Eigen allocation (so the test below can fail)
-    const long before = svd_test_allocation_count();
+    const long before = allocation_count();
     Eigen::VectorXd probe = Eigen::VectorXd::Random(1000);
-    EXPECT_GT(svd_test_allocation_count() - before, 0);
+    EXPECT_GT(allocation_count() - before, 0);
     EXPECT_GT(probe.size(), 0);
   }
   // n = 64, 1000: FFTW path; n = 5, 45: dense R (fourier_min_n = 64).
@@ -219,9 +221,9 @@ TEST(SvdController, StepDoesNotAllocate) {
     Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
     c.start(ua);
     limited(0) = true;  // exercise the anti-windup path too
-    const long before = svd_test_allocation_count();
+    const long before = allocation_count();
     for (int k = 0; k < 100; ++k) c.step(y, ua, limited, u);
-    EXPECT_EQ(svd_test_allocation_count() - before, 0) << "n = " << n;
+    EXPECT_EQ(allocation_count() - before, 0) << "n = " << n;
   }
 }
 
