@@ -19,22 +19,12 @@
 #include "alloc_counter.hpp"
 using cdlab::test::allocation_count;
 
+#include "svd_test_models.hpp"
+
 namespace cdlab::svd {
 namespace {
 
-core::ProcessModel table1_model() {
-  core::ProcessModel m;
-  m.structure = core::StructureKind::circulant;
-  m.n = 5;
-  m.parameters = Eigen::Vector3d(1.0900, 0.9013, 0.6878);
-  m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-3;
-  m.gains = core::circulant_gain_map(5, 3) * m.parameters;
-  m.gain_radius = Eigen::Vector3d(0.3920, 0.2772, 0.2772);
-  m.confident = {true, true, false};
-  m.tau = 1.0;
-  m.theta = 1.0;
-  return m;
-}
+using testing::table1_model;
 
 Eigen::MatrixXd true_plant() {
   return core::CirculantStructure(5, 3).matrix(Eigen::Vector3d(1.0, 0.9, 0.7));
