@@ -1,4 +1,4 @@
-add_executable(test_qpf test_qpf.cpp)
+add_executable(test_qpf test_qpf.cpp test_qpf_settings.cpp)
 target_link_libraries(test_qpf PRIVATE cdlab_qpf cdlab_core GTest::gtest_main cdlab_options)
 gtest_discover_tests(test_qpf TEST_PREFIX "qpf." DISCOVERY_TIMEOUT 60)
 

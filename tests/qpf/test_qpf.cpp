@@ -67,29 +67,30 @@ TEST(QpfSettings, DefaultsAreDesignValues) {
 }
 
 TEST(QpfSettings, ValidateNamesFieldAndValue) {
+  // core::SettingError: key() is the field name, what() reads "key: rule, got value".
   auto message = [](QpfSettings s) {
     try {
       s.validate();
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
+    } catch (const core::SettingError& e) {
+      return e.key() + "|" + e.what();
     }
     return std::string();
   };
   QpfSettings s;
   s.beta = -1.0;
-  EXPECT_NE(message(s).find("beta = -1"), std::string::npos) << message(s);
+  EXPECT_EQ(message(s), "beta|beta: must be finite and > 0, got -1");
   s = {};
   s.weight_growth = 1.0;
-  EXPECT_NE(message(s).find("weight_growth"), std::string::npos);
+  EXPECT_EQ(message(s).rfind("weight_growth|", 0), 0u) << message(s);
   s = {};
   s.max_resolves = -2;
-  EXPECT_NE(message(s).find("max_resolves = -2"), std::string::npos);
+  EXPECT_EQ(message(s), "max_resolves|max_resolves: must be >= 0, got -2");
   s = {};
   s.alpha = 1.5;
-  EXPECT_NE(message(s).find("alpha = 1.5"), std::string::npos);
+  EXPECT_EQ(message(s), "alpha|alpha: must be in (0, 1], got 1.5");
   s = {};
   s.weight_cap = 0.5;
-  EXPECT_NE(message(s).find("weight_cap"), std::string::npos);
+  EXPECT_EQ(message(s).rfind("weight_cap|", 0), 0u) << message(s);
   EXPECT_THROW(QpfController{s}, std::invalid_argument);
 }
 

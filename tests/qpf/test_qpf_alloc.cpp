@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "cdlab/core/controller.hpp"
 #include "cdlab/core/disturbance.hpp"
 #include "qpf_test_support.hpp"
 
@@ -32,10 +33,17 @@ TEST(QpfAlloc, CounterSeesOperatorNewAndMalloc) {
 
 // Closed loop under CS-1 with a disturbance large enough that rows bind and weights grow;
 // `counted` scans after `warmup` scans.
+// from_context: the plug-in path (context constructor, then set_constraints, set_model).
 long count_steady_state(int n, const Eigen::VectorXd& c, double rho_d, double sigma_d, int warmup,
-                        int counted, qpf::ScanInfo* last) {
+                        int counted, qpf::ScanInfo* last, bool from_context = false) {
   const core::ProcessModel model = circulant_model(n, c);
-  QpfController ctrl(QpfSettings{}, core::ConstraintSet::cs1());
+  core::ControllerContext ctx;
+  ctx.name = "qpf";
+  ctx.n = n;
+  ctx.sample_time = 0.1;
+  QpfController ctrl =
+      from_context ? QpfController(ctx) : QpfController(QpfSettings{}, core::ConstraintSet::cs1());
+  if (from_context) ctrl.set_constraints(core::ConstraintSet::cs1());
   ctrl.set_model(model);
   core::Rng rng(42);
   const Eigen::VectorXd d = core::periodic_ar1(n, rho_d, sigma_d, rng);
@@ -77,6 +85,13 @@ TEST(QpfAlloc, NoAllocationPerScanN45) {
   if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
   qpf::ScanInfo last;
   EXPECT_EQ(count_steady_state(45, blown_film_c(), 0.95, 0.38, 100, 100, &last), 0);
+  EXPECT_GT(last.largest_weight, 1.0);
+}
+
+TEST(QpfAlloc, NoAllocationPerScanFromContextN45) {
+  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
+  qpf::ScanInfo last;
+  EXPECT_EQ(count_steady_state(45, blown_film_c(), 0.95, 0.38, 100, 100, &last, true), 0);
   EXPECT_GT(last.largest_weight, 1.0);
 }
 

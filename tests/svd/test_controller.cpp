@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <vector>
 
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/structure.hpp"
@@ -255,6 +256,79 @@ TEST(SvdController, RejectsMisuse) {
   bad.tau = -1.0;
   EXPECT_THROW(c.set_model(bad), std::invalid_argument);
   EXPECT_EQ(c.design().info.controlled_directions, 3);
+}
+
+TEST(SvdController, ContextConstructorGivesBitIdenticalCommands) {
+  // The windup case (limits bind, so the back-calculation path runs too) and the Table 1
+  // disturbance rejection, each through both constructors with the same non-default setting.
+  core::ControllerContext ctx;
+  ctx.name = "svd";
+  ctx.n = 5;
+  ctx.sample_time = 0.1;
+  ctx.settings.set("lambda_min_factor", 2.0);
+  ctx.settings.set("tracking_time", 0.5);
+  SvdSettings s;
+  s.lambda_min_factor = 2.0;
+  s.tracking_time = 0.5;
+  const Eigen::VectorXd windup = Eigen::VectorXd::Constant(5, -6.0);
+  const Eigen::VectorXd d = (Eigen::VectorXd(5) << 0.12, -0.05, 0.08, 0.15, -0.1).finished();
+  for (const double limit : {1.0, 1e300}) {
+    const Eigen::VectorXd& dist = limit < 10.0 ? windup : d;
+    SvdController from_ctx(ctx), from_settings(s);
+    EXPECT_EQ(from_ctx.name(), "svd");
+    from_ctx.set_model(table1_model());
+    from_settings.set_model(table1_model());
+    const Trace a = simulate(from_ctx, true_plant(), dist, Eigen::VectorXd::Zero(5), 600, limit);
+    const Trace b =
+        simulate(from_settings, true_plant(), dist, Eigen::VectorXd::Zero(5), 600, limit);
+    EXPECT_TRUE((a.u.array() == b.u.array()).all()) << "limit " << limit;
+    EXPECT_TRUE((a.m_cmd.array() == b.m_cmd.array()).all()) << "limit " << limit;
+    EXPECT_EQ(a.first_limited, b.first_limited);
+  }
+}
+
+TEST(SvdController, DesignReportOnTable1) {
+  SvdController c;
+  EXPECT_TRUE(c.design_report().empty());
+  c.set_model(table1_model());
+  const core::DesignReport r = c.design_report();
+  const SvdDesign& d = c.design();
+
+  const core::DesignFact* lambda = r.find("lambda");
+  const core::DesignFact* mu = r.find("mu");
+  ASSERT_NE(lambda, nullptr);
+  ASSERT_NE(mu, nullptr);
+  EXPECT_EQ(lambda->unit, "time");
+  ASSERT_EQ(lambda->values.size(), 3u);
+  ASSERT_EQ(mu->values.size(), 3u);
+  // Controlled directions are columns 0, 1, 2 of R (k = 0 and the pair k = 1).
+  for (int i = 0; i < 3; ++i) {
+    const DirectionDesign& dir = d.directions[static_cast<std::size_t>(i)];
+    ASSERT_EQ(dir.status, DirectionStatus::controlled);
+    EXPECT_EQ(lambda->values[static_cast<std::size_t>(i)], dir.tuning.lambda);
+    EXPECT_EQ(mu->values[static_cast<std::size_t>(i)], dir.mu_peak);
+    EXPECT_DOUBLE_EQ(lambda->values[static_cast<std::size_t>(i)], 1.7);
+  }
+  EXPECT_NEAR(r.number("mu_total"), 0.5416, 1e-3);
+  EXPECT_EQ(r.number("mu_total"), d.info.system_mu);
+  EXPECT_EQ(*std::max_element(mu->values.begin(), mu->values.end()), r.number("mu_total"));
+  ASSERT_NE(r.find("controlled_directions"), nullptr);
+  EXPECT_EQ(r.find("controlled_directions")->values, std::vector<double>{3.0});
+  ASSERT_NE(r.find("direction_status"), nullptr);
+  EXPECT_EQ(r.find("direction_status")->text,
+            "controlled,controlled,controlled,not_confident,not_confident");
+  ASSERT_NE(r.find("design_status"), nullptr);
+  EXPECT_EQ(r.find("design_status")->text, "ok");
+
+  // A later model replaces the facts.
+  core::ProcessModel m = table1_model();
+  m.confident = {true, false, false};
+  c.set_model(m);
+  const core::DesignReport r1 = c.design_report();
+  EXPECT_EQ(r1.number("controlled_directions"), 1.0);
+  EXPECT_EQ(r1.find("lambda")->values.size(), 1u);
+  EXPECT_EQ(r1.find("direction_status")->text,
+            "controlled,not_confident,not_confident,not_confident,not_confident");
 }
 
 }  // namespace

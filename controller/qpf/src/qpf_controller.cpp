@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace cdlab::qpf {
@@ -42,10 +43,38 @@ std::string to_string(ScanStatus status) {
 QpfController::QpfController(QpfSettings settings, core::ConstraintSet constraints)
     : settings_(std::move(settings)), constraints_(std::move(constraints)) {
   settings_.validate();
-  constraints_.validate();
+  constraints_->validate();
+}
+
+QpfController::QpfController(const core::ControllerContext& ctx)
+    : settings_(settings_from(ctx.settings, ctx.sample_time)) {}
+
+const core::ConstraintSet& QpfController::constraints() const {
+  require_constraints("constraints()");
+  return *constraints_;
+}
+
+void QpfController::require_constraints(const char* what) const {
+  if (!constraints_) {
+    throw std::logic_error(std::string("qpf: ") + what +
+                           " before set_constraints(): the QPF needs the arm's constraint set "
+                           "(actuator limits) first");
+  }
+}
+
+core::DesignReport QpfController::design_report() const {
+  core::DesignReport r;
+  if (n_ == 0) return r;
+  r.add("alpha", {alpha_});
+  r.add("beta", {settings_.beta});
+  r.add("initial_weight", {settings_.initial_weight});
+  r.add_text("constraint_set", constraints_->name);
+  r.add("rows", {static_cast<double>(rows_.b.size())});
+  return r;
 }
 
 void QpfController::set_model(const core::ProcessModel& model) {
+  require_constraints("set_model()");
   model.validate();
   Eigen::MatrixXd g = model.matrix();
   const int n = model.n;
@@ -66,7 +95,7 @@ void QpfController::set_model(const core::ProcessModel& model) {
     throw std::invalid_argument("qpf: move filter alpha = " + std::to_string(alpha) +
                                 " from the model's tau and theta is outside (0, 1]");
   }
-  core::ConstraintRows rows = core::constraint_rows(n, constraints_);
+  core::ConstraintRows rows = core::constraint_rows(n, *constraints_);
 
   // Everything that can throw is done; commit.
   Eigen::MatrixXd h0(n, n);
@@ -104,6 +133,7 @@ void QpfController::rebuild_rows() {
 void QpfController::reset_weights() { rho_.setConstant(settings_.initial_weight); }
 
 void QpfController::start(const Eigen::VectorXd& u_applied) {
+  require_constraints("start()");
   if (n_ == 0) throw std::invalid_argument("qpf: start() before set_model()");
   if (u_applied.size() != n_ || !u_applied.allFinite()) {
     throw std::invalid_argument("qpf: start() needs a finite u_applied of length " +
@@ -271,6 +301,7 @@ void QpfController::solve_checked(const Eigen::VectorXd& y, const Eigen::VectorX
 }
 
 const ScanInfo& QpfController::solve(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied) {
+  require_constraints("solve()");
   if (!started_) {
     info_ = ScanInfo{};
     info_.status = ScanStatus::not_ready;
@@ -295,6 +326,7 @@ void QpfController::hold(const Eigen::VectorXd& u_applied,
 core::ControllerStepInfo QpfController::step(
     const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
     const Eigen::Ref<const Eigen::VectorX<bool>>& /*limited*/, Eigen::Ref<Eigen::VectorXd> u_next) {
+  require_constraints("step()");
   core::ControllerStepInfo out;
   if (!started_ || n_ == 0) {
     info_ = ScanInfo{};

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace cdlab::svd {
 
@@ -24,6 +25,9 @@ SvdController::SvdController(SvdSettings settings) : settings_(std::move(setting
   settings_.validate();
 }
 
+SvdController::SvdController(const core::ControllerContext& ctx)
+    : SvdController(settings_from(ctx.settings, ctx.sample_time)) {}
+
 SvdController::~SvdController() = default;
 SvdController::SvdController(SvdController&&) noexcept = default;
 SvdController& SvdController::operator=(SvdController&&) noexcept = default;
@@ -31,6 +35,28 @@ SvdController& SvdController::operator=(SvdController&&) noexcept = default;
 const SvdDesign& SvdController::design() const {
   if (!design_) throw std::logic_error("SvdController::design: no model yet");
   return *design_;
+}
+
+core::DesignReport SvdController::design_report() const {
+  core::DesignReport r;
+  if (!design_) return r;
+  const SvdDesign& d = *design_;
+  std::vector<double> lambda, mu;
+  std::string status;
+  for (const DirectionDesign& dir : d.directions) {
+    if (!status.empty()) status += ',';
+    status += to_string(dir.status);
+    if (dir.status != DirectionStatus::controlled) continue;
+    lambda.push_back(dir.tuning.lambda);
+    mu.push_back(dir.mu_peak);
+  }
+  r.add("lambda", std::move(lambda), "time");
+  r.add("mu", std::move(mu), "1");
+  r.add("mu_total", {d.info.system_mu}, "1");
+  r.add("controlled_directions", {static_cast<double>(d.info.controlled_directions)});
+  r.add_text("direction_status", std::move(status));
+  r.add_text("design_status", to_string(d.info.status));
+  return r;
 }
 
 void SvdController::set_model(const core::ProcessModel& model) {

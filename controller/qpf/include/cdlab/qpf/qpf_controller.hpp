@@ -17,6 +17,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
+#include <optional>
 #include <string>
 
 #include "cdlab/core/constraints.hpp"
@@ -52,32 +53,47 @@ struct ScanInfo {
 
 class QpfController final : public core::ControllerCore {
  public:
-  /// Validates settings and constraints; throws std::invalid_argument naming the field.
+  /// Validates settings and constraints; throws std::invalid_argument (core::SettingError
+  /// for a setting) naming the field.
   explicit QpfController(QpfSettings settings = {},
                          core::ConstraintSet constraints = core::ConstraintSet::cs1());
+  /// The plug-in constructor: settings_from(ctx.settings, ctx.sample_time), and no
+  /// constraint set yet: set_constraints() must come before set_model(), start(), solve()
+  /// and step(), which throw std::logic_error until then. After that, models and constraint
+  /// sets may follow in any order.
+  explicit QpfController(const core::ControllerContext& ctx);
 
   std::string name() const override { return "qpf"; }
   /// Precomputes G^T G and allocates every workspace. Strong guarantee: on a throw the
   /// previous design stays. Resets the weights to rho_0 and requires a new start().
+  /// Throws std::logic_error without a constraint set (the rows are built here).
   void set_model(const core::ProcessModel& model) override;
   bool has_model() const override { return n_ > 0; }
   /// Takes over from u_applied: warm start u* = u_applied, weights reset to rho_0.
   void start(const Eigen::VectorXd& u_applied) override;
   /// One scan; the applied input already carries the plant's limiting, so `limited` needs
-  /// no anti-windup here (the QPF has no integrator state). Does not allocate.
+  /// no anti-windup here (the QPF has no integrator state). Does not allocate. Without a
+  /// constraint set: std::logic_error; without a model or start(): holds the input
+  /// (ScanStatus::not_ready).
   core::ControllerStepInfo step(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
                                 const Eigen::Ref<const Eigen::VectorX<bool>>& limited,
                                 Eigen::Ref<Eigen::VectorXd> u_next) override;
+  /// The design in force (empty before a model): "alpha" (the move filter in use), "beta",
+  /// "initial_weight", "constraint_set" (text: the set's name), "rows" (constraint rows).
+  core::DesignReport design_report() const override;
 
   /// The steady-state part alone: computes u* for (y, u_k) with the weight schedule (the
   /// weights change and persist exactly as in step()). Result in u_star(). Needs start().
   const ScanInfo& solve(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied);
 
-  /// Switches constraint set at runtime (e.g. CS-1 <-> CS-2): rebuilds the rows and resets
-  /// every weight to rho_0. Validates first; throws std::invalid_argument and keeps the old
-  /// set on failure. Allocates (not a per-scan call).
-  void set_constraints(const core::ConstraintSet& constraints);
-  const core::ConstraintSet& constraints() const { return constraints_; }
+  /// Sets or switches the constraint set (e.g. CS-1 <-> CS-2 at runtime): with a model,
+  /// rebuilds the rows and resets every weight to rho_0 (a running controller keeps running
+  /// with the new rows). Validates first; throws std::invalid_argument and keeps the old set
+  /// on failure. Allocates (not a per-scan call).
+  void set_constraints(const core::ConstraintSet& constraints) override;
+  bool has_constraints() const { return constraints_.has_value(); }
+  /// The constraint set in force (std::logic_error before set_constraints()).
+  const core::ConstraintSet& constraints() const;
   const QpfSettings& settings() const { return settings_; }
 
   const ScanInfo& last_scan() const { return info_; }
@@ -103,12 +119,13 @@ class QpfController final : public core::ControllerCore {
   double newton_solve(ScanInfo& info);
   // Shared part of solve() and step(); inputs already checked.
   void solve_checked(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied);
+  void require_constraints(const char* what) const;
   bool inputs_ok(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied) const;
   bool row_sets_differ(const Eigen::VectorXd& s_old, const Eigen::VectorXd& s_new) const;
   void hold(const Eigen::VectorXd& u_applied, Eigen::Ref<Eigen::VectorXd> u_next) const;
 
   QpfSettings settings_;
-  core::ConstraintSet constraints_;
+  std::optional<core::ConstraintSet> constraints_;
   int n_ = 0;
   bool started_ = false;
   double alpha_ = 0.0;

@@ -11,6 +11,8 @@
 
 #include <optional>
 
+#include "cdlab/core/settings_table.hpp"
+
 namespace cdlab::qpf {
 
 struct QpfSettings {
@@ -41,8 +43,15 @@ struct QpfSettings {
   /// from the model's tau and theta, recomputed at every set_model().
   std::optional<double> alpha;
 
-  /// Throws std::invalid_argument naming the field and its value when any is out of range.
+  /// Throws core::SettingError (a std::invalid_argument) whose key() is the field's name
+  /// (the table key), with the offending value, when any is out of range.
   void validate() const;
 };
+
+/// The settings of a [controllers.NAME] table: each field read by its name with the in-class
+/// default as fallback (alpha absent: unset, the default formula; present: must be in
+/// (0, 1]), sample_time as given (the plant's, never a table key), then validate(). Throws
+/// core::SettingError naming the key. Keys it does not know stay in t.unread().
+QpfSettings settings_from(const core::SettingsTable& t, double sample_time);
 
 }  // namespace cdlab::qpf

@@ -2,10 +2,16 @@
 // Settings of the SVD controller (DESIGN §5, paper Eqs. 10, 18). Plain struct with the
 // defaults of the paper's study; validate() once before use.
 //
+// The settings of a scenario's [controllers.NAME] table (kind "svd") are read by
+// settings_from() below: every field by its name (InputWeight flattened to input_weight_k,
+// _a, _b, _c), sample_time from the plant, setpoint not a table setting.
+//
 // Units: times (sample_time, lambda_floor, tracking_time) in the time unit of the scenario,
 // frequencies in rad per time unit. lambda is the IMC filter time constant of Eq. 10.
 
 #include <Eigen/Dense>
+
+#include "cdlab/core/settings_table.hpp"
 
 namespace cdlab::svd {
 
@@ -59,8 +65,16 @@ struct SvdSettings {
   /// Setpoint profile r (length n); empty means r = 0 (flat profile, the paper's case).
   Eigen::VectorXd setpoint;
 
-  /// Throws std::invalid_argument naming the field and the offending value.
+  /// Throws core::SettingError (a std::invalid_argument) whose key() is the field's name
+  /// (the table key: "input_weight_k" for input_weight.k), with the offending value.
   void validate() const;
 };
+
+/// The settings of a [controllers.NAME] table: each field read by its name with the in-class
+/// default as fallback (gain_path = "process_dynamics" | "static_gain", anti_windup =
+/// "back_calculation" | "none"), sample_time as given (the plant's, never a table key), then
+/// validate(). Throws core::SettingError naming the key. Keys it does not know stay in
+/// t.unread().
+SvdSettings settings_from(const core::SettingsTable& t, double sample_time);
 
 }  // namespace cdlab::svd

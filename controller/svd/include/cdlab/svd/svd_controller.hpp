@@ -38,8 +38,10 @@ namespace cdlab::svd {
 
 class SvdController final : public core::ControllerCore {
  public:
-  /// Validates the settings (std::invalid_argument).
+  /// Validates the settings (core::SettingError, a std::invalid_argument).
   explicit SvdController(SvdSettings settings = {});
+  /// The plug-in constructor: settings_from(ctx.settings, ctx.sample_time).
+  explicit SvdController(const core::ControllerContext& ctx);
   ~SvdController() override;
   SvdController(SvdController&&) noexcept;
   SvdController& operator=(SvdController&&) noexcept;
@@ -53,6 +55,11 @@ class SvdController final : public core::ControllerCore {
   core::ControllerStepInfo step(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
                                 const Eigen::Ref<const Eigen::VectorX<bool>>& limited,
                                 Eigen::Ref<Eigen::VectorXd> u_next) override;
+  /// The design in force (empty before a model): "lambda" and "mu" (sup_w mu_i) per
+  /// controlled direction in column order, "mu_total" (Eq. 9), "controlled_directions",
+  /// "direction_status" (one to_string(DirectionStatus) per column, comma-separated) and
+  /// "design_status" (to_string(DesignStatus)).
+  core::DesignReport design_report() const override;
 
   bool running() const { return running_; }
   const SvdSettings& settings() const { return settings_; }
