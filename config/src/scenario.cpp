@@ -1,5 +1,6 @@
 #include "cdlab/config/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,39 @@ void require(bool ok, const std::string& key, const std::string& problem) {
   if (!ok) throw ScenarioError(key, problem);
 }
 
+// Component ids travel in DDS samples and name log files: a short lower-case word.
+void require_component_name(const std::string& name, const std::string& key) {
+  static const std::set<std::string> reserved = {"plant", "identifier", "orchestrator"};
+  bool ok = !name.empty() && name.size() <= 32 && name[0] >= 'a' && name[0] <= 'z';
+  for (const char c : name)
+    ok = ok && ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_');
+  require(ok, key,
+          "must be a controller name of 1-32 characters a-z, 0-9, '-', '_' starting with a "
+          "letter");
+  require(!reserved.count(name), key, "\"" + name + "\" is a component of its own, not a controller");
+}
+
+core::SettingsTable::Value setting_value(const toml::node& v, const std::string& key) {
+  if (const auto* i = v.as_integer()) return static_cast<std::int64_t>(i->get());
+  if (const auto* d = v.as_floating_point()) {
+    if (!std::isfinite(d->get())) throw ScenarioError(key, "must be finite");
+    return d->get();
+  }
+  if (const auto* b = v.as_boolean()) return b->get();
+  if (const auto* str = v.as_string()) return std::string(str->get());
+  if (const auto* arr = v.as_array()) {
+    std::vector<double> out;
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      auto x = (*arr)[i].value<double>();
+      if (!x || !std::isfinite(*x))
+        throw ScenarioError(key + "[" + std::to_string(i) + "]", "must be a finite number");
+      out.push_back(*x);
+    }
+    return out;
+  }
+  throw ScenarioError(key, "must be a number, integer, boolean, string or array of numbers");
+}
+
 std::string fmt(double x) {
   std::ostringstream s;
   s << x;
@@ -120,6 +154,27 @@ std::string fmt(double x) {
 Eigen::MatrixXd PlantSection::true_matrix() const {
   if (structure == core::StructureKind::general) return matrix;
   return core::make_structure(structure, n, static_cast<int>(parameters.size()))->matrix(parameters);
+}
+
+const ControllerSpec& Scenario::controller(const std::string& cname) const {
+  const auto it = controllers.find(cname);
+  if (it == controllers.end())
+    throw ScenarioError("controllers." + cname, "no controller \"" + cname + "\" in scenario " + name);
+  return it->second;
+}
+
+std::vector<std::string> Scenario::arm_controllers(const ArmSpec& arm) const {
+  std::vector<std::string> out{arm.controller};
+  for (const auto& sw : arm.swaps)
+    if (std::find(out.begin(), out.end(), sw.to) == out.end()) out.push_back(sw.to);
+  return out;
+}
+
+Eigen::VectorXd true_gains(const Scenario& s) {
+  if (s.plant.structure == core::StructureKind::circulant)
+    return core::circulant_gain_map(s.plant.n, static_cast<int>(s.plant.parameters.size())) *
+           s.plant.parameters;
+  return core::pseudo_svd(s.plant.true_matrix()).gains;
 }
 
 const core::ConstraintSet& Scenario::constraint_set(const std::string& cs_name) const {
@@ -142,8 +197,17 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   Scenario s;
   s.source = text;
   s.origin = origin;
-  only_keys(root, "", {"scenario", "plant", "constraint_sets", "disturbance", "identification",
-                       "svd", "qpf", "run", "arms", "paper"});
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    static const std::set<std::string> top = {"scenario", "plant", "constraint_sets", "disturbance",
+                                              "identification", "controllers", "run", "arms", "paper"};
+    if (top.count(key)) continue;
+    if (v.is_table())
+      throw ScenarioError(key, "unknown table; a controller's settings go in [controllers." + key +
+                                   "] (tables: scenario, plant, constraint_sets, disturbance, "
+                                   "identification, controllers, run, arms, paper)");
+    throw ScenarioError(key, "unknown key at the top level");
+  }
 
   const auto& sc = *table_at(root, "scenario", "", true);
   only_keys(sc, "scenario", {"name", "description"});
@@ -291,32 +355,51 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     s.identification.actuators.push_back(p.n / 2);
   }
 
-  // ---- controllers
-  if (const auto* st = table_at(root, "svd", "", false)) {
-    only_keys(*st, "svd", {"lambda_min_factor", "mu_target"});
-    s.svd.lambda_min_factor = get_double(*st, "lambda_min_factor", "svd", 1.7);
-    require(s.svd.lambda_min_factor > 0, "svd.lambda_min_factor", "must be > 0");
-    s.svd.mu_target = get_double(*st, "mu_target", "svd", 1.0);
-    require(s.svd.mu_target > 0, "svd.mu_target", "must be > 0");
-  }
-  if (const auto* qt = table_at(root, "qpf", "", false)) {
-    only_keys(*qt, "qpf", {"beta", "rho0", "violation_tolerance", "weight_growth", "weight_cap",
-                           "max_resolves", "alpha"});
-    auto& q = s.qpf;
-    q.beta = get_double(*qt, "beta", "qpf", 1e-6);
-    require(q.beta >= 0, "qpf.beta", "must be >= 0, got " + fmt(q.beta));
-    q.rho0 = get_double(*qt, "rho0", "qpf", 1.0);
-    require(q.rho0 > 0, "qpf.rho0", "must be > 0, got " + fmt(q.rho0));
-    q.violation_tolerance = get_double(*qt, "violation_tolerance", "qpf", 1e-4);
-    require(q.violation_tolerance > 0, "qpf.violation_tolerance", "must be > 0");
-    q.weight_growth = get_double(*qt, "weight_growth", "qpf", 10.0);
-    require(q.weight_growth > 1, "qpf.weight_growth", "must be > 1, got " + fmt(q.weight_growth));
-    q.weight_cap = get_double(*qt, "weight_cap", "qpf", 1e8);
-    require(q.weight_cap >= q.rho0, "qpf.weight_cap", "must be >= qpf.rho0");
-    q.max_resolves = static_cast<int>(get_int(*qt, "max_resolves", "qpf", 12));
-    require(q.max_resolves >= 0, "qpf.max_resolves", "must be >= 0");
-    q.alpha = get_double(*qt, "alpha", "qpf", 0.0);
-    require(q.alpha >= 0 && q.alpha <= 1, "qpf.alpha", "must be in [0, 1] (0: default), got " + fmt(q.alpha));
+  // ---- controllers: [controllers.NAME]; the keys kind, command, args and strength are the
+  // run's, every other key is the controller's own setting (validated by the controller).
+  if (const auto* ct = table_at(root, "controllers", "", false)) {
+    for (const auto& [k, v] : *ct) {
+      const std::string name(k.str());
+      const std::string where = "controllers." + name;
+      require_component_name(name, where);
+      if (!v.is_table()) throw ScenarioError(where, "must be a table");
+      ControllerSpec spec;
+      spec.name = name;
+      spec.kind = name;
+      for (const auto& [kk, vv] : *v.as_table()) {
+        const std::string key(kk.str());
+        const std::string w = where + "." + key;
+        if (key == "kind") {
+          spec.kind = get_string(*v.as_table(), "kind", where, name);
+          require_component_name(spec.kind, w);
+        } else if (key == "command") {
+          spec.command = get_string(*v.as_table(), "command", where, "");
+          require(!spec.command.empty(), w, "must not be empty");
+        } else if (key == "args") {
+          const auto* arr = vv.as_array();
+          if (!arr) throw ScenarioError(w, "must be an array of strings");
+          for (std::size_t i = 0; i < arr->size(); ++i) {
+            const auto* str = (*arr)[i].as_string();
+            if (!str) throw ScenarioError(w + "[" + std::to_string(i) + "]", "must be a string");
+            spec.args.emplace_back(str->get());
+          }
+        } else if (key == "strength") {
+          const long long st = get_int(*v.as_table(), "strength", where, 10);
+          require(st >= 1 && st <= 29, w, "must be in 1..29 (the identifier writes with 30), got " +
+                                              std::to_string(st));
+          spec.strength = static_cast<int>(st);
+        } else {
+          spec.settings.set(key, setting_value(vv, w));
+        }
+      }
+      if (!spec.command.empty()) {
+        fs::path cmd(spec.command);
+        if (cmd.is_relative() && spec.command.find('/') != std::string::npos &&
+            origin.find('/') != std::string::npos)
+          spec.command = (fs::path(origin).parent_path() / cmd).lexically_normal().string();
+      }
+      s.controllers[name] = std::move(spec);
+    }
   }
 
   // ---- run
@@ -342,8 +425,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       only_keys(*t, w, {"name", "controller", "constraint_set", "swaps"});
       ArmSpec a;
       a.controller = get_string(*t, "controller", w, "", true);
-      require(a.controller == "svd" || a.controller == "qpf", w + ".controller",
-              "must be svd or qpf, got \"" + a.controller + "\"");
+      require_component_name(a.controller, w + ".controller");
       a.constraint_set = get_string(*t, "constraint_set", w, "CS-1");
       require(s.constraint_sets.count(a.constraint_set) > 0, w + ".constraint_set",
               "no constraint set named \"" + a.constraint_set + "\"");
@@ -360,7 +442,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
           SwapSpec sw;
           sw.at = get_double(*st, "at", ws, 0, true);
           sw.to = get_string(*st, "to", ws, "", true);
-          require(sw.to == "svd" || sw.to == "qpf", ws + ".to", "must be svd or qpf, got \"" + sw.to + "\"");
+          require_component_name(sw.to, ws + ".to");
           require(sw.at > last && sw.at < s.run.duration, ws + ".at",
                   "must increase and lie inside (0, run.duration), got " + fmt(sw.at));
           last = sw.at;
@@ -372,20 +454,11 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       s.run.arms.push_back(a);
     }
   }
-  if (s.run.arms.empty()) {
-    s.run.arms.push_back({"svd", "svd", s.constraint_sets.count("CS-1") ? "CS-1" : s.constraint_sets.begin()->first, {}});
-    for (const auto& [csname, cs] : s.constraint_sets) {
-      (void)cs;
-      std::string lower = csname;
-      for (auto& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      lower.erase(std::remove(lower.begin(), lower.end(), '-'), lower.end());
-      s.run.arms.push_back({"qpf-" + lower, "qpf", csname, {}});
-    }
-  }
+  require(!s.run.arms.empty(), "arms", "at least one [[arms]] table is needed");
 
   // ---- paper reference numbers (for reports only)
   if (const auto* pr = table_at(root, "paper", "", false)) {
-    only_keys(*pr, "paper", {"sigma", "model_gains", "gain_radius", "mu"});
+    only_keys(*pr, "paper", {"sigma", "model_gains", "gain_radius", "design"});
     if (const auto* sg = table_at(*pr, "sigma", "paper", false))
       for (const auto& [k, v] : *sg) {
         auto x = v.value<double>();
@@ -396,8 +469,27 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     s.paper.model_gains.assign(g.data(), g.data() + g.size());
     const Eigen::VectorXd r = get_vector(*pr, "gain_radius", "paper");
     s.paper.gain_radius.assign(r.data(), r.data() + r.size());
-    if (pr->get("mu")) s.paper.mu = get_double(*pr, "mu", "paper", 0);
+    if (const auto* dg = table_at(*pr, "design", "paper", false))
+      for (const auto& [ck, cv] : *dg) {
+        const std::string w = "paper.design." + std::string(ck.str());
+        if (!cv.is_table()) throw ScenarioError(w, "must be a table of fact = number");
+        for (const auto& [fk, fv] : *cv.as_table()) {
+          auto x = fv.value<double>();
+          if (!x) throw ScenarioError(w + "." + std::string(fk.str()), "must be a number");
+          s.paper.design[std::string(ck.str())][std::string(fk.str())] = *x;
+        }
+      }
   }
+  // Every controller an arm names is an instance of the run; one without a table is the
+  // built-in kind of that name with its defaults.
+  for (const auto& arm : s.run.arms)
+    for (const auto& name : s.arm_controllers(arm))
+      if (!s.controllers.count(name)) {
+        ControllerSpec spec;
+        spec.name = name;
+        spec.kind = name;
+        s.controllers[name] = std::move(spec);
+      }
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cdlab/core/constraints.hpp"
+#include "cdlab/core/settings_table.hpp"
 #include "cdlab/core/structure.hpp"
 
 namespace cdlab::config {
@@ -62,29 +63,26 @@ struct IdentificationSection {
   Eigen::VectorXd gain_radius;       ///< mode "given": 95% radius per distinct gain
 };
 
-struct SvdSection {
-  double lambda_min_factor = 1.7;    ///< lambda_i >= factor * theta
-  double mu_target = 1.0;            ///< robust stability: sup mu < target
-};
-
-struct QpfSection {
-  double beta = 1e-6;
-  double rho0 = 1.0;
-  double violation_tolerance = 1e-4;
-  double weight_growth = 10.0;
-  double weight_cap = 1e8;
-  int max_resolves = 12;
-  double alpha = 0.0;                ///< move filter; 0 = 1 - exp(-Ts/(1.7 theta + tau))
+/// One controller instance of the run: [controllers.NAME] (docs/DESIGN.md §7). The
+/// orchestrator starts one component per instance; arms and swaps name instances.
+struct ControllerSpec {
+  std::string name;                  ///< instance name = component id ("svd", "pi", ...)
+  std::string kind;                  ///< registered kind (default: the name); external: any
+  std::string command;               ///< external executable (empty: the built-in node)
+  std::vector<std::string> args;     ///< extra arguments of the external executable
+  int strength = 10;                 ///< ownership strength of its command writer
+  core::SettingsTable settings;      ///< every other key of the table: the controller's own
+  bool external() const { return !command.empty(); }
 };
 
 struct SwapSpec {
   double at = 0.0;                   ///< time (from the arm's start) the swap takes effect
-  std::string to;                    ///< "svd" or "qpf"
+  std::string to;                    ///< controller instance
 };
 
 struct ArmSpec {
   std::string name;                  ///< "svd", "qpf-cs1", ...
-  std::string controller;            ///< "svd" or "qpf": the controller active at t = 0
+  std::string controller;            ///< controller instance active at t = 0
   std::string constraint_set;        ///< name of a constraint set
   std::vector<SwapSpec> swaps;       ///< live controller swaps during the arm
 };
@@ -103,7 +101,8 @@ struct PaperReference {
   std::map<std::string, double> sigma;   ///< "initial", "svd", "qpf-cs1", "qpf-cs2"
   std::vector<double> model_gains;
   std::vector<double> gain_radius;
-  std::optional<double> mu;
+  /// Design facts by controller instance and fact name ([paper.design.svd] mu_total = ...).
+  std::map<std::string, std::map<std::string, double>> design;
 };
 
 struct Scenario {
@@ -113,15 +112,21 @@ struct Scenario {
   std::map<std::string, core::ConstraintSet> constraint_sets;
   DisturbanceSection disturbance;
   IdentificationSection identification;
-  SvdSection svd;
-  QpfSection qpf;
+  std::map<std::string, ControllerSpec> controllers;  ///< by instance name
   RunSection run;
   PaperReference paper;
   std::string source;                ///< the TOML text it was parsed from
   std::string origin;                ///< file path or "<control>"
 
   const core::ConstraintSet& constraint_set(const std::string& name) const;
+  /// The spec of a controller instance; throws ScenarioError when there is none.
+  const ControllerSpec& controller(const std::string& name) const;
+  /// Instances an arm uses: its initial controller, then its swap targets (no repeats).
+  std::vector<std::string> arm_controllers(const ArmSpec& arm) const;
 };
+
+/// The true distinct gains (circulant: by spatial frequency; otherwise signed pseudo-SVD).
+Eigen::VectorXd true_gains(const Scenario& s);
 
 /// Parses and validates TOML text; `origin` names it in messages. Throws ScenarioError.
 Scenario parse_scenario(const std::string& toml_text, const std::string& origin);
