@@ -2,20 +2,22 @@
 
 #include <cmath>
 
-#include "cdlab/experiment/setup.hpp"
+#include "cdlab/config/controllers.hpp"
+#include "cdlab/controllers/builtin.hpp"
 #include "cdlab/identifier/bump_test_runner.hpp"
+#include "cdlab/identifier/scenario_setup.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
-#include "cdlab/svd/design.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 
 namespace cdlab::experiment {
 
 core::ProcessModel identify_in_process(const config::Scenario& s, std::uint64_t seed,
                                        std::optional<ident::IdentificationResult>* details) {
-  if (s.identification.mode == "given") return given_model(s);
-  const ArmSetup setup = identification_setup(s);
-  plant::PlantSimulator plant(plant_settings(s, setup.constraint_set));
-  reset_plant(plant, s, seed, setup);
-  ident::BumpTestRunner runner(bump_plan(s));
+  if (s.identification.mode == "given") return ident::scenario_given_model(s);
+  const plant::ArmSetup setup = plant::identification_setup(s);
+  plant::PlantSimulator plant(plant::scenario_plant_settings(s, setup.constraint_set));
+  plant::reset_for_arm(plant, s, seed, setup);
+  ident::BumpTestRunner runner(ident::scenario_bump_plan(s));
   while (!runner.done()) {
     const Eigen::VectorXd& u = runner.on_sample(plant.sample(), plant.time(), plant.measure());
     if (runner.done()) break;
@@ -25,7 +27,7 @@ core::ProcessModel identify_in_process(const config::Scenario& s, std::uint64_t 
   std::optional<Eigen::VectorXd> truth;
   if (s.plant.structure != core::StructureKind::general) truth = s.plant.parameters;
   ident::IdentificationResult r =
-      ident::identify(runner.data(), s.plant.n, identifier_settings(s), truth, 1);
+      ident::identify(runner.data(), s.plant.n, ident::scenario_identifier_settings(s), truth, 1);
   if (r.status != ident::IdentifyStatus::ok)
     throw std::runtime_error("identification failed: " + r.message);
   core::ProcessModel model = r.model;
@@ -33,40 +35,43 @@ core::ProcessModel identify_in_process(const config::Scenario& s, std::uint64_t 
   return model;
 }
 
-SvdSummary summarize_svd(const config::Scenario& s, const core::ProcessModel& model) {
-  const svd::SvdDesign d = svd::design_svd(model, svd_settings(s));
-  SvdSummary out;
-  for (const auto& dir : d.directions)
-    if (dir.status == svd::DirectionStatus::controlled) {
-      out.lambda.push_back(dir.tuning.lambda);
-      out.mu.push_back(dir.mu_peak);
-    }
-  out.mu_total = d.info.system_mu;
-  out.controlled_directions = d.info.controlled_directions;
+std::map<std::string, core::DesignReport> design_reports(const config::Scenario& s,
+                                                         const core::ProcessModel& model) {
+  const auto& registry = controllers::builtin_controllers();
+  std::map<std::string, core::DesignReport> out;
+  for (const auto& [name, spec] : s.controllers) {
+    if (!registry.has(spec.kind)) continue;
+    auto c = config::build_controller(registry, s, name, s.identification.constraint_set);
+    c->set_model(model);
+    out[name] = c->design_report();
+  }
   return out;
 }
 
 ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, bool keep_series) {
+  const auto& registry = controllers::builtin_controllers();
   ExperimentResult res;
   res.scenario = s.name;
   res.seed = seed;
   res.model = identify_in_process(s, seed, &res.identification);
-  res.true_gains = true_gains(s);
-  res.svd = summarize_svd(s, res.model);
+  res.true_gains = config::true_gains(s);
+  res.designs = design_reports(s, res.model);
 
-  const Eigen::VectorXd d = disturbance(s, seed);
+  const Eigen::VectorXd d = plant::scenario_disturbance(s, seed);
   const long samples = std::lround(s.run.duration / s.plant.sample_time);
   for (const auto& arm : s.run.arms) {
-    const ArmSetup setup = arm_setup(s, arm);
-    plant::PlantSimulator plant(plant_settings(s, setup.constraint_set));
-    reset_plant(plant, s, seed, setup);
-    // Both controllers run hot for the arm, as on the wire: each is built and designed for the
-    // model; the one not in charge waits and starts bumpless when a swap hands it the loop.
-    auto svd = make_controller(s, "svd", arm.constraint_set);
-    auto qpf = make_controller(s, "qpf", arm.constraint_set);
-    svd->set_model(res.model);
-    qpf->set_model(res.model);
-    core::ControllerCore* active = arm.controller == "svd" ? svd.get() : qpf.get();
+    const plant::ArmSetup setup = plant::arm_setup(s, arm);
+    plant::PlantSimulator plant(plant::scenario_plant_settings(s, setup.constraint_set));
+    plant::reset_for_arm(plant, s, seed, setup);
+    // Every controller of the arm runs hot, as on the wire: each is built and designed for the
+    // model; one not in charge waits and starts bumpless when a swap hands it the loop.
+    std::map<std::string, std::unique_ptr<core::ControllerCore>> hot;
+    for (const auto& name : s.arm_controllers(arm)) {
+      hot[name] = config::build_controller(registry, s, name, arm.constraint_set);
+      hot[name]->set_model(res.model);
+    }
+    core::ControllerCore* active = hot.at(arm.controller).get();
+    std::string active_name = arm.controller;
     ArmRecorder rec(arm.name, arm.controller, s.constraint_set(arm.constraint_set), d,
                     s.run.duration, s.run.settle_window, keep_series);
     std::size_t next_swap = 0;
@@ -76,11 +81,13 @@ ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, b
     for (long k = 0; k < samples; ++k) {
       if (next_swap < arm.swaps.size() &&
           k == std::lround(arm.swaps[next_swap].at / s.plant.sample_time)) {
-        core::ControllerCore* incoming = arm.swaps[next_swap].to == "svd" ? svd.get() : qpf.get();
+        const std::string& to = arm.swaps[next_swap].to;
+        core::ControllerCore* incoming = hot.at(to).get();
         if (incoming != active) {
           incoming->start(plant.applied_input());
-          rec.event({k, plant.time(), "swap", active->name() + " -> " + incoming->name()});
+          rec.event({k, plant.time(), "swap", active_name + " -> " + to});
           active = incoming;
+          active_name = to;
         }
         ++next_swap;
       }

@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/montecarlo.hpp"
+#include "cdlab/experiment/montecarlo.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -11,7 +11,7 @@
 
 #include "cdlab/experiment/in_process.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::experiment {
 namespace {
 
 double quantile(std::vector<double> v, double q) {
@@ -91,7 +91,6 @@ nlohmann::json run_montecarlo(const config::Scenario& s, const MonteCarloOptions
   }
   j["gains"] = gains;
   nlohmann::json arms = nlohmann::json::array();
-  int svd_idx = -1, cs1_idx = -1, cs2_idx = -1;
   for (std::size_t a = 0; a < s.run.arms.size(); ++a) {
     const auto& arm = s.run.arms[a];
     std::vector<double> v;
@@ -102,20 +101,20 @@ nlohmann::json run_montecarlo(const config::Scenario& s, const MonteCarloOptions
                     {"sigma_final_median", quantile(v, 0.5)},
                     {"sigma_final_q25", quantile(v, 0.25)},
                     {"sigma_final_q75", quantile(v, 0.75)}});
-    if (arm.name == "svd") svd_idx = static_cast<int>(a);
-    if (arm.name == "qpf-cs1") cs1_idx = static_cast<int>(a);
-    if (arm.name == "qpf-cs2") cs2_idx = static_cast<int>(a);
   }
   j["arms"] = arms;
-  auto share = [&](int better, int worse) -> nlohmann::json {
-    if (better < 0 || worse < 0) return nullptr;
-    int n = 0;
-    for (const auto& r : out) n += r.sigma_final[static_cast<std::size_t>(better)] < r.sigma_final[static_cast<std::size_t>(worse)];
-    return static_cast<double>(n) / o.runs;
-  };
-  j["svd_beats_qpf_cs1_share"] = share(svd_idx, cs1_idx);
-  j["qpf_cs1_beats_qpf_cs2_share"] = share(cs1_idx, cs2_idx);
+  // beats[A][B]: the share of seeds in which arm A ends with a smaller sigma_final than arm B
+  // (the paper's comparisons are beats["svd"]["qpf-cs1"] and beats["qpf-cs1"]["qpf-cs2"]).
+  nlohmann::json beats = nlohmann::json::object();
+  for (std::size_t a = 0; a < s.run.arms.size(); ++a)
+    for (std::size_t b = 0; b < s.run.arms.size(); ++b) {
+      if (a == b) continue;
+      int n = 0;
+      for (const auto& r : out) n += r.sigma_final[a] < r.sigma_final[b];
+      beats[s.run.arms[a].name][s.run.arms[b].name] = static_cast<double>(n) / o.runs;
+    }
+  j["beats"] = beats;
   return j;
 }
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::experiment

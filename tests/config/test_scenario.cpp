@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include "cdlab/config/controllers.hpp"
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/controllers/builtin.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
 
 using namespace cdlab::config;
@@ -33,6 +35,9 @@ n = 5
 parameters = [1.0, 0.9, 0.7]
 )";
 }
+std::string with_arm(const std::string& extra = "") {
+  return base() + extra + "[[arms]]\ncontroller = \"qpf\"\n";
+}
 void expect_error(const std::string& text, const std::string& key) {
   try {
     parse_scenario(text, "test.toml");
@@ -44,7 +49,8 @@ void expect_error(const std::string& text, const std::string& key) {
 }  // namespace
 
 TEST(ConfigScenario, ErrorsNameTheKey) {
-  EXPECT_NO_THROW(parse_scenario(base(), "test.toml"));
+  EXPECT_NO_THROW(parse_scenario(with_arm(), "test.toml"));
+  expect_error(base(), "arms");
   expect_error(base() + "tua = 1.0\n", "plant.tua");
   expect_error(R"([scenario]
 name = "t"
@@ -56,10 +62,68 @@ parameters = [1.0]
   expect_error(base() + "tau = \"one\"\n", "plant.tau");
   expect_error(base() + "[disturbance]\nrho = 1.5\n", "disturbance.rho");
   expect_error(base() + "[identification]\nactuators = [7]\n", "identification.actuators[0]");
-  expect_error(base() + "[[arms]]\ncontroller = \"pid\"\n", "arms[0].controller");
+  expect_error(base() + "[[arms]]\ncontroller = \"My PID!\"\n", "arms[0].controller");
+  expect_error(base() + "[[arms]]\ncontroller = \"plant\"\n", "arms[0].controller");
   expect_error(base() + "[[arms]]\ncontroller = \"svd\"\nconstraint_set = \"CS-9\"\n",
                "arms[0].constraint_set");
   expect_error(base() + "[constraint_sets.X]\nu_min = 1.0\nu_max = -1.0\nbend_limit = 1.0\n",
                "constraint_sets.X");
   expect_error("[scenario\nname = 1", "test.toml");
+}
+
+TEST(ConfigScenario, ControllerTables) {
+  // The old per-controller tables are refused with a pointer to the new place.
+  try {
+    parse_scenario(with_arm("[qpf]\nbeta = 1e-6\n"), "test.toml");
+    FAIL() << "[qpf] accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.key(), "qpf");
+    EXPECT_NE(std::string(e.what()).find("[controllers.qpf]"), std::string::npos) << e.what();
+  }
+  expect_error(with_arm("[controllers.pi]\nargs = [1]\n"), "controllers.pi.args[0]");
+  expect_error(with_arm("[controllers.pi]\nstrength = 30\n"), "controllers.pi.strength");
+  expect_error(with_arm("[controllers.Pi]\n"), "controllers.Pi");
+  const Scenario s = parse_scenario(
+      with_arm("[controllers.fast]\nkind = \"qpf\"\nalpha = 0.1\n"
+               "[controllers.pi]\ncommand = \"bin/pi\"\nargs = [\"-v\"]\nkp = 0.5\n"),
+      "/tmp/scen/test.toml");
+  // An arm's controller without a table is the built-in kind of that name.
+  ASSERT_TRUE(s.controllers.count("qpf"));
+  EXPECT_EQ(s.controller("qpf").kind, "qpf");
+  EXPECT_TRUE(s.controller("qpf").settings.empty());
+  EXPECT_EQ(s.controller("fast").kind, "qpf");
+  EXPECT_DOUBLE_EQ(s.controller("fast").settings.number("alpha", 0), 0.1);
+  EXPECT_EQ(s.controller("pi").command, "/tmp/scen/bin/pi");  // relative to the file
+  EXPECT_EQ(s.controller("pi").args, (std::vector<std::string>{"-v"}));
+  EXPECT_TRUE(s.controller("pi").external());
+  EXPECT_THROW((void)s.controller("nope"), ScenarioError);
+}
+
+namespace {
+void expect_controller_error(const std::string& tables, const std::string& key) {
+  const Scenario s = parse_scenario(with_arm(tables), "test.toml");
+  try {
+    validate_controllers(cdlab::controllers::builtin_controllers(), s);
+    FAIL() << "no error for key " << key;
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+  }
+}
+}  // namespace
+
+// `cdlab check` validates settings with the cores' own validate(): what used to pass the
+// check and fail at RESET (qpf.beta = 0, a lambda factor of -1) is refused up front.
+TEST(ConfigScenario, ControllerSettingsValidatedByTheCores) {
+  EXPECT_NO_THROW(validate_controllers(cdlab::controllers::builtin_controllers(),
+                                       parse_scenario(with_arm(), "test.toml")));
+  expect_controller_error("[controllers.qpf]\nbeta = 0.0\n", "controllers.qpf.beta");
+  expect_controller_error("[controllers.qpf]\nbta = 1.0\n", "controllers.qpf.bta");
+  expect_controller_error("[controllers.qpf]\nalpha = 1.5\n", "controllers.qpf.alpha");
+  expect_controller_error("[controllers.svd]\nlambda_min_factor = -1.0\n",
+                          "controllers.svd.lambda_min_factor");
+  expect_controller_error("[controllers.x]\nkind = \"nosuch\"\n", "controllers.x.kind");
+  // An external controller is validated by its own executable (--check-scenario).
+  EXPECT_NO_THROW(validate_controllers(
+      cdlab::controllers::builtin_controllers(),
+      parse_scenario(with_arm("[controllers.pi]\ncommand = \"pi\"\nkp = 1.0\n"), "t.toml")));
 }

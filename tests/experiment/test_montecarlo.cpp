@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "cdlab/config/scenario.hpp"
-#include "cdlab/orchestrator/montecarlo.hpp"
+#include "cdlab/experiment/montecarlo.hpp"
 
 using namespace cdlab;
 
@@ -14,11 +14,11 @@ using namespace cdlab;
 // (0.011) for every gain.
 TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
   const auto s = config::load_scenario("paper-5x5");
-  orchestrator::MonteCarloOptions o;
+  experiment::MonteCarloOptions o;
   o.runs = 400;
   o.jobs = 2;
   o.progress = false;
-  const auto j = orchestrator::run_montecarlo(s, o);
+  const auto j = experiment::run_montecarlo(s, o);
   ASSERT_EQ(j["gains"].size(), 3u);
   EXPECT_NEAR(j["gains"][2]["sign_correct_probability"].get<double>(), 0.57, 4 * 0.025);
   for (const auto& g : j["gains"]) EXPECT_NEAR(g["ci_coverage"].get<double>(), 0.95, 4 * 0.011);
@@ -30,13 +30,13 @@ TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
 // asserted.
 TEST(ExperimentMonteCarlo, BlownFilmQpfWorseUnderWeakerConstraints) {
   const auto s = config::load_scenario("blown-film-45");
-  orchestrator::MonteCarloOptions o;
+  experiment::MonteCarloOptions o;
   o.runs = 50;
   o.jobs = 2;
   o.progress = false;
-  const auto j = orchestrator::run_montecarlo(s, o);
-  const double cs1_beats_cs2 = j["qpf_cs1_beats_qpf_cs2_share"].get<double>();
+  const auto j = experiment::run_montecarlo(s, o);
+  const double cs1_beats_cs2 = j["beats"]["qpf-cs1"]["qpf-cs2"].get<double>();
   std::printf("blown-film-45, 50 seeds: QPF CS-1 beats QPF CS-2 in %.0f%%, SVD beats QPF CS-1 in "
-              "%.0f%%\n", 100 * cs1_beats_cs2, 100 * j["svd_beats_qpf_cs1_share"].get<double>());
+              "%.0f%%\n", 100 * cs1_beats_cs2, 100 * j["beats"]["svd"]["qpf-cs1"].get<double>());
   EXPECT_GT(cs1_beats_cs2, 0.5);
 }

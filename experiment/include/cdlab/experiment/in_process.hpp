@@ -3,23 +3,18 @@
 // identification, then each arm from the same disturbance. Used by `cdlab montecarlo`; a
 // test checks it gives the numbers of the DDS path for a seed.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/core/design_report.hpp"
 #include "cdlab/core/process_model.hpp"
 #include "cdlab/experiment/metrics.hpp"
 #include "cdlab/identifier/identify.hpp"
 
 namespace cdlab::experiment {
-
-struct SvdSummary {
-  std::vector<double> lambda;  ///< per controlled direction
-  std::vector<double> mu;      ///< sup_w mu_i per controlled direction
-  double mu_total = 0.0;       ///< whole-system mu (Eq. 9)
-  int controlled_directions = 0;
-};
 
 struct ExperimentResult {
   std::string scenario;
@@ -27,7 +22,8 @@ struct ExperimentResult {
   core::ProcessModel model;
   Eigen::VectorXd true_gains;
   std::optional<ident::IdentificationResult> identification;  ///< bump mode only
-  SvdSummary svd;
+  /// The design each controller instance reports for the model, by instance name.
+  std::map<std::string, core::DesignReport> designs;
   std::vector<ArmMetrics> arms;
   std::vector<ArmRecorder> records;  ///< with time series when keep_series
 };
@@ -36,8 +32,13 @@ struct ExperimentResult {
 core::ProcessModel identify_in_process(const config::Scenario& s, std::uint64_t seed,
                                        std::optional<ident::IdentificationResult>* details = nullptr);
 
-SvdSummary summarize_svd(const config::Scenario& s, const core::ProcessModel& model);
+/// The design reports of every built-in controller instance of the scenario for `model`
+/// (external instances are not in-process and are left out).
+std::map<std::string, core::DesignReport> design_reports(const config::Scenario& s,
+                                                         const core::ProcessModel& model);
 
+/// The whole experiment in one process. Throws config::ScenarioError when an arm uses an
+/// external controller (only `cdlab run` starts those).
 ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, bool keep_series);
 
 }  // namespace cdlab::experiment

@@ -8,7 +8,7 @@
 
 #include "cdlab/config/scenario.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::experiment {
 
 struct MonteCarloOptions {
   int runs = 50;
@@ -20,4 +20,4 @@ struct MonteCarloOptions {
 /// Returns the montecarlo.json document (schema in the README).
 nlohmann::json run_montecarlo(const config::Scenario& s, const MonteCarloOptions& o);
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::experiment
