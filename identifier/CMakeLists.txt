@@ -10,6 +10,12 @@ target_include_directories(cdlab_identifier PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(cdlab_identifier PUBLIC cdlab_core Eigen3::Eigen PRIVATE cdlab_options)
 set_target_properties(cdlab_identifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Scenario -> bump plan, identifier settings, given model: shared by the node and the
+# in-process experiment.
+add_library(cdlab_identifier_setup STATIC setup/src/scenario_setup.cpp)
+target_include_directories(cdlab_identifier_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/setup/include)
+target_link_libraries(cdlab_identifier_setup PUBLIC cdlab_identifier cdlab_config PRIVATE cdlab_options)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
   add_subdirectory(node)
 endif()

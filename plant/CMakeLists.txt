@@ -15,6 +15,12 @@ target_link_libraries(cdlab_plant
           SUNDIALS::sunnonlinsolfixedpoint_shared cdlab_options)
 set_target_properties(cdlab_plant PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Scenario -> plant settings, disturbance and seeds: shared by the node and the in-process
+# experiment so both compute the same numbers.
+add_library(cdlab_plant_setup STATIC setup/src/scenario_setup.cpp)
+target_include_directories(cdlab_plant_setup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/setup/include)
+target_link_libraries(cdlab_plant_setup PUBLIC cdlab_plant cdlab_config PRIVATE cdlab_options)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
   add_subdirectory(node)
 endif()

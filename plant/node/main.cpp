@@ -16,11 +16,11 @@ namespace {
 using cdlab::plant_node::PlantNode;
 using cdlab::plant_node::PlantNodeOptions;
 
-cdlab::experiment::ArmSetup standalone_setup(const cdlab::config::Scenario& s,
+cdlab::plant::ArmSetup standalone_setup(const cdlab::config::Scenario& s,
                                              const std::string& arm) {
-  if (arm == "identification") return cdlab::experiment::identification_setup(s);
+  if (arm == "identification") return cdlab::plant::identification_setup(s);
   for (const auto& spec : s.run.arms)
-    if (spec.name == arm) return cdlab::experiment::arm_setup(s, spec);
+    if (spec.name == arm) return cdlab::plant::arm_setup(s, spec);
   std::string known = "identification";
   for (const auto& spec : s.run.arms) known += ", " + spec.name;
   throw std::invalid_argument("--arm: no arm named \"" + arm + "\" in scenario " + s.name +
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   }
 
   std::optional<cdlab::config::Scenario> scenario;
-  cdlab::experiment::ArmSetup setup;
+  cdlab::plant::ArmSetup setup;
   if (!scenario_name.empty()) {
     try {
       scenario = cdlab::config::load_scenario(scenario_name);

@@ -11,39 +11,16 @@ namespace cdlab::plant_node {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using dds::Answer;
 
 constexpr const char* kHoldingDetail = "no live command writer; holding the last applied input";
-// Wake at least this often so heartbeats (500 ms) stay on time.
-constexpr auto kMaxWait = std::chrono::milliseconds(100);
-// Consecutive failing loop iterations on DDS calls before the node gives up.
-constexpr int kMaxDdsErrors = 20;
 
-const char* text_or_empty(const char* s) { return s != nullptr ? s : ""; }
-
-const char* command_name(cdlab_msg_ControlCommand c) {
-  switch (c) {
-    case cdlab_msg_CONTROL_RESET:
-      return "RESET";
-    case cdlab_msg_CONTROL_IDENTIFY:
-      return "IDENTIFY";
-    case cdlab_msg_CONTROL_ACTIVATE:
-      return "ACTIVATE";
-    case cdlab_msg_CONTROL_DEACTIVATE:
-      return "DEACTIVATE";
-    case cdlab_msg_CONTROL_OPEN_LOOP:
-      return "OPEN_LOOP";
-    case cdlab_msg_CONTROL_SET_CONSTRAINTS:
-      return "SET_CONSTRAINTS";
-    case cdlab_msg_CONTROL_SHUTDOWN:
-      return "SHUTDOWN";
-  }
-  return "UNKNOWN";
-}
+std::string text_or_empty(const char* s) { return std::string(dds::text(s)); }
 
 }  // namespace
 
 PlantNode::PlantNode(const PlantNodeOptions& options)
-    : dds::Node(options.id, options.dds),
+    : dds::Component(options.id, options.dds),
       options_(options),
       profile_topic_(participant()),
       command_topic_(participant()),
@@ -53,10 +30,10 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
       applied_writer_(participant(), applied_topic_) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
-  waitset().attach(command_reader_.condition(), dds::kTokenData);
+  attach(command_reader_.condition());
 }
 
-std::string PlantNode::state_word() const {
+std::string PlantNode::state() const {
   switch (mode_) {
     case Mode::idle:
       return "idle";
@@ -65,13 +42,16 @@ std::string PlantNode::state_word() const {
     case Mode::lockstep:
     case Mode::realtime:
     case Mode::open_loop:
+      if (paused_) return "paused";
       return holding_ ? "holding" : "running";
+    case Mode::finished:
+      return "finished";
   }
   return "idle";
 }
 
-void PlantNode::arm(config::Scenario scenario, std::uint64_t seed,
-                    const experiment::ArmSetup& setup, const std::string& run_id) {
+void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::ArmSetup& setup,
+                    const std::string& run) {
   // Whatever happens below, the previous run is over.
   mode_ = Mode::idle;
   holding_ = false;
@@ -79,13 +59,15 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed,
   pause_at_ = 0;
   pending_ = false;
   repeated_k_ = -1;
-  auto settings = experiment::plant_settings(scenario, setup.constraint_set);
+  until_ = 0;
+  auto settings = plant::scenario_plant_settings(scenario, setup.constraint_set);
   auto plant = std::make_unique<plant::PlantSimulator>(std::move(settings));
-  experiment::reset_plant(*plant, scenario, seed, setup);
+  plant::reset_for_arm(*plant, scenario, seed, setup);
   plant_ = std::move(plant);
   scenario_ = std::move(scenario);
-  set_run_id(run_id);
+  adopt_run(run);
   set_sample(0);
+  const std::string& run_id = this->run_id();
 
   // Size every per-sample buffer once for this run.
   const int n = plant_->settings().n;
@@ -112,9 +94,10 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed,
   mode_ = Mode::armed;
 }
 
-void PlantNode::start() {
+void PlantNode::start(unsigned long long until_sample) {
   if (!plant_ || mode_ == Mode::idle) throw std::logic_error("plant is not armed: RESET first");
   mode_ = options_.realtime ? Mode::realtime : Mode::lockstep;
+  until_ = until_sample;
   next_tick_ = Clock::now() + period_;
   publish_profile(false);
 }
@@ -143,6 +126,14 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   applied_->flags = flags;
   dds::assign_string(applied_->reason, reason);
   applied_writer_.write(applied_);
+  if (until_ > 0 && applied_->k + 1 >= until_) {
+    // The arm's last sample is applied: nothing past it is produced (the orchestrator owns
+    // the end).
+    mode_ = Mode::finished;
+    status(cdlab_msg_STATUS_HEARTBEAT, "finished",
+           "arm finished after sample " + std::to_string(applied_->k));
+    return;
+  }
   p.advance();
   set_sample(static_cast<unsigned long long>(p.sample()));
   // Profile k + 1 carries the input held on [t_k, t_k+1) and its limit mask.
@@ -151,8 +142,7 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   if (mode_ == Mode::lockstep && pause_at_ > 0 &&
       static_cast<unsigned long long>(p.sample()) >= pause_at_) {
     paused_ = true;  // Profile k is published on resume
-    status(cdlab_msg_STATUS_HEARTBEAT, "paused", "paused before sample " + std::to_string(p.sample()),
-           0, static_cast<unsigned long long>(p.sample()));
+    status(cdlab_msg_STATUS_HEARTBEAT, "paused", "paused before sample " + std::to_string(p.sample()));
     return;
   }
   publish_profile(false);
@@ -178,7 +168,7 @@ void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
       why += " at actuator " + std::to_string(r.info.bad_index);
     }
     why += "; holding the last valid input";
-    safe_fault(why);
+    fault(why);
     if (last_who_.empty()) last_who_ = controller_id;
     finish_step(flags, why.c_str());
     return;
@@ -194,17 +184,11 @@ void PlantNode::step_held(std::uint32_t flags, const char* reason) {
   finish_step(flags, reason);
 }
 
-void PlantNode::safe_fault(const std::string& detail) {
-  std::fprintf(stderr, "%s: fault: %s\n", component().c_str(), detail.c_str());
-  fault(detail);
-}
-
 void PlantNode::update_holding() {
   const bool none = command_reader_.alive_writers() == 0;
   if (none && !holding_) {
     holding_ = true;
-    status(cdlab_msg_STATUS_HEARTBEAT, "holding", kHoldingDetail, 0,
-           static_cast<unsigned long long>(plant_->sample()));
+    status(cdlab_msg_STATUS_HEARTBEAT, "holding", kHoldingDetail);
   } else if (!none) {
     holding_ = false;
   }
@@ -222,7 +206,7 @@ void PlantNode::lockstep_commands() {
     if (run_id() != text_or_empty(command_->run_id)) continue;  // another run's data
     const auto k = static_cast<unsigned long long>(plant_->sample());
     const auto kc = command_->k;
-    const char* who = text_or_empty(command_->controller_id);
+    const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
     if (kc == k) {
       holding_ = false;
       step_with(dds::view(command_->u), who, kc);
@@ -231,7 +215,7 @@ void PlantNode::lockstep_commands() {
     // A controller that answered k re-sends it when Profile k is repeated; if the first copy
     // already moved the plant on, the second is a harmless duplicate, not a fault.
     if (kc + 1 == k && repeated_k_ == static_cast<long long>(kc)) continue;
-    safe_fault(std::string(kc < k ? "stale" : "future") + " command for sample " +
+    fault(std::string(kc < k ? "stale" : "future") + " command for sample " +
                std::to_string(kc) + " while at " + std::to_string(k) + " from " + who +
                "; ignored, waiting for " + std::to_string(k));
   }
@@ -249,21 +233,18 @@ void PlantNode::realtime_commands() {
   while (command_reader_.take_valid(command_)) {
     if (run_id() != text_or_empty(command_->run_id)) continue;
     const auto u = dds::view(command_->u);
-    const char* who = text_or_empty(command_->controller_id);
-    if (u.size() != n || !u.allFinite()) {
+    const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
+    int bad = -1;
+    const plant::RejectReason why = plant::ActuatorLimiter::check_command(u, static_cast<int>(n), bad);
+    if (why != plant::RejectReason::none) {
       // Only valid commands may become "the latest"; the bad one is reported and dropped.
-      std::string why;
-      if (u.size() != n) {
-        why = "wrong_length (" + std::to_string(u.size()) + " values for " + std::to_string(n) +
-              " actuators)";
-      } else {
-        Eigen::Index i = 0;
-        while (std::isfinite(u(i))) ++i;
-        why = std::string(std::isnan(u(i)) ? "not_a_number" : "infinite") + " at actuator " +
-              std::to_string(i);
-      }
-      safe_fault("rejected command for sample " + std::to_string(command_->k) + " from " + who +
-                 ": " + why + "; keeping the latest valid command");
+      std::string detail = plant::to_string(why);
+      if (why == plant::RejectReason::wrong_length)
+        detail += " (" + std::to_string(u.size()) + " values for " + std::to_string(n) + " actuators)";
+      else
+        detail += " at actuator " + std::to_string(bad);
+      fault("rejected command for sample " + std::to_string(command_->k) + " from " + who + ": " +
+            detail + "; keeping the latest valid command");
       continue;
     }
     pending_u_ = u;
@@ -299,161 +280,100 @@ void PlantNode::paced_ticks() {
 
 // ------------------------------------------------------------------------------ control
 
-void PlantNode::answer(bool ok, const std::string& detail, unsigned long long seq) {
-  last_answer_ok_ = ok;
-  last_answer_detail_ = detail;
-  const auto k = plant_ ? static_cast<unsigned long long>(plant_->sample()) : 0ull;
-  if (ok) {
-    status(cdlab_msg_STATUS_READY, state_word(), detail, seq, k);
-  } else {
-    std::fprintf(stderr, "%s: refused: %s\n", component().c_str(), detail.c_str());
-    status(cdlab_msg_STATUS_FAULT, "fault", detail, seq, k);
-  }
+std::string PlantNode::not_armed(const char* verb) const {
+  if (mode_ == Mode::idle || !plant_) return std::string(verb) + " refused: plant is not armed (RESET first)";
+  return {};
 }
 
-void PlantNode::handle_controls() {
-  while (control().take_valid(control_)) {
-    if (!targets_me(*control_)) continue;
-    handle_control(*control_);
-    if (stop_requested()) return;
-  }
+Answer PlantNode::on_reset(const cdlab_msg_Control& c) {
+  mode_ = Mode::idle;
+  config::Scenario s = config::parse_scenario(text_or_empty(c.scenario_toml), "<control>");
+  plant::ArmSetup setup;
+  setup.arm = text_or_empty(c.arm);
+  if (setup.arm.empty()) setup.arm = "identification";
+  setup.constraint_set = text_or_empty(c.constraint_set);
+  if (setup.constraint_set.empty()) setup.constraint_set = s.identification.constraint_set;
+  setup.disturbance_on = c.disturbance_on;
+  setup.noise_on = c.noise_on;
+  arm(std::move(s), c.seed, setup, run_id());
+  return Answer::ready("armed: run " + run_id() + ", arm " + setup.arm + ", " + setup.constraint_set +
+                       ", seed " + std::to_string(c.seed) +
+                       (setup.disturbance_on ? ", disturbance on" : "") +
+                       (setup.noise_on ? ", noise on" : ""));
 }
 
-void PlantNode::on_reset(const cdlab_msg_Control& c) {
-  const std::string run = text_or_empty(c.run_id);
-  try {
-    config::Scenario s = config::parse_scenario(text_or_empty(c.scenario_toml), "<control>");
-    experiment::ArmSetup setup;
-    setup.arm = text_or_empty(c.arm);
-    if (setup.arm.empty()) setup.arm = "identification";
-    setup.constraint_set = text_or_empty(c.constraint_set);
-    if (setup.constraint_set.empty()) setup.constraint_set = s.identification.constraint_set;
-    setup.disturbance_on = c.disturbance_on;
-    setup.noise_on = c.noise_on;
-    arm(std::move(s), c.seed, setup, run);
-    answer(true,
-           "armed: run " + run + ", arm " + setup.arm + ", " + setup.constraint_set + ", seed " +
-               std::to_string(c.seed) + (setup.disturbance_on ? ", disturbance on" : "") +
-               (setup.noise_on ? ", noise on" : ""),
-           c.seq);
-  } catch (const config::ScenarioError& e) {
-    mode_ = Mode::idle;
-    set_run_id(run);
-    answer(false, std::string("RESET refused: scenario ") + e.what(), c.seq);
-  } catch (const std::exception& e) {
-    mode_ = Mode::idle;
-    set_run_id(run);
-    answer(false, std::string("RESET refused: ") + e.what(), c.seq);
-  }
+Answer PlantNode::on_start(const cdlab_msg_Control& c) {
+  if (auto why = not_armed("START"); !why.empty()) return Answer::refuse(why);
+  if (mode_ != Mode::armed) return Answer::refuse("START refused: the clock is already running");
+  start(c.until_sample);
+  return Answer::ready(std::string(options_.realtime ? "clock started (real time)" : "clock started (lockstep)") +
+                       (c.until_sample > 0 ? ", until sample " + std::to_string(c.until_sample) : std::string()));
 }
 
-void PlantNode::handle_control(const cdlab_msg_Control& c) {
-  const std::string run = text_or_empty(c.run_id);
-  const std::string target = text_or_empty(c.target);
-  const bool exactly_me = target == component();
-  if (c.command == cdlab_msg_CONTROL_SHUTDOWN) {
-    answer(true, "shutting down", c.seq);
-    request_stop();
-    return;
-  }
-  // A repeated command (same run, same seq) is answered again but not executed twice; an
-  // older one is ignored.
-  if (run == last_control_run_ && c.seq <= last_control_seq_) {
-    if (c.seq == last_control_seq_) answer(last_answer_ok_, last_answer_detail_, c.seq);
-    return;
-  }
-  last_control_run_ = run;
-  last_control_seq_ = c.seq;
+Answer PlantNode::on_pause(const cdlab_msg_Control& c) {
+  if (auto why = not_armed("PAUSE"); !why.empty()) return Answer::refuse(why);
+  if (mode_ != Mode::lockstep && mode_ != Mode::armed)
+    return Answer::refuse("PAUSE refused: only a lockstep plant pauses at a sample");
+  const auto k = static_cast<unsigned long long>(plant_->sample());
+  const bool published = mode_ == Mode::lockstep && !paused_;
+  if (c.at_sample < k || (c.at_sample == k && published))
+    return Answer::refuse("PAUSE refused: sample " + std::to_string(c.at_sample) + " has passed (at " +
+                          std::to_string(k) + ")");
+  pause_at_ = c.at_sample;
+  return Answer::ready("will pause before sample " + std::to_string(c.at_sample));
+}
 
-  if (c.command == cdlab_msg_CONTROL_RESET) {
-    on_reset(c);
-    return;
+Answer PlantNode::on_resume(const cdlab_msg_Control&) {
+  if (auto why = not_armed("RESUME"); !why.empty()) return Answer::refuse(why);
+  if (mode_ == Mode::open_loop) {
+    // Back to closed loop at the current sample; controllers answer this Profile.
+    mode_ = options_.realtime ? Mode::realtime : Mode::lockstep;
+    pending_ = false;
+    next_tick_ = Clock::now() + period_;
+    publish_profile(true);
+    return Answer::ready("closed loop resumed at sample " + std::to_string(plant_->sample()));
   }
-  if (c.command == cdlab_msg_CONTROL_IDENTIFY || c.command == cdlab_msg_CONTROL_DEACTIVATE ||
-      (c.command == cdlab_msg_CONTROL_ACTIVATE && !exactly_me)) {
-    // Addressed to every component; nothing for the plant to do.
-    if (exactly_me) {
-      answer(false, std::string(command_name(c.command)) + " is not a plant command", c.seq);
-    } else {
-      answer(true, std::string(command_name(c.command)) + ": nothing to do for the plant", c.seq);
-    }
-    return;
+  pause_at_ = 0;
+  if (mode_ == Mode::lockstep && paused_) {
+    paused_ = false;
+    publish_profile(false);
+    return Answer::ready("resumed at sample " + std::to_string(plant_->sample()));
   }
-  if (mode_ == Mode::idle || !plant_) {
-    answer(false,
-           std::string(command_name(c.command)) + " refused: plant is not armed (RESET first)",
-           c.seq);
-    return;
+  return Answer::ready("not paused; pending pause cleared");
+}
+
+Answer PlantNode::on_open_loop(const cdlab_msg_Control&) {
+  if (auto why = not_armed("OPEN_LOOP"); !why.empty()) return Answer::refuse(why);
+  if (mode_ == Mode::armed) {
+    mode_ = Mode::open_loop;
+    publish_profile(false);
   }
-  if (run != run_id()) {
-    answer(false,
-           std::string(command_name(c.command)) + " refused: it is for run " + run +
-               ", the plant is armed for run " + run_id(),
-           c.seq);
-    return;
-  }
-  switch (c.command) {
-    case cdlab_msg_CONTROL_ACTIVATE:
-      if (mode_ == Mode::armed) {
-        start();
-        answer(true, options_.realtime ? "clock started (real time)" : "clock started (lockstep)",
-               c.seq);
-      } else if (mode_ == Mode::open_loop) {
-        // Back to closed loop at the current sample; controllers answer this Profile.
-        mode_ = options_.realtime ? Mode::realtime : Mode::lockstep;
-        pending_ = false;
-        next_tick_ = Clock::now() + period_;
-        publish_profile(true);
-        answer(true, "closed loop resumed at sample " + std::to_string(plant_->sample()), c.seq);
-      } else if (mode_ == Mode::lockstep && c.at_sample > 0) {
-        // Pause before Profile at_sample (live swap): refused when that sample has passed.
-        const auto k = static_cast<unsigned long long>(plant_->sample());
-        if (c.at_sample <= k) {
-          answer(false, "pause refused: sample " + std::to_string(c.at_sample) +
-                            " has passed (at " + std::to_string(k) + ")", c.seq);
-        } else {
-          pause_at_ = c.at_sample;
-          answer(true, "will pause before sample " + std::to_string(c.at_sample), c.seq);
-        }
-      } else if (mode_ == Mode::lockstep && paused_) {
-        paused_ = false;
-        pause_at_ = 0;
-        publish_profile(false);
-        answer(true, "resumed at sample " + std::to_string(plant_->sample()), c.seq);
-      } else {
-        pause_at_ = 0;
-        answer(true, "already running", c.seq);
-      }
-      return;
-    case cdlab_msg_CONTROL_OPEN_LOOP:
-      if (mode_ == Mode::armed) {
-        mode_ = Mode::open_loop;
-        publish_profile(false);
-      }
-      mode_ = Mode::open_loop;
-      holding_ = false;
-      next_tick_ = Clock::now() + period_;
-      answer(true, "open loop from sample " + std::to_string(plant_->sample()), c.seq);
-      return;
-    case cdlab_msg_CONTROL_SET_CONSTRAINTS:
-      try {
-        const std::string name = text_or_empty(c.constraint_set);
-        plant_->set_constraints(scenario_->constraint_set(name));
-        answer(true, "constraint set " + name, c.seq);
-      } catch (const std::exception& e) {
-        answer(false, std::string("SET_CONSTRAINTS refused: ") + e.what(), c.seq);
-      }
-      return;
-    default:
-      answer(false, std::string(command_name(c.command)) + " is not handled by the plant", c.seq);
-      return;
-  }
+  mode_ = Mode::open_loop;
+  holding_ = false;
+  next_tick_ = Clock::now() + period_;
+  return Answer::ready("open loop from sample " + std::to_string(plant_->sample()));
+}
+
+Answer PlantNode::on_set_constraints(const cdlab_msg_Control& c) {
+  if (auto why = not_armed("SET_CONSTRAINTS"); !why.empty()) return Answer::refuse(why);
+  const std::string name = text_or_empty(c.constraint_set);
+  plant_->set_constraints(scenario_->constraint_set(name));
+  return Answer::ready("constraint set " + name);
+}
+
+Answer PlantNode::on_stop(const cdlab_msg_Control&) {
+  const bool was = mode_ != Mode::idle;
+  mode_ = Mode::idle;
+  paused_ = false;
+  pause_at_ = 0;
+  holding_ = false;
+  return Answer::ready(was ? "stopped at sample " + std::to_string(plant_ ? plant_->sample() : 0) : "idle");
 }
 
 // ------------------------------------------------------------------------------ loop
 
 std::chrono::nanoseconds PlantNode::wait_budget() const {
-  std::chrono::nanoseconds budget = kMaxWait;
+  std::chrono::nanoseconds budget = std::chrono::milliseconds(100);
   const auto now = Clock::now();
   if (mode_ == Mode::lockstep) {
     const auto due = last_profile_ + std::chrono::milliseconds(options_.timeout_ms);
@@ -464,56 +384,26 @@ std::chrono::nanoseconds PlantNode::wait_budget() const {
   return std::max<std::chrono::nanoseconds>(budget, std::chrono::nanoseconds(0));
 }
 
-int PlantNode::run() {
-  install_signal_handlers();
-  while (!stop_requested()) {
-    try {
-      waitset().wait(wait_budget());
-      handle_controls();
-      if (stop_requested()) break;
-      switch (mode_) {
-        case Mode::idle:
-        case Mode::armed:
-          drop_commands();
-          break;
-        case Mode::lockstep:
-          lockstep_commands();
-          lockstep_timeout();
-          break;
-        case Mode::realtime:
-          realtime_commands();
-          paced_ticks();
-          break;
-        case Mode::open_loop:
-          drop_commands();  // nobody steers the plant in open loop
-          paced_ticks();
-          break;
-      }
-      heartbeat_if_due(state_word());
-      consecutive_dds_errors_ = 0;
-    } catch (const dds::DdsError& e) {
-      // A DDS call failed: report it and go on; give up only if DDS keeps failing.
-      std::fprintf(stderr, "%s: DDS error: %s\n", component().c_str(), e.what());
-      if (++consecutive_dds_errors_ >= kMaxDdsErrors) {
-        std::fprintf(stderr, "%s: DDS keeps failing (%d times in a row); exiting\n",
-                     component().c_str(), consecutive_dds_errors_);
-        return 1;
-      }
-      try {
-        fault(std::string("DDS error: ") + e.what());
-      } catch (const std::exception&) {
-      }
-    } catch (const std::exception& e) {
-      try {
-        safe_fault(e.what());
-      } catch (const dds::DdsError& e2) {
-        std::fprintf(stderr, "%s: cannot publish a fault: %s; exiting\n", component().c_str(),
-                     e2.what());
-        return 1;
-      }
-    }
+void PlantNode::on_wake() {
+  switch (mode_) {
+    case Mode::idle:
+    case Mode::armed:
+    case Mode::finished:
+      drop_commands();
+      break;
+    case Mode::lockstep:
+      lockstep_commands();
+      if (mode_ == Mode::lockstep) lockstep_timeout();
+      break;
+    case Mode::realtime:
+      realtime_commands();
+      paced_ticks();
+      break;
+    case Mode::open_loop:
+      drop_commands();  // nobody steers the plant in open loop
+      paced_ticks();
+      break;
   }
-  return 0;
 }
 
 }  // namespace cdlab::plant_node

@@ -2,11 +2,14 @@
 // cdlab-plant: the DDS node around plant::PlantSimulator (docs/PROTOCOL.md, DESIGN §2-§3).
 //
 // The node only maps topics to the plant library; every number comes from the scenario text of
-// the Control RESET through experiment::plant_settings / experiment::reset_plant, so a run over
-// DDS is bit-identical to the in-process path fed the same commands.
+// the Control RESET through plant::scenario_plant_settings / plant::reset_for_arm, so a run
+// over DDS is bit-identical to the in-process path fed the same commands. The lifecycle
+// (Control, errors, heartbeats) is dds::Component's.
 //
 // Modes after a RESET (state word on Status in brackets):
 //   armed      [armed]    plant at k = 0, clock stopped; commands are taken and dropped.
+//   finished   [finished] START's until_sample reached: AppliedInput until - 1 published, no
+//                         further Profile; commands are dropped until the next RESET.
 //   lockstep   [running]  Profile k published; waits for the owning writer's command for k,
 //                         applies it, publishes AppliedInput k and Profile k + 1. Commands for
 //                         another sample are refused (FAULT) and the plant keeps waiting; a
@@ -34,9 +37,9 @@
 #include <string>
 
 #include "cdlab/config/scenario.hpp"
-#include "cdlab/dds/node.hpp"
-#include "cdlab/experiment/setup.hpp"
+#include "cdlab/dds/component.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 
 namespace cdlab::plant_node {
 
@@ -48,30 +51,33 @@ struct PlantNodeOptions {
   int timeout_ms = 200;      ///< lockstep: re-publish Profile k after this long
 };
 
-class PlantNode : public dds::Node {
+class PlantNode : public dds::Component {
  public:
   explicit PlantNode(const PlantNodeOptions& options);
 
   /// Arms the plant as a Control RESET would (throws config::ScenarioError or
   /// std::invalid_argument when the scenario or the arm cannot be used).
-  void arm(config::Scenario scenario, std::uint64_t seed, const experiment::ArmSetup& setup,
+  void arm(config::Scenario scenario, std::uint64_t seed, const plant::ArmSetup& setup,
            const std::string& run_id);
-  /// Starts the clock as ACTIVATE plant would (Profile 0). Requires arm().
-  void start();
+  /// Starts the clock as START would (Profile 0); until_sample 0: no end. Requires arm().
+  void start(unsigned long long until_sample = 0);
 
-  /// Runs until SHUTDOWN or SIGINT/SIGTERM (exit code 0), or an unrecoverable DDS error (1).
-  int run();
+ protected:
+  std::string state() const override;
+  dds::Answer on_reset(const cdlab_msg_Control& c) override;
+  dds::Answer on_start(const cdlab_msg_Control& c) override;
+  dds::Answer on_pause(const cdlab_msg_Control& c) override;
+  dds::Answer on_resume(const cdlab_msg_Control& c) override;
+  dds::Answer on_open_loop(const cdlab_msg_Control& c) override;
+  dds::Answer on_set_constraints(const cdlab_msg_Control& c) override;
+  dds::Answer on_stop(const cdlab_msg_Control& c) override;
+  std::chrono::nanoseconds wait_budget() const override;
+  void on_wake() override;
 
  private:
-  enum class Mode { idle, armed, lockstep, realtime, open_loop };
-
-  std::string state_word() const;
-  std::chrono::nanoseconds wait_budget() const;
-
-  void handle_controls();
-  void handle_control(const cdlab_msg_Control& c);
-  void answer(bool ok, const std::string& detail, unsigned long long seq);
-  void on_reset(const cdlab_msg_Control& c);
+  enum class Mode { idle, armed, lockstep, realtime, open_loop, finished };
+  /// Refusal text when the plant cannot take `verb` now (not armed); empty when it can.
+  std::string not_armed(const char* verb) const;
 
   void drop_commands();
   void lockstep_commands();
@@ -88,7 +94,6 @@ class PlantNode : public dds::Node {
   void finish_step(std::uint32_t flags, const char* reason);
   void publish_profile(bool repeat);
   void update_holding();
-  void safe_fault(const std::string& detail);
 
   PlantNodeOptions options_;
   dds::Topic<cdlab_msg_Profile> profile_topic_;
@@ -98,7 +103,6 @@ class PlantNode : public dds::Node {
   dds::Reader<cdlab_msg_ActuatorCommand> command_reader_;
   dds::Writer<cdlab_msg_AppliedInput> applied_writer_;
 
-  dds::Sample<cdlab_msg_Control> control_;
   dds::Sample<cdlab_msg_ActuatorCommand> command_;
   dds::Sample<cdlab_msg_Profile> profile_;
   dds::Sample<cdlab_msg_AppliedInput> applied_;
@@ -115,6 +119,7 @@ class PlantNode : public dds::Node {
   unsigned long long pause_at_ = 0;  ///< 0: no pause requested
   bool paused_ = false;
   long long repeated_k_ = -1;  // last sample re-published with repeat = true
+  unsigned long long until_ = 0;  ///< START's until_sample (0: no end)
 
   // Real time: the latest valid command received since the last sample.
   Eigen::VectorXd pending_u_;
@@ -123,14 +128,6 @@ class PlantNode : public dds::Node {
   std::string pending_who_;
   std::string last_who_;  // controller whose command is held
   Eigen::Array<bool, Eigen::Dynamic, 1> no_limits_;
-
-  // Duplicate Control detection: the last handled (run, seq) and its answer.
-  std::string last_control_run_;
-  unsigned long long last_control_seq_ = 0;
-  bool last_answer_ok_ = true;
-  std::string last_answer_detail_;
-
-  int consecutive_dds_errors_ = 0;
 };
 
 }  // namespace cdlab::plant_node

@@ -181,6 +181,20 @@ void ActuatorLimiter::fallback_toward_anchor(
   x_ = anchor_ + s * (x_ - anchor_);
 }
 
+RejectReason ActuatorLimiter::check_command(const Eigen::Ref<const Eigen::VectorXd>& command,
+                                            int n, int& bad_index) {
+  bad_index = -1;
+  if (command.size() != n) return RejectReason::wrong_length;
+  for (int i = 0; i < n; ++i) {
+    const double v = command(i);
+    bad_index = i;
+    if (std::isnan(v)) return RejectReason::not_a_number;
+    if (std::isinf(v)) return RejectReason::infinite;
+  }
+  bad_index = -1;
+  return RejectReason::none;
+}
+
 const LimitResult& ActuatorLimiter::enforce(const Eigen::Ref<const Eigen::VectorXd>& command,
                                             const Eigen::Ref<const Eigen::VectorXd>& last_applied,
                                             Eigen::Ref<Eigen::VectorXd> applied) {
@@ -203,12 +217,9 @@ const LimitResult& ActuatorLimiter::enforce(const Eigen::Ref<const Eigen::Vector
     if (last_applied.size() == n_) applied = last_applied;
     return result_;
   };
-  if (command.size() != n_) return reject(RejectReason::wrong_length, -1);
-  for (int i = 0; i < n_; ++i) {
-    const double v = command(i);
-    if (std::isnan(v)) return reject(RejectReason::not_a_number, i);
-    if (std::isinf(v)) return reject(RejectReason::infinite, i);
-  }
+  int bad = -1;
+  const RejectReason why = check_command(command, n_, bad);
+  if (why != RejectReason::none) return reject(why, bad);
 
   z_ = command;
   for (int i = 0; i < n_; ++i) {

@@ -92,6 +92,11 @@ class ActuatorLimiter {
                              Eigen::Ref<Eigen::VectorXd> applied);
   const LimitResult& last_result() const { return result_; }
 
+  /// The acceptance test of enforce(): none, or why `command` cannot be applied to n
+  /// actuators (bad_index: the first non-finite entry, -1 otherwise). Allocation-free.
+  static RejectReason check_command(const Eigen::Ref<const Eigen::VectorXd>& command, int n,
+                                    int& bad_index);
+
   /// Whether u (length size()) satisfies every row to within tol.
   bool feasible(const Eigen::Ref<const Eigen::VectorXd>& u, double tol = 1e-9) const;
   /// Bending moment of row r (centre actuator r on a periodic die, r + 1 on a flat web).
