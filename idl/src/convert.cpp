@@ -1,5 +1,6 @@
 #include "cdlab/dds/convert.hpp"
 
+#include <cstring>
 #include <stdexcept>
 
 namespace cdlab::dds {
@@ -85,6 +86,50 @@ core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg) {
   m.noise_variance = msg.noise_variance;
   m.validate();
   return m;
+}
+
+void to_message(const core::DesignReport& report, cdlab_msg_ControllerDesign& msg) {
+  // Free the previous facts (strings and sequences inside) before building the new ones.
+  for (std::uint32_t i = 0; i < msg.facts._length; ++i)
+    dds_sample_free(&msg.facts._buffer[i], &cdlab_msg_DesignFact_desc, DDS_FREE_CONTENTS);
+  if (msg.facts._release && msg.facts._buffer != nullptr) dds_free(msg.facts._buffer);
+  const auto count = static_cast<std::uint32_t>(report.facts.size());
+  msg.facts._buffer = static_cast<cdlab_msg_DesignFact*>(
+      dds_alloc(sizeof(cdlab_msg_DesignFact) * (count > 0 ? count : 1)));
+  std::memset(msg.facts._buffer, 0, sizeof(cdlab_msg_DesignFact) * (count > 0 ? count : 1));
+  msg.facts._maximum = count;
+  msg.facts._length = count;
+  msg.facts._release = true;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const core::DesignFact& f = report.facts[i];
+    cdlab_msg_DesignFact& m = msg.facts._buffer[i];
+    assign_string(m.name, f.name);
+    assign_string(m.text, f.text);
+    assign_string(m.unit, f.unit);
+    reserve(m.values, static_cast<std::uint32_t>(f.values.size()));
+    for (std::size_t j = 0; j < f.values.size(); ++j) m.values._buffer[j] = f.values[j];
+    m.values._length = static_cast<std::uint32_t>(f.values.size());
+  }
+}
+
+core::DesignReport from_message(const cdlab_msg_ControllerDesign& msg) {
+  if (msg.facts._length > kMaxDesignFacts)
+    throw std::invalid_argument("ControllerDesign: " + std::to_string(msg.facts._length) +
+                                " facts (at most " + std::to_string(kMaxDesignFacts) + ")");
+  core::DesignReport r;
+  for (std::uint32_t i = 0; i < msg.facts._length; ++i) {
+    const cdlab_msg_DesignFact& m = msg.facts._buffer[i];
+    if (m.values._length > kMaxDesignValues)
+      throw std::invalid_argument("ControllerDesign: fact with " + std::to_string(m.values._length) +
+                                  " values (at most " + std::to_string(kMaxDesignValues) + ")");
+    core::DesignFact f;
+    f.name = m.name ? m.name : "";
+    f.text = m.text ? m.text : "";
+    f.unit = m.unit ? m.unit : "";
+    f.values.assign(m.values._buffer, m.values._buffer + m.values._length);
+    r.facts.push_back(std::move(f));
+  }
+  return r;
 }
 
 }  // namespace cdlab::dds

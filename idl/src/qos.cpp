@@ -53,6 +53,11 @@ void common(dds_qos_t* q, TopicKind kind) {
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 16);
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       break;
+    case TopicKind::design:
+      // The design in force per (run, controller): late joiners get it.
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      break;
   }
 }
 

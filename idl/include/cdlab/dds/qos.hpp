@@ -18,7 +18,7 @@
 
 namespace cdlab::dds {
 
-enum class TopicKind { profile, command, applied, model, control, status };
+enum class TopicKind { profile, command, applied, model, control, status, design };
 
 /// Liveliness lease of command writers, milliseconds.
 inline constexpr int kCommandLeaseMs = 300;

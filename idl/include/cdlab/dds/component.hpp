@@ -1,0 +1,150 @@
+#pragma once
+// The lifecycle every cdlab component shares (docs/PROTOCOL.md): the wait-set loop, the
+// error policy, Control handling and heartbeats. A node only overrides hooks.
+//
+//   loop       wait for Control, the node's own readers or the wait budget; then
+//              Control samples -> hooks, on_wake() (the node drains its readers and runs
+//              its timers), a heartbeat every 500 ms.
+//   Control    only samples whose target is this id or "*"; a repeated (run_id, seq) is
+//              answered again with the first answer and not executed twice, an older one
+//              is dropped; RESET takes the Control's run id; any other verb of another run
+//              is refused (target = this id) or ignored (target "*"); SHUTDOWN ends run().
+//              Each verb calls its hook; the hook's Answer becomes Status READY or FAULT
+//              with control_seq = the Control's seq. A verb the node does not implement is
+//              refused when addressed to it alone and answered READY "nothing to do" when
+//              addressed to "*".
+//   errors     an exception in a hook becomes Status FAULT "<call>: <what>" (the component
+//              is Status.component) and the node stays up (ros2_control's
+//              deactivate-on-failure); DDS calls that keep failing (20 loop iterations in
+//              a row) end run() with exit code 1.
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "cdlab/dds/cli_options.hpp"
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/waitset.hpp"
+
+namespace cdlab::dds {
+
+/// The answer to a Control command.
+struct Answer {
+  enum class Kind { ready, refused, unsupported };
+  Kind kind = Kind::ready;
+  std::string detail;
+  static Answer ready(std::string detail = {}) { return {Kind::ready, std::move(detail)}; }
+  static Answer refuse(std::string detail) { return {Kind::refused, std::move(detail)}; }
+  /// The component has nothing to do with this verb (the default of every hook).
+  static Answer unsupported() { return {Kind::unsupported, {}}; }
+};
+
+/// "RESET", "ACTIVATE", ...
+const char* verb_name(cdlab_msg_ControlCommand verb);
+
+/// A null-safe view of an IDL string.
+inline std::string_view text(const char* s) { return s != nullptr ? std::string_view(s) : std::string_view(); }
+
+class Component {
+ public:
+  /// `id` is the component id on Status ("plant", "svd", ...).
+  Component(std::string id, const DdsOptions& options);
+  virtual ~Component();
+  Component(const Component&) = delete;
+  Component& operator=(const Component&) = delete;
+
+  const std::string& id() const { return id_; }
+  Participant& participant() { return participant_; }
+  const std::string& run_id() const { return run_id_; }
+
+  /// Runs the loop until SHUTDOWN or SIGINT/SIGTERM (0), or until DDS keeps failing (1).
+  int run();
+
+  /// True once SIGINT/SIGTERM arrived or SHUTDOWN was received (any component).
+  static bool stop_requested();
+  static void request_stop();
+
+ protected:
+  // ------------------------------------------------------------------ hooks
+  /// The state word on heartbeats (docs/PROTOCOL.md lists every word).
+  virtual std::string state() const = 0;
+  /// RESET: run_id() is already the Control's run id.
+  virtual Answer on_reset(const cdlab_msg_Control& c) = 0;
+  virtual Answer on_identify(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_activate(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_deactivate(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_start(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_pause(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_resume(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_open_loop(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  virtual Answer on_set_constraints(const cdlab_msg_Control&) { return Answer::unsupported(); }
+  /// STOP: back to idle or standby, nothing written any more. Default: nothing to do.
+  virtual Answer on_stop(const cdlab_msg_Control&) { return Answer::ready("nothing to stop"); }
+  /// SHUTDOWN or a signal: release what the node holds (called once, before run() returns).
+  virtual void on_shutdown() {}
+  /// After every wake-up: drain the node's readers, run its timers.
+  virtual void on_wake() {}
+  /// The longest the loop may sleep now (timers of the node); at most 100 ms is used.
+  virtual std::chrono::nanoseconds wait_budget() const { return std::chrono::milliseconds(100); }
+
+  // ------------------------------------------------------------------ services
+  WaitSet& waitset() { return waitset_; }
+  /// Wake the loop when `condition` triggers (a reader's condition()).
+  void attach(dds_entity_t condition);
+  void status(cdlab_msg_StatusKind kind, const std::string& state, const std::string& detail,
+              unsigned long long control_seq = 0);
+  /// Status FAULT (state "fault") with the current sample; also printed on stderr.
+  void fault(const std::string& detail, unsigned long long control_seq = 0);
+  void info(const std::string& detail) { status(cdlab_msg_STATUS_INFO, state(), detail); }
+  void set_sample(unsigned long long k) { k_ = k; }
+  /// Takes a run id as a RESET would (a component armed from its command line).
+  void adopt_run(const std::string& run_id) { run_id_ = run_id; }
+  unsigned long long sample() const { return k_; }
+
+  /// The error policy for a call outside Control handling: an exception becomes a FAULT
+  /// "<call>: <what>"; returns false when one was caught. DdsError is rethrown (the loop
+  /// counts those).
+  template <class F>
+  bool guarded(const char* call, F&& fn) {
+    try {
+      fn();
+      return true;
+    } catch (const DdsError&) {
+      throw;
+    } catch (const std::exception& e) {
+      fault(std::string(call) + ": " + e.what());
+      return false;
+    }
+  }
+
+ private:
+  void handle_controls();
+  void handle_control(const cdlab_msg_Control& c);
+  Answer dispatch(const cdlab_msg_Control& c);
+  void answer(const Answer& a, const cdlab_msg_Control& c);
+  void heartbeat_if_due();
+
+  std::string id_;
+  Participant participant_;
+  Topic<cdlab_msg_Control> control_topic_;
+  Topic<cdlab_msg_Status> status_topic_;
+  Reader<cdlab_msg_Control> control_reader_;
+  Writer<cdlab_msg_Status> status_writer_;
+  WaitSet waitset_;
+  Sample<cdlab_msg_Control> control_sample_;
+  Sample<cdlab_msg_Status> status_sample_;
+  std::string run_id_;
+  unsigned long long k_ = 0;
+  std::chrono::steady_clock::time_point last_heartbeat_{};
+  dds_attach_t next_token_ = 2;
+  bool shut_down_ = false;  // on_shutdown() was called
+
+  // Duplicate detection: the last handled (run, seq) and its answer.
+  std::string last_run_;
+  unsigned long long last_seq_ = 0;
+  bool have_last_ = false;
+  Answer last_answer_;
+};
+
+}  // namespace cdlab::dds

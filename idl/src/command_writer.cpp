@@ -1,0 +1,94 @@
+#include "cdlab/dds/command_writer.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+namespace cdlab::dds {
+
+CommandWriter::CommandWriter(Participant& participant, const std::string& controller_id,
+                             std::int32_t ownership_strength)
+    : topic_(participant), writer_(participant, topic_, ownership_strength), id_(controller_id) {
+  assign_string(command_->controller_id, controller_id);
+  switches_.reserve(kMaxSwitches);
+}
+
+CommandWriter::~CommandWriter() {
+  try {
+    release();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: unregister: %s\n", id_.c_str(), e.what());
+  }
+}
+
+void CommandWriter::reset(const std::string& run_id, int n) {
+  release();
+  assign_string(command_->run_id, run_id);
+  reserve(command_->u, static_cast<std::uint32_t>(std::max(n, 0)));
+  switches_.clear();
+  answered_ = false;
+  last_k_ = 0;
+}
+
+void CommandWriter::set(unsigned long long at, bool on) {
+  auto it = std::lower_bound(switches_.begin(), switches_.end(), at,
+                             [](const Switch& s, unsigned long long k) { return s.at < k; });
+  if (it != switches_.end() && it->at == at) {
+    it->on = on;
+    return;
+  }
+  if (switches_.size() >= kMaxSwitches)
+    throw std::length_error("more than " + std::to_string(kMaxSwitches) +
+                            " ownership switches in one arm");
+  switches_.insert(it, Switch{at, on});
+}
+
+void CommandWriter::activate(unsigned long long at) { set(at, true); }
+
+void CommandWriter::deactivate(unsigned long long at) {
+  set(at, false);
+  if (answered_ && last_k_ + 1 >= at) release();
+}
+
+void CommandWriter::stop() {
+  switches_.clear();
+  release();
+}
+
+bool CommandWriter::owns(unsigned long long k) const {
+  bool on = false;
+  for (const auto& s : switches_) {
+    if (s.at > k) break;
+    on = s.on;
+  }
+  return on;
+}
+
+bool CommandWriter::owns_from(unsigned long long k) const {
+  if (owns(k)) return true;
+  for (const auto& s : switches_)
+    if (s.at > k && s.on) return true;
+  return false;
+}
+
+void CommandWriter::resend() {
+  if (answered_) writer_.write(command_);
+}
+
+void CommandWriter::write(unsigned long long k, const Eigen::Ref<const Eigen::VectorXd>& u) {
+  command_->k = k;
+  assign(command_->u, u);
+  writer_.write(command_);
+  registered_ = true;
+  answered_ = true;
+  last_k_ = k;
+  if (!owns(k + 1)) release();  // ownership passes at once
+}
+
+void CommandWriter::release() {
+  if (!registered_) return;
+  registered_ = false;
+  writer_.unregister(*command_);
+}
+
+}  // namespace cdlab::dds

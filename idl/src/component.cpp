@@ -1,0 +1,213 @@
+#include "cdlab/dds/component.hpp"
+
+#include <signal.h>
+
+#include <algorithm>
+#include <cstdio>
+
+namespace cdlab::dds {
+namespace {
+
+std::atomic<bool> g_stop{false};
+std::atomic<dds_entity_t> g_wake_guard{0};
+
+void on_signal(int) {
+  g_stop.store(true);
+  // dds_set_guardcondition only flips a flag and signals a condition variable.
+  const dds_entity_t guard = g_wake_guard.load();
+  if (guard > 0) (void)dds_set_guardcondition(guard, true);
+}
+
+constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
+constexpr auto kMaxWait = std::chrono::milliseconds(100);
+constexpr int kMaxDdsErrors = 20;
+constexpr dds_attach_t kControlToken = 1;
+
+}  // namespace
+
+const char* verb_name(cdlab_msg_ControlCommand verb) {
+  switch (verb) {
+    case cdlab_msg_CONTROL_RESET: return "RESET";
+    case cdlab_msg_CONTROL_IDENTIFY: return "IDENTIFY";
+    case cdlab_msg_CONTROL_ACTIVATE: return "ACTIVATE";
+    case cdlab_msg_CONTROL_DEACTIVATE: return "DEACTIVATE";
+    case cdlab_msg_CONTROL_OPEN_LOOP: return "OPEN_LOOP";
+    case cdlab_msg_CONTROL_SET_CONSTRAINTS: return "SET_CONSTRAINTS";
+    case cdlab_msg_CONTROL_SHUTDOWN: return "SHUTDOWN";
+    case cdlab_msg_CONTROL_START: return "START";
+    case cdlab_msg_CONTROL_PAUSE: return "PAUSE";
+    case cdlab_msg_CONTROL_RESUME: return "RESUME";
+    case cdlab_msg_CONTROL_STOP: return "STOP";
+    case cdlab_msg_CONTROL_SWAP: return "SWAP";
+  }
+  return "UNKNOWN";
+}
+
+Component::Component(std::string id, const DdsOptions& options)
+    : id_(std::move(id)),
+      participant_(options.domain, options.partition, options.network),
+      control_topic_(participant_),
+      status_topic_(participant_),
+      control_reader_(participant_, control_topic_),
+      status_writer_(participant_, status_topic_),
+      waitset_(participant_) {
+  waitset_.attach(control_reader_.condition(), kControlToken);
+  assign_string(status_sample_->component, id_);
+}
+
+Component::~Component() {
+  if (g_wake_guard.load() == waitset_.guard()) g_wake_guard.store(0);
+}
+
+bool Component::stop_requested() { return g_stop.load(); }
+void Component::request_stop() { g_stop.store(true); }
+
+void Component::attach(dds_entity_t condition) { waitset_.attach(condition, next_token_++); }
+
+void Component::status(cdlab_msg_StatusKind kind, const std::string& state,
+                       const std::string& detail, unsigned long long control_seq) {
+  assign_string(status_sample_->run_id, run_id_);
+  status_sample_->kind = kind;
+  status_sample_->control_seq = control_seq;
+  status_sample_->k = k_;
+  assign_string(status_sample_->state, state);
+  assign_string(status_sample_->detail, detail);
+  status_writer_.write(status_sample_);
+  last_heartbeat_ = std::chrono::steady_clock::now();
+}
+
+void Component::fault(const std::string& detail, unsigned long long control_seq) {
+  std::fprintf(stderr, "%s: fault: %s\n", id_.c_str(), detail.c_str());
+  status(cdlab_msg_STATUS_FAULT, "fault", detail, control_seq);
+}
+
+void Component::heartbeat_if_due() {
+  if (std::chrono::steady_clock::now() - last_heartbeat_ >= kHeartbeatPeriod)
+    status(cdlab_msg_STATUS_HEARTBEAT, state(), "");
+}
+
+void Component::answer(const Answer& a, const cdlab_msg_Control& c) {
+  if (a.kind == Answer::Kind::refused) {
+    std::fprintf(stderr, "%s: refused %s: %s\n", id_.c_str(), verb_name(c.command),
+                 a.detail.c_str());
+    status(cdlab_msg_STATUS_FAULT, "fault", a.detail, c.seq);
+  } else {
+    status(cdlab_msg_STATUS_READY, state(), a.detail, c.seq);
+  }
+}
+
+Answer Component::dispatch(const cdlab_msg_Control& c) {
+  switch (c.command) {
+    case cdlab_msg_CONTROL_RESET: return on_reset(c);
+    case cdlab_msg_CONTROL_IDENTIFY: return on_identify(c);
+    case cdlab_msg_CONTROL_ACTIVATE: return on_activate(c);
+    case cdlab_msg_CONTROL_DEACTIVATE: return on_deactivate(c);
+    case cdlab_msg_CONTROL_START: return on_start(c);
+    case cdlab_msg_CONTROL_PAUSE: return on_pause(c);
+    case cdlab_msg_CONTROL_RESUME: return on_resume(c);
+    case cdlab_msg_CONTROL_OPEN_LOOP: return on_open_loop(c);
+    case cdlab_msg_CONTROL_SET_CONSTRAINTS: return on_set_constraints(c);
+    case cdlab_msg_CONTROL_STOP: return on_stop(c);
+    case cdlab_msg_CONTROL_SHUTDOWN:
+    case cdlab_msg_CONTROL_SWAP: break;
+  }
+  return Answer::unsupported();
+}
+
+void Component::handle_control(const cdlab_msg_Control& c) {
+  const std::string_view target = text(c.target);
+  const bool exactly_me = target == id_;
+  if (!exactly_me && target != "*") return;
+  const std::string_view run = text(c.run_id);
+  if (c.command == cdlab_msg_CONTROL_SWAP) return;  // a request to the orchestrator
+  // A repeated command is answered again but not executed twice; an older one is dropped.
+  if (have_last_ && run == last_run_ && c.seq <= last_seq_) {
+    if (c.seq == last_seq_) answer(last_answer_, c);
+    return;
+  }
+  if (c.command == cdlab_msg_CONTROL_SHUTDOWN) {
+    shut_down_ = true;
+    on_shutdown();
+    answer(Answer::ready("shutting down"), c);
+    request_stop();
+    return;
+  }
+  if (c.command != cdlab_msg_CONTROL_RESET && run != run_id_) {
+    // Another run's command: refused when addressed to this component alone.
+    if (exactly_me)
+      answer(Answer::refuse(std::string(verb_name(c.command)) + " is for run " +
+                            std::string(run) + "; " + id_ + " is in run " +
+                            (run_id_.empty() ? "none (RESET first)" : run_id_)),
+             c);
+    return;
+  }
+  last_run_ = std::string(run);
+  last_seq_ = c.seq;
+  have_last_ = true;
+  if (c.command == cdlab_msg_CONTROL_RESET) {
+    run_id_ = std::string(run);
+    k_ = 0;
+  }
+  Answer a;
+  try {
+    a = dispatch(c);
+  } catch (const DdsError&) {
+    throw;
+  } catch (const std::exception& e) {
+    a = Answer::refuse(std::string(verb_name(c.command)) + ": " + e.what());
+  }
+  if (a.kind == Answer::Kind::unsupported)
+    a = exactly_me ? Answer::refuse(std::string(verb_name(c.command)) + " is not a command of " +
+                                    id_)
+                   : Answer::ready(std::string(verb_name(c.command)) + ": nothing to do");
+  last_answer_ = a;
+  answer(a, c);
+}
+
+void Component::handle_controls() {
+  while (!stop_requested() && control_reader_.take_valid(control_sample_))
+    handle_control(*control_sample_);
+}
+
+int Component::run() {
+  g_wake_guard.store(waitset_.guard());
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  int dds_errors = 0;
+  while (!stop_requested()) {
+    try {
+      const auto budget = std::clamp<std::chrono::nanoseconds>(wait_budget(), std::chrono::nanoseconds(0), kMaxWait);
+      waitset_.wait(budget);
+      handle_controls();
+      if (stop_requested()) break;
+      guarded("loop", [&] { on_wake(); });
+      heartbeat_if_due();
+      dds_errors = 0;
+    } catch (const DdsError& e) {
+      std::fprintf(stderr, "%s: DDS error: %s\n", id_.c_str(), e.what());
+      if (++dds_errors >= kMaxDdsErrors) {
+        std::fprintf(stderr, "%s: DDS keeps failing (%d times in a row); exiting\n", id_.c_str(),
+                     dds_errors);
+        return 1;
+      }
+      try {
+        fault(std::string("DDS error: ") + e.what());
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  if (!shut_down_) {
+    shut_down_ = true;
+    try {
+      on_shutdown();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: shutdown: %s\n", id_.c_str(), e.what());
+    }
+  }
+  return 0;
+}
+
+}  // namespace cdlab::dds
