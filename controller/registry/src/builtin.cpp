@@ -1,0 +1,23 @@
+#include "cdlab/controllers/builtin.hpp"
+
+#include "cdlab/loopshaping/loopshaping_controller.hpp"
+#include "cdlab/qpf/qpf_controller.hpp"
+#include "cdlab/svd/svd_controller.hpp"
+
+namespace cdlab::controllers {
+
+const core::ControllerRegistry& builtin_controllers() {
+  static const core::ControllerRegistry registry = [] {
+    core::ControllerRegistry r;
+    r.add("svd", "SVD controller: robust IMC-PID on the directions whose gain sign is known",
+          core::ControllerRegistry::factory_of<svd::SvdController>());
+    r.add("qpf", "quadratic-penalty-function controller with move filter (industrial)",
+          core::ControllerRegistry::factory_of<qpf::QpfController>());
+    r.add("loopshaping", "spatial-frequency loop shaping: spatial filter times temporal PI",
+          core::ControllerRegistry::factory_of<loopshaping::LoopShapingController>());
+    return r;
+  }();
+  return registry;
+}
+
+}  // namespace cdlab::controllers
