@@ -1,0 +1,117 @@
+#pragma once
+// Models and an exact closed-loop simulator for the loop-shaping tests.
+//
+// Plant (paper Eq. 12 for the 5x5 case), simulated exactly for a delay of D whole samples:
+//     x_{k+1} = a x_k + (1 - a) G u_{k-D},  a = e^{-Ts/tau},   y_k = x_k + d,
+// in lockstep with the controller: y_k -> step(y_k, u_{k-1} as applied, limited) -> u_k,
+// clipped to [-limit, limit] (the min-max rows of a constraint set; bending not modelled).
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "cdlab/core/controller.hpp"
+#include "cdlab/core/process_model.hpp"
+#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/structure.hpp"
+
+namespace cdlab::loopshaping::testing {
+
+/// The paper's true 5x5 plant, c = (1, 0.9, 0.7): gains 4.2, 0.4236, -0.0236.
+inline Eigen::Vector3d paper_c() { return {1.0, 0.9, 0.7}; }
+inline Eigen::MatrixXd paper_plant() { return core::CirculantStructure(5, 3).matrix(paper_c()); }
+
+/// A circulant model from parameters c with one radius for every distinct gain; a gain is
+/// confident when |gain| > radius.
+inline core::ProcessModel circulant_model(int n, const Eigen::VectorXd& c, double radius) {
+  core::ProcessModel m;
+  m.structure = core::StructureKind::circulant;
+  m.n = n;
+  m.parameters = c;
+  m.parameter_covariance = Eigen::MatrixXd::Identity(c.size(), c.size()) * 1e-4;
+  m.gains = core::circulant_gain_map(n, static_cast<int>(c.size())) * c;
+  m.gain_radius = Eigen::VectorXd::Constant(m.gains.size(), radius);
+  m.confident.resize(static_cast<std::size_t>(m.gains.size()));
+  for (Eigen::Index k = 0; k < m.gains.size(); ++k)
+    m.confident[static_cast<std::size_t>(k)] = std::abs(m.gains(k)) > radius;
+  m.tau = 1.0;
+  m.theta = 1.0;
+  return m;
+}
+
+/// The paper's Table 1 model (c = 1.0900, 0.9013, 0.6878) with the Figure 6 radii: the third
+/// gain, +0.0568, has the wrong sign (true -0.0236) and is not confident.
+inline core::ProcessModel table1_model() {
+  core::ProcessModel m = circulant_model(5, Eigen::Vector3d(1.0900, 0.9013, 0.6878), 0.0);
+  m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-3;
+  m.gain_radius = Eigen::Vector3d(0.3920, 0.2772, 0.2772);
+  m.confident = {true, true, false};
+  return m;
+}
+
+/// scenarios/blown-film-45.toml: n = 45, c_j = exp(-(j-1)^2 / 8), j = 1..7.
+inline Eigen::VectorXd blown_film_c() {
+  Eigen::VectorXd c(7);
+  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
+  return c;
+}
+
+struct Trace {
+  Eigen::MatrixXd y;       // n x steps, measured (noise-free)
+  Eigen::MatrixXd u;       // n x steps, applied
+  Eigen::MatrixXd u_cmd;   // n x steps, commanded
+  int first_limited = -1;  // first sample with a clipped actuator
+};
+
+/// Closed loop with the disturbance d_k = disturbance(k) (any callable int -> VectorXd).
+template <class Disturbance>
+Trace simulate_with(core::ControllerCore& c, const Eigen::MatrixXd& g, Disturbance disturbance,
+                    const Eigen::VectorXd& u0, int steps, double limit = 1e300, double tau = 1.0,
+                    double ts = 0.1, int delay = 10) {
+  const int n = static_cast<int>(g.rows());
+  const double a = std::exp(-ts / tau);
+  Trace t;
+  t.y.resize(n, steps);
+  t.u.resize(n, steps);
+  t.u_cmd.resize(n, steps);
+  std::deque<Eigen::VectorXd> pipe(static_cast<std::size_t>(delay), u0);  // u_{k-D} .. u_{k-1}
+  Eigen::VectorXd x = g * u0;                                             // at rest under u0
+  Eigen::VectorXd u_applied = u0, u_cmd(n), y(n);
+  Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
+  c.start(u0);
+  for (int k = 0; k < steps; ++k) {
+    y = x + disturbance(k);
+    c.step(y, u_applied, limited, u_cmd);
+    for (int i = 0; i < n; ++i) {
+      u_applied(i) = std::clamp(u_cmd(i), -limit, limit);
+      limited(i) = u_applied(i) != u_cmd(i);
+    }
+    if (t.first_limited < 0 && limited.any()) t.first_limited = k;
+    t.y.col(k) = y;
+    t.u.col(k) = u_applied;
+    t.u_cmd.col(k) = u_cmd;
+    pipe.push_back(u_applied);
+    x = a * x + (1.0 - a) * g * pipe.front();
+    pipe.pop_front();
+  }
+  return t;
+}
+
+/// Closed loop with a constant disturbance d.
+inline Trace simulate(core::ControllerCore& c, const Eigen::MatrixXd& g, const Eigen::VectorXd& d,
+                      const Eigen::VectorXd& u0, int steps, double limit = 1e300) {
+  return simulate_with(
+      c, g, [&d](int) -> const Eigen::VectorXd& { return d; }, u0, steps, limit);
+}
+
+/// sigma(y) = sqrt(mean_i y_i^2) (experiment/metrics.hpp).
+inline double sigma(const Eigen::VectorXd& y) { return std::sqrt(y.squaredNorm() / y.size()); }
+
+/// RMS over samples [from, to) and all points (sigma_final uses the last settle window).
+inline double window_sigma(const Eigen::MatrixXd& y, int from, int to) {
+  return std::sqrt(y.middleCols(from, to - from).squaredNorm() /
+                   static_cast<double>(y.rows() * (to - from)));
+}
+
+}  // namespace cdlab::loopshaping::testing
