@@ -13,7 +13,9 @@ TEST(ConfigScenario, ShippedScenariosLoadWithDesignNumbers) {
   EXPECT_DOUBLE_EQ(a.plant.noise_variance, 0.04);
   EXPECT_DOUBLE_EQ(a.disturbance.rho, 0.8);
   EXPECT_DOUBLE_EQ(a.disturbance.sigma, 0.12);
-  EXPECT_EQ(a.run.arms.size(), 3u);
+  EXPECT_EQ(a.run.arms.size(), 4u);  // svd, qpf-cs1, qpf-cs2, loopshaping
+  EXPECT_EQ(a.controller("svd").strength, 20);
+  EXPECT_EQ(a.controller("loopshaping").kind, "loopshaping");
   EXPECT_DOUBLE_EQ(a.constraint_set("CS-2").u_max, 10.0);
   const Scenario b = load_scenario("blown-film-45");
   EXPECT_EQ(b.plant.n, 45);
