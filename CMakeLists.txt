@@ -1,14 +1,17 @@
 cmake_minimum_required(VERSION 3.25)
-project(cdlab VERSION 0.1.0 LANGUAGES C CXX)
+project(cdlab VERSION 0.2.0 LANGUAGES C CXX)
 
 # cdlab: a testbed for cross-directional control of sheet and film processes.
-# Dependency direction (DESIGN §1): core -> component libraries -> DDS layer -> nodes ->
-# orchestrator; tests last.
+# Dependency direction (docs/DESIGN.md §1): core -> config -> component libraries (and their
+# scenario glue) -> DDS layer -> nodes; experiment and orchestrator on top; tests last.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every library is position-independent: the installed controller SDK is a shared library
+# built from the same static component libraries.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # Every executable (nodes, tests, benchmarks) lands in build/bin, so nodes find each other.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -61,6 +64,8 @@ foreach(dir core config idl plant identifier controller experiment orchestrator)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+include(cmake/install.cmake)
 
 if(CDLAB_BUILD_TESTS)
   add_subdirectory(tests)

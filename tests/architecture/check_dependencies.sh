@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Checks the dependency rules of docs/DESIGN.md §1 against the link closures CMake computed
+# and the sources. Usage: check_dependencies.sh SOURCE_DIR LINK_CLOSURES_FILE
+set -uo pipefail
+SRC=${1:?}
+CLOSURES=${2:?}
+status=0
+bad() { echo "architecture: $*" >&2; status=1; }
+
+closure() { grep "^$1: " "$CLOSURES" | sed "s/^$1: //" | tr ';' ' '; }
+for exe in cdlab-plant cdlab-identifier cdlab-controller; do
+  grep -q "^$exe: " "$CLOSURES" || bad "no link closure for $exe"
+done
+forbid() {  # forbid EXE LIB...
+  local exe=$1; shift
+  local deps=" $(closure "$exe") "
+  for lib in "$@"; do
+    [[ "$deps" == *" $lib "* ]] && bad "$exe links $lib"
+  done
+}
+forbid cdlab-plant cdlab_experiment cdlab_identifier cdlab_identifier_setup cdlab_svd cdlab_qpf \
+  cdlab_loopshaping cdlab_controllers cdlab_controller_sdk cdlab_orchestrator
+forbid cdlab-identifier cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_svd cdlab_qpf \
+  cdlab_loopshaping cdlab_controllers cdlab_orchestrator
+forbid cdlab-controller cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_identifier \
+  cdlab_identifier_setup cdlab_orchestrator
+
+# No node source includes the experiment, and the plant node no controller or identifier.
+for dir in plant/node identifier/node controller/node controller/sdk; do
+  if grep -rn '#include "cdlab/experiment/' "$SRC/$dir" >/dev/null; then
+    bad "$dir includes experiment/ headers: $(grep -rln '#include "cdlab/experiment/' "$SRC/$dir" | tr '\n' ' ')"
+  fi
+done
+if grep -rnE '#include "cdlab/(svd|qpf|loopshaping|controllers|identifier)/' "$SRC/plant" >/dev/null; then
+  bad "plant/ includes controller or identifier headers"
+fi
+
+# Nothing outside a controller's own folder and the registry names a shipped controller kind
+# in code: the orchestrator, the nodes and the experiment work with any registered kind.
+names='"(svd|qpf|loopshaping)"'
+for dir in core config idl plant identifier controller/sdk controller/node experiment orchestrator; do
+  # Comments may mention them (examples in documentation); code may not.
+  hits=$(find "$SRC/$dir" \( -name '*.cpp' -o -name '*.hpp' \) -print0 2>/dev/null |
+         xargs -0 -r awk -v re="$names" '{ code = $0; sub(/\/\/.*/, "", code); if (code ~ re) print FILENAME ":" FNR ": " $0 }')
+  [[ -n "$hits" ]] && bad "a shipped controller kind is named in $dir:"$'\n'"$hits"
+done
+
+[[ $status -eq 0 ]] && echo "architecture: dependency rules hold"
+exit $status
