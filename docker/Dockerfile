@@ -1,4 +1,4 @@
-# cdlab image: every component (cdlab-plant, cdlab-identifier, cdlab-svd, cdlab-qpf) and the
+# cdlab image: every component (cdlab-plant, cdlab-identifier, cdlab-controller) and the
 # orchestrator `cdlab` with the shipped scenarios, on Debian 12 slim, run as a non-root user.
 # Build from the repository root:   docker build -f docker/Dockerfile -t cdlab .
 # Offline (no registry): docker/make-base-image.sh first provides debian:bookworm-slim.
@@ -15,7 +15,7 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
  && cmake --build /build -j"${JOBS}" \
  && cmake --install /build --strip \
  && install -m 0755 -s /build/bin/cdlab /build/bin/cdlab-plant /build/bin/cdlab-identifier \
-      /build/bin/cdlab-svd /build/bin/cdlab-qpf /opt/cdlab/bin/
+      /build/bin/cdlab-controller /opt/cdlab/bin/
 # The Debian packages the executables link against (from their own ldd), so the runtime stage
 # installs exactly those and follows any library the code starts to use.
 RUN set -eu; out=/opt/cdlab/share/cdlab/runtime-packages.txt; : >"$out.tmp"; \

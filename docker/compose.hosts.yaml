@@ -7,7 +7,8 @@
 #   either:  docker-compose -f docker/compose.hosts.yaml --profile orchestrator up \
 #              --exit-code-from orchestrator
 #
-# Profiles: plant; controllers (identifier, svd, qpf); identifier; svd; qpf; orchestrator.
+# Profiles: plant; controllers (identifier, svd, qpf, loopshaping); identifier; svd; qpf;
+# loopshaping; orchestrator.
 # Every host sets the same domain, partition and peer list (e.g. in docker/.env):
 #   CDLAB_DDS_INTERFACE  this host's interface name or address facing the others (required)
 #   CDLAB_DDS_PEERS      addresses of all hosts taking part, spaces or commas (required)
@@ -47,11 +48,15 @@ services:
   svd:
     <<: *node
     profiles: [controllers, svd]
-    command: ["cdlab-env", "cdlab-svd"]
+    command: ["cdlab-env", "cdlab-controller", "--controller", "svd", "--id", "svd", "--strength", "20"]
   qpf:
     <<: *node
     profiles: [controllers, qpf]
-    command: ["cdlab-env", "cdlab-qpf"]
+    command: ["cdlab-env", "cdlab-controller", "--controller", "qpf", "--id", "qpf"]
+  loopshaping:
+    <<: *node
+    profiles: [controllers, loopshaping]
+    command: ["cdlab-env", "cdlab-controller", "--controller", "loopshaping", "--id", "loopshaping"]
   orchestrator:
     <<: *node
     profiles: [orchestrator]

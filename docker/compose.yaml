@@ -5,7 +5,7 @@
 #
 # runs paper-5x5 end to end and exits with the orchestrator's code; the run folder lands in
 # ${CDLAB_RUNS_DIR:-../runs}/<scenario> (relative paths are relative to this folder). DDS: each
-# container uses its eth0 with unicast discovery to the fixed addresses of all five (no DNS, no
+# container uses its eth0 with unicast discovery to the fixed addresses of all six (no DNS, no
 # multicast needed, and a peer that starts late is still found). See docker/README.md.
 #
 # Settings (environment or an .env file beside this one):
@@ -24,6 +24,7 @@ x-dds-env: &dds-env
   CDLAB_DDS_PEERS: >-
     ${CDLAB_NET_PREFIX:-172.30.85}.10 ${CDLAB_NET_PREFIX:-172.30.85}.11
     ${CDLAB_NET_PREFIX:-172.30.85}.12 ${CDLAB_NET_PREFIX:-172.30.85}.13
+    ${CDLAB_NET_PREFIX:-172.30.85}.15
     ${CDLAB_NET_PREFIX:-172.30.85}.20
 
 x-node: &node
@@ -48,14 +49,19 @@ services:
       cdlab: {ipv4_address: "${CDLAB_NET_PREFIX:-172.30.85}.11"}
   svd:
     <<: *node
-    command: ["cdlab-env", "cdlab-svd"]
+    command: ["cdlab-env", "cdlab-controller", "--controller", "svd", "--id", "svd", "--strength", "20"]
     networks:
       cdlab: {ipv4_address: "${CDLAB_NET_PREFIX:-172.30.85}.12"}
   qpf:
     <<: *node
-    command: ["cdlab-env", "cdlab-qpf"]
+    command: ["cdlab-env", "cdlab-controller", "--controller", "qpf", "--id", "qpf"]
     networks:
       cdlab: {ipv4_address: "${CDLAB_NET_PREFIX:-172.30.85}.13"}
+  loopshaping:
+    <<: *node
+    command: ["cdlab-env", "cdlab-controller", "--controller", "loopshaping", "--id", "loopshaping"]
+    networks:
+      cdlab: {ipv4_address: "${CDLAB_NET_PREFIX:-172.30.85}.15"}
   orchestrator:
     <<: *node
     command:
@@ -71,7 +77,7 @@ services:
     user: "${CDLAB_UID:-10001}:${CDLAB_GID:-10001}"
     volumes:
       - ${CDLAB_RUNS_DIR:-../runs}:/runs
-    depends_on: [plant, identifier, svd, qpf]
+    depends_on: [plant, identifier, svd, qpf, loopshaping]
     networks:
       cdlab: {ipv4_address: "${CDLAB_NET_PREFIX:-172.30.85}.20"}
 

@@ -12,7 +12,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
   libslicot-dev
-  gnuplot-nox iproute2 procps clang-format
+  gnuplot-nox iproute2 procps clang-format python3
 )
 if [[ "${1:-}" == "--system" ]]; then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.

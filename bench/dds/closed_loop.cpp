@@ -1,5 +1,5 @@
 // Issue 8's benchmark, in the same run as the raw and typed round trips: the wall time of one
-// closed-loop sample over DDS with the real cdlab-plant and cdlab-svd processes (lockstep:
+// closed-loop sample over DDS with the real cdlab-plant and cdlab-controller (svd) processes (lockstep:
 // Profile k -> SVD step -> ActuatorCommand k -> limits, CVODE to t_{k+1} -> AppliedInput k),
 // n = 45 (blown film) and n = 1000, and the wall time of a whole `cdlab run paper-5x5`.
 
@@ -81,11 +81,12 @@ struct Loop {
   }
   bool start(int n) {
     const std::string bin = cdlab::orchestrator::executable_dir();
-    for (const char* exe : {"cdlab-plant", "cdlab-identifier", "cdlab-svd"})
-      children.emplace_back(exe, std::vector<std::string>{bin + "/" + exe, "--domain",
-                                                          std::to_string(kLoopDomain),
-                                                          "--partition", "bench-loop"},
-                            "/dev/null");
+    for (const char* exe : {"cdlab-plant", "cdlab-identifier", "cdlab-controller"}) {
+      std::vector<std::string> argv{bin + "/" + exe, "--domain", std::to_string(kLoopDomain),
+                                    "--partition", "bench-loop"};
+      if (std::string(exe) == "cdlab-controller") argv.insert(argv.end(), {"--controller", "svd"});
+      children.emplace_back(exe, argv, "/dev/null");
+    }
     p = std::make_unique<Participant>(kLoopDomain, "bench-loop");
     control_topic = std::make_unique<Topic<cdlab_msg_Control>>(*p);
     status_topic = std::make_unique<Topic<cdlab_msg_Status>>(*p);
@@ -97,16 +98,23 @@ struct Loop {
     ws->attach(applied->condition(), 1);
     if (!control->wait_for_readers(3, std::chrono::seconds(20))) return false;
     send(cdlab_msg_CONTROL_RESET, "*", scenario_text(n));
-    if (!wait_status("svd", [](const cdlab_msg_Status& s) {
-          return s.kind == cdlab_msg_STATUS_INFO;  // the design of the given model
-        }, std::chrono::seconds(60)))
-      return false;
+    {
+      // The design of the given model arrives on ControllerDesign.
+      Topic<cdlab_msg_ControllerDesign> design_topic(*p);
+      Reader<cdlab_msg_ControllerDesign> designs(*p, design_topic);
+      Sample<cdlab_msg_ControllerDesign> d;
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      while (!designs.take_valid(d)) {
+        if (std::chrono::steady_clock::now() > deadline) return false;
+        dds_sleepfor(DDS_MSECS(5));
+      }
+    }
     send(cdlab_msg_CONTROL_ACTIVATE, "svd", "");
     if (!wait_status("svd", [&](const cdlab_msg_Status& s) {
           return s.kind == cdlab_msg_STATUS_READY && s.control_seq == seq;
         }, std::chrono::seconds(20)))
       return false;
-    send(cdlab_msg_CONTROL_ACTIVATE, "plant", "");
+    send(cdlab_msg_CONTROL_START, "plant", "");
     return true;
   }
   // Blocks until the next AppliedInput (one closed-loop sample) arrives.

@@ -156,17 +156,17 @@ s = json.load(open(os.path.join(folder, "summary.json")))
 check(s.get("scenario") == scenario, f"scenario is {s.get('scenario')!r}, expected {scenario!r}")
 check(s.get("seed") == seed, f"seed is {s.get('seed')!r}, expected {seed}")
 arms = s.get("arms", [])
-check(len(arms) == 3, f"{len(arms)} arms, expected 3")
+check(len(arms) == 4, f"{len(arms)} arms, expected 4")
 kinds = sorted((a.get("controller"), a.get("constraint_set")) for a in arms)
-check(kinds == [("qpf", "CS-1"), ("qpf", "CS-2"), ("svd", "CS-1")],
+check(kinds == [("loopshaping", "CS-1"), ("qpf", "CS-1"), ("qpf", "CS-2"), ("svd", "CS-1")],
       f"arms (controller, constraint set) are {kinds}")
 for a in arms:
     for key in ("sigma_initial", "sigma_final"):
         v = a.get(key)
         check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0,
               f"arm {a.get('name')}: {key} = {v!r} is not a finite positive number")
-mu = s.get("svd", {}).get("mu")
-check(isinstance(mu, (int, float)) and 0 < mu < 1, f"svd.mu = {mu!r} is not in (0, 1)")
+mu = s.get("designs", {}).get("svd", {}).get("mu_total")
+check(isinstance(mu, (int, float)) and 0 < mu < 1, f"designs.svd.mu_total = {mu!r} is not in (0, 1)")
 check(os.path.getsize(os.path.join(folder, "report.md")) > 0, "report.md is empty")
 svgs = [f for f in os.listdir(os.path.join(folder, "figures")) if f.endswith(".svg")]
 check(len(svgs) > 0, "no figures/*.svg (gnuplot in the image)")

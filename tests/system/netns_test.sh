@@ -5,7 +5,7 @@
 # (DESIGN §2: results depend on scenario and seed only, never on placement or network).
 #
 #   host A (ns ...-a): cdlab-plant
-#   host B (ns ...-b): cdlab-identifier, cdlab-svd, cdlab-qpf
+#   host B (ns ...-b): cdlab-identifier, cdlab-controller (svd, qpf, loopshaping)
 #   host C (ns ...-c): cdlab run --attach, cdlab swap
 #   switch (ns ...-sw): the bridge; an nftables bridge filter counts (and drops) every frame
 #                       that is not IPv4 between the three host addresses or ARP.
@@ -36,7 +36,7 @@ command -v ip >/dev/null || skip "no ip command (iproute2)"
 probe="cdlab-probe-$$"
 ip netns add "$probe" 2>/dev/null || skip "ip netns does not work here (no CAP_SYS_ADMIN?)"
 ip netns del "$probe"
-for exe in cdlab cdlab-plant cdlab-identifier cdlab-svd cdlab-qpf; do
+for exe in cdlab cdlab-plant cdlab-identifier cdlab-controller; do
   [[ -x "$BIN/$exe" ]] || fail "$BIN/$exe is missing (build it first)"
 done
 [[ -f "$SCENARIO" ]] || fail "$SCENARIO is missing"
@@ -164,8 +164,9 @@ start() { # start NS NAME EXE ARGS... : a component in the background, with a ti
 T0=$(date +%s.%N)
 start "$NS_A" plant "$BIN/cdlab-plant" "${dds_args[@]}"
 start "$NS_B" identifier "$BIN/cdlab-identifier" "${dds_args[@]}"
-start "$NS_B" svd "$BIN/cdlab-svd" "${dds_args[@]}"
-start "$NS_B" qpf "$BIN/cdlab-qpf" "${dds_args[@]}"
+start "$NS_B" svd "$BIN/cdlab-controller" --controller svd --id svd --strength 20 "${dds_args[@]}"
+start "$NS_B" qpf "$BIN/cdlab-controller" --controller qpf --id qpf "${dds_args[@]}"
+start "$NS_B" loopshaping "$BIN/cdlab-controller" --controller loopshaping --id loopshaping "${dds_args[@]}"
 
 ip netns exec "$NS_C" timeout -k 5 "$STEP_TIMEOUT" "$BIN/cdlab" run paper-5x5 --attach \
   --seed "$SEED" --out "$WORK/netns" "${dds_args[@]}" --discovery-timeout 30 \
