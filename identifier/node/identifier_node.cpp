@@ -51,10 +51,8 @@ class IdentifierNode : public dds::Component {
  public:
   IdentifierNode(const std::string& id, const dds::DdsOptions& options)
       : Component(id, options),
-        profile_topic_(participant()),
-        model_topic_(participant()),
-        profiles_(participant(), profile_topic_),
-        models_(participant(), model_topic_),
+        profiles_(participant()),
+        models_(participant()),
         commands_(participant(), id, kOwnershipStrength) {
     attach(profiles_.condition());
   }
@@ -125,15 +123,9 @@ class IdentifierNode : public dds::Component {
 
   void on_shutdown() override { commands_.release(); }
 
-  std::chrono::nanoseconds wait_budget() const override {
-    return std::chrono::milliseconds(100);
-  }
-
   void on_wake() override {
     while (profiles_.take_valid(profile_)) {
-      const unsigned long long k = profile_->k;
       if (!guarded("Profile", [&] { on_profile(*profile_); })) {
-        (void)k;
         identifying_ = false;
         commands_.stop();
       }
@@ -213,8 +205,6 @@ class IdentifierNode : public dds::Component {
     info("identification stopped without a model: " + why);
   }
 
-  dds::Topic<cdlab_msg_Profile> profile_topic_;
-  dds::Topic<cdlab_msg_ProcessModel> model_topic_;
   dds::Reader<cdlab_msg_Profile> profiles_;
   dds::Writer<cdlab_msg_ProcessModel> models_;
   dds::CommandWriter commands_;

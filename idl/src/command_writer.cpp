@@ -8,7 +8,7 @@ namespace cdlab::dds {
 
 CommandWriter::CommandWriter(Participant& participant, const std::string& controller_id,
                              std::int32_t ownership_strength)
-    : topic_(participant), writer_(participant, topic_, ownership_strength), id_(controller_id) {
+    : writer_(participant, ownership_strength), id_(controller_id) {
   assign_string(command_->controller_id, controller_id);
   switches_.reserve(kMaxSwitches);
 }

@@ -46,10 +46,8 @@ const char* verb_name(cdlab_msg_ControlCommand verb) {
 Component::Component(std::string id, const DdsOptions& options)
     : id_(std::move(id)),
       participant_(options.domain, options.partition, options.network),
-      control_topic_(participant_),
-      status_topic_(participant_),
-      control_reader_(participant_, control_topic_),
-      status_writer_(participant_, status_topic_),
+      control_reader_(participant_),
+      status_writer_(participant_),
       waitset_(participant_) {
   waitset_.attach(control_reader_.condition(), kControlToken);
   assign_string(status_sample_->component, id_);

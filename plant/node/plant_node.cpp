@@ -22,12 +22,9 @@ std::string text_or_empty(const char* s) { return std::string(dds::text(s)); }
 PlantNode::PlantNode(const PlantNodeOptions& options)
     : dds::Component(options.id, options.dds),
       options_(options),
-      profile_topic_(participant()),
-      command_topic_(participant()),
-      applied_topic_(participant()),
-      profile_writer_(participant(), profile_topic_),
-      command_reader_(participant(), command_topic_),
-      applied_writer_(participant(), applied_topic_) {
+      profile_writer_(participant()),
+      command_reader_(participant()),
+      applied_writer_(participant()) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
   attach(command_reader_.condition());

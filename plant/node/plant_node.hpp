@@ -96,9 +96,6 @@ class PlantNode : public dds::Component {
   void update_holding();
 
   PlantNodeOptions options_;
-  dds::Topic<cdlab_msg_Profile> profile_topic_;
-  dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
-  dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
   dds::Writer<cdlab_msg_Profile> profile_writer_;
   dds::Reader<cdlab_msg_ActuatorCommand> command_reader_;
   dds::Writer<cdlab_msg_AppliedInput> applied_writer_;

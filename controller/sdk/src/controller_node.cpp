@@ -61,12 +61,9 @@ class ControllerNode : public dds::Component {
       : Component(id, options),
         registry_(registry),
         kind_(std::move(kind)),
-        profile_topic_(participant()),
-        model_topic_(participant()),
-        design_topic_(participant()),
-        profiles_(participant(), profile_topic_),
-        models_(participant(), model_topic_),
-        designs_(participant(), design_topic_),
+        profiles_(participant()),
+        models_(participant()),
+        designs_(participant()),
         commands_(participant(), id, strength) {
     attach(profiles_.condition());
     attach(models_.condition());
@@ -241,9 +238,6 @@ class ControllerNode : public dds::Component {
 
   const core::ControllerRegistry& registry_;
   std::string kind_;
-  dds::Topic<cdlab_msg_Profile> profile_topic_;
-  dds::Topic<cdlab_msg_ProcessModel> model_topic_;
-  dds::Topic<cdlab_msg_ControllerDesign> design_topic_;
   dds::Reader<cdlab_msg_Profile> profiles_;
   dds::Reader<cdlab_msg_ProcessModel> models_;
   dds::Writer<cdlab_msg_ControllerDesign> designs_;

@@ -65,7 +65,6 @@ class CommandWriter {
     unsigned long long at;
     bool on;
   };
-  Topic<cdlab_msg_ActuatorCommand> topic_;
   Writer<cdlab_msg_ActuatorCommand> writer_;
   Sample<cdlab_msg_ActuatorCommand> command_;
   std::string id_;

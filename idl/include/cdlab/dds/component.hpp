@@ -127,8 +127,6 @@ class Component {
 
   std::string id_;
   Participant participant_;
-  Topic<cdlab_msg_Control> control_topic_;
-  Topic<cdlab_msg_Status> status_topic_;
   Reader<cdlab_msg_Control> control_reader_;
   Writer<cdlab_msg_Status> status_writer_;
   WaitSet waitset_;

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
 
 #include "cdlab/dds/entity.hpp"
 #include "cdlab/dds/participant.hpp"
@@ -33,11 +34,14 @@ class Topic {
 template <class T>
 class Writer {
  public:
+  /// A writer on its own handle of the type's topic.
+  explicit Writer(const Participant& participant, std::int32_t ownership_strength = 0)
+      : own_topic_(std::in_place, participant) {
+    create(participant, *own_topic_, ownership_strength);
+  }
   Writer(const Participant& participant, const Topic<T>& topic,
          std::int32_t ownership_strength = 0) {
-    const Qos q = writer_qos(TopicTraits<T>::kind, ownership_strength);
-    writer_ = Entity(dds_create_writer(participant.publisher(), topic.get(), q.get(), nullptr),
-                     "dds_create_writer");
+    create(participant, topic, ownership_strength);
   }
   void write(const T& sample) { check(dds_write(writer_.get(), &sample), "dds_write"); }
   void write(const Sample<T>& sample) { write(*sample); }
@@ -64,19 +68,24 @@ class Writer {
   dds_entity_t get() const { return writer_.get(); }
 
  private:
+  void create(const Participant& participant, const Topic<T>& topic,
+              std::int32_t ownership_strength) {
+    const Qos q = writer_qos(TopicTraits<T>::kind, ownership_strength);
+    writer_ = Entity(dds_create_writer(participant.publisher(), topic.get(), q.get(), nullptr),
+                     "dds_create_writer");
+  }
+  std::optional<Topic<T>> own_topic_;  // declared first: deleted after the writer
   Entity writer_;
 };
 
 template <class T>
 class Reader {
  public:
-  Reader(const Participant& participant, const Topic<T>& topic) {
-    const Qos q = reader_qos(TopicTraits<T>::kind);
-    reader_ = Entity(dds_create_reader(participant.subscriber(), topic.get(), q.get(), nullptr),
-                     "dds_create_reader");
-    condition_ = Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                        "dds_create_readcondition");
+  /// A reader on its own handle of the type's topic.
+  explicit Reader(const Participant& participant) : own_topic_(std::in_place, participant) {
+    create(participant, *own_topic_);
   }
+  Reader(const Participant& participant, const Topic<T>& topic) { create(participant, topic); }
   /// Takes one sample into `out` (its buffers are reused, no allocation when the shape
   /// fits). Returns true with valid data; false when nothing was there. Samples without
   /// valid data (instance state changes) are taken and reported through `info` with
@@ -120,6 +129,14 @@ class Reader {
   dds_entity_t condition() const { return condition_.get(); }
 
  private:
+  void create(const Participant& participant, const Topic<T>& topic) {
+    const Qos q = reader_qos(TopicTraits<T>::kind);
+    reader_ = Entity(dds_create_reader(participant.subscriber(), topic.get(), q.get(), nullptr),
+                     "dds_create_reader");
+    condition_ = Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
+                        "dds_create_readcondition");
+  }
+  std::optional<Topic<T>> own_topic_;  // declared first: deleted after the reader
   Entity reader_;
   Entity condition_;
 };
