@@ -52,6 +52,7 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::
   // Whatever happens below, the previous run is over.
   mode_ = Mode::idle;
   holding_ = false;
+  owned_ = false;
   paused_ = false;
   pause_at_ = 0;
   pending_ = false;
@@ -181,8 +182,18 @@ void PlantNode::step_held(std::uint32_t flags, const char* reason) {
   finish_step(flags, reason);
 }
 
+bool PlantNode::take_command() {
+  dds_sample_info_t info;
+  while (command_reader_.take(command_, info)) {
+    if (run_id() != text_or_empty(command_->run_id)) continue;  // another run's data
+    owned_ = info.instance_state == DDS_IST_ALIVE;
+    if (info.valid_data) return true;
+  }
+  return false;
+}
+
 void PlantNode::update_holding() {
-  const bool none = command_reader_.alive_writers() == 0;
+  const bool none = !owned_ || command_reader_.alive_writers() == 0;
   if (none && !holding_) {
     holding_ = true;
     status(cdlab_msg_STATUS_HEARTBEAT, "holding", kHoldingDetail);
@@ -194,13 +205,12 @@ void PlantNode::update_holding() {
 // ------------------------------------------------------------------------------ commands
 
 void PlantNode::drop_commands() {
-  while (command_reader_.take_valid(command_)) {
+  while (take_command()) {
   }
 }
 
 void PlantNode::lockstep_commands() {
-  while (mode_ == Mode::lockstep && command_reader_.take_valid(command_)) {
-    if (run_id() != text_or_empty(command_->run_id)) continue;  // another run's data
+  while (mode_ == Mode::lockstep && take_command()) {
     const auto k = static_cast<unsigned long long>(plant_->sample());
     const auto kc = command_->k;
     const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
@@ -227,8 +237,7 @@ void PlantNode::lockstep_timeout() {
 
 void PlantNode::realtime_commands() {
   const Eigen::Index n = pending_u_.size();
-  while (command_reader_.take_valid(command_)) {
-    if (run_id() != text_or_empty(command_->run_id)) continue;
+  while (take_command()) {
     const auto u = dds::view(command_->u);
     const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
     int bad = -1;

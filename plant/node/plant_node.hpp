@@ -79,6 +79,8 @@ class PlantNode : public dds::Component {
   /// Refusal text when the plant cannot take `verb` now (not armed); empty when it can.
   std::string not_armed(const char* verb) const;
 
+  /// Takes the next valid command of the run; tracks whether its instance has an owner.
+  bool take_command();
   void drop_commands();
   void lockstep_commands();
   void lockstep_timeout();
@@ -111,6 +113,7 @@ class PlantNode : public dds::Component {
   std::chrono::steady_clock::time_point next_tick_{};
   std::chrono::steady_clock::time_point last_profile_{};
   bool holding_ = false;
+  bool owned_ = false;  // the run's command instance was alive at the last take
   // Lockstep pause (for live swaps): Profile pause_at_ is not published until resumed, so the
   // orchestrator can hand the loop over at exactly that sample whatever the timing.
   unsigned long long pause_at_ = 0;  ///< 0: no pause requested

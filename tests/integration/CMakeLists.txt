@@ -21,31 +21,31 @@ cdlab_integration_test(integration_skeleton 10 skeleton_test.cpp)
 add_dependencies(integration_skeleton skeleton_plant skeleton_controller)
 
 # ---- cdlab-plant node tests (domain ids 20-29): the real executable driven over DDS, the test
-# acting as orchestrator and controller.
+# acting as orchestrator and controller. The reference plant is set up through the plant's
+# scenario glue (cdlab_plant_setup), as the node sets it up.
 cdlab_integration_test(integration_plant_faults 20 plant_faults_test.cpp)
 cdlab_integration_test(integration_plant_ownership 21 plant_ownership_test.cpp)
 cdlab_integration_test(integration_plant_determinism 22 plant_determinism_test.cpp)
 cdlab_integration_test(integration_plant_control 23 plant_control_test.cpp)
-foreach(t faults ownership determinism control)
-  target_link_libraries(integration_plant_${t} PRIVATE cdlab_dds cdlab_experiment)
+cdlab_integration_test(integration_plant_lifecycle 24 plant_lifecycle_test.cpp)
+foreach(t faults ownership determinism control lifecycle)
+  target_link_libraries(integration_plant_${t} PRIVATE cdlab_dds cdlab_plant_setup cdlab_config)
   add_dependencies(integration_plant_${t} cdlab-plant)
 endforeach()
 
-# ---- identifier and controller nodes (domain ids 30-49)
+# ---- identifier and controller nodes (domain ids 30-49): the test plays the orchestrator and,
+# in some tests, the plant; run_in_process (cdlab_experiment) gives the reference numbers.
 cdlab_integration_test(integration_identifier 30 identifier_test.cpp)
 cdlab_integration_test(integration_controller 31 controller_test.cpp)
 foreach(t identifier controller)
-  target_link_libraries(integration_${t} PRIVATE cdlab_dds cdlab_experiment
-                        nlohmann_json::nlohmann_json)
-  add_dependencies(integration_${t} cdlab-identifier cdlab-svd cdlab-qpf)
-  if(TARGET cdlab-plant)
-    add_dependencies(integration_${t} cdlab-plant)
-  endif()
+  target_link_libraries(integration_${t} PRIVATE cdlab_dds cdlab_experiment cdlab_plant_setup
+                        cdlab_identifier_setup cdlab_config)
+  add_dependencies(integration_${t} cdlab-plant cdlab-identifier cdlab-controller)
 endforeach()
 
 # ---- orchestrator (domain ids 50-59)
 cdlab_integration_test(integration_orchestrator 50 orchestrator_test.cpp)
 target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment SQLite::SQLite3
                       nlohmann_json::nlohmann_json)
-add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-svd cdlab-qpf)
+add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-controller)
 set_tests_properties(integration_orchestrator PROPERTIES TIMEOUT 900)

@@ -1,6 +1,7 @@
 #pragma once
 // Test harness for the identifier and controller node tests: the test plays the orchestrator
-// (Control out, Status in) over the typed DDS layer, records the data topics, and can play a
+// (Control out, Status in) over the typed DDS layer, records the data topics (Status,
+// AppliedInput, ActuatorCommand, Profile, ProcessModel, ControllerDesign), and can play a
 // minimal lockstep plant itself (PlantSimulator stepped in the test, docs/PROTOCOL.md
 // "Lockstep") so a node can be tested without cdlab-plant.
 
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -19,12 +21,13 @@
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/core/design_report.hpp"
 #include "cdlab/dds/convert.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/experiment/setup.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 
 namespace cdlab::testing {
 
@@ -53,25 +56,86 @@ struct AppliedRecord {
   unsigned flags = 0;
 };
 
+/// An ActuatorCommand as the test's reader saw it (EXCLUSIVE ownership: the owner's only).
+struct CommandRecord {
+  unsigned long long k = 0;
+  std::string controller_id;
+  Eigen::VectorXd u;
+};
+
+struct ProfileSeen {
+  unsigned long long k = 0;
+  bool repeat = false;
+};
+
+/// A ControllerDesign sample, its facts through dds::from_message.
+struct DesignRecord {
+  std::string component, kind;
+  std::uint32_t model_version = 0;
+  bool unchanged = false;
+  core::DesignReport report;
+};
+
 inline bool have_executable(const std::string& name) {
   return std::filesystem::exists(std::string(CDLAB_BIN_DIR) + "/" + name);
 }
 
 /// Starts a node of the build with the test's domain; its output goes to a log file beside
-/// the binaries (named after the test domain).
+/// the binaries, named after `tag` (default: the executable) and the test domain.
 inline std::unique_ptr<orchestrator::ChildProcess> start_node(
-    const std::string& exe, const std::vector<std::string>& extra = {}) {
+    const std::string& exe, const std::vector<std::string>& extra = {},
+    const std::string& tag = {}) {
   std::vector<std::string> argv{std::string(CDLAB_BIN_DIR) + "/" + exe, "--domain",
                                 std::to_string(CDLAB_TEST_DOMAIN)};
   argv.insert(argv.end(), extra.begin(), extra.end());
-  const std::string log = std::string(CDLAB_BIN_DIR) + "/" + exe + "-domain" +
+  const std::string log = std::string(CDLAB_BIN_DIR) + "/" + (tag.empty() ? exe : tag) + "-domain" +
                           std::to_string(CDLAB_TEST_DOMAIN) + ".log";
   std::filesystem::remove(log);
   return std::make_unique<orchestrator::ChildProcess>(exe, argv, log);
 }
 
+/// Starts cdlab-controller for instance `name` of the scenario as the orchestrator does:
+/// --controller <kind> --id <name> --strength <strength>.
+inline std::unique_ptr<orchestrator::ChildProcess> start_controller(const config::Scenario& s,
+                                                                    const std::string& name) {
+  const config::ControllerSpec& spec = s.controller(name);
+  return start_node(
+      "cdlab-controller",
+      {"--controller", spec.kind, "--id", name, "--strength", std::to_string(spec.strength)},
+      "cdlab-controller-" + name);
+}
+
+/// An ActuatorCommand reader with keep-all history (the topic's readers keep the last 4), so
+/// the test sees every command the owning writer sent however late it takes them. The
+/// ownership stays EXCLUSIVE (RxO: a shared reader would not match the command writers).
+class CommandTap {
+ public:
+  CommandTap(const dds::Participant& p, const dds::Topic<cdlab_msg_ActuatorCommand>& topic) {
+    const dds::Qos q = dds::reader_qos(dds::TopicKind::command);
+    dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic.get(), q.get(), nullptr),
+                          "dds_create_reader");
+    condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
+                             "dds_create_readcondition");
+  }
+  /// Takes one sample (valid or an instance state change); false when none is there.
+  bool take(dds::Sample<cdlab_msg_ActuatorCommand>& out, dds_sample_info_t& info) {
+    void* buffer = out.get();
+    const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
+    dds::check(n, "dds_take");
+    return n > 0;
+  }
+  dds_entity_t condition() const { return condition_.get(); }
+
+ private:
+  dds::Entity reader_;
+  dds::Entity condition_;
+};
+
 class Harness {
  public:
+  using Fill = std::function<void(cdlab_msg_Control&)>;
+
   explicit Harness(std::string run_id)
       : run_id_(std::move(run_id)),
         p_(CDLAB_TEST_DOMAIN, "cdlab"),
@@ -81,15 +145,22 @@ class Harness {
         applied_topic_(p_),
         profile_topic_(p_),
         command_topic_(p_),
+        design_topic_(p_),
         control_(p_, control_topic_),
         status_(p_, status_topic_),
         models_(p_, model_topic_),
         model_writer_(p_, model_topic_),
         applied_(p_, applied_topic_),
         profile_writer_(p_, profile_topic_),
-        commands_(p_, command_topic_) {}
+        profiles_(p_, profile_topic_),
+        commands_(p_, command_topic_),
+        designs_(p_, design_topic_),
+        command_ws_(p_) {
+    command_ws_.attach(commands_.condition(), 1);
+  }
 
   const std::string& run_id() const { return run_id_; }
+  void set_run_id(std::string run_id) { run_id_ = std::move(run_id); }
   dds::Participant& participant() { return p_; }
 
   /// Waits until every named component sent a heartbeat (all are up and discovered), then
@@ -109,21 +180,29 @@ class Harness {
     return true;
   }
 
-  /// Sends a Control; returns its seq.
+  /// Sends a Control of the current run with a new seq; returns the seq.
   unsigned long long send(cdlab_msg_ControlCommand command, const std::string& target,
-                          const std::function<void(cdlab_msg_Control&)>& fill = {}) {
-    dds::Sample<cdlab_msg_Control> c;
+                          const Fill& fill = {}) {
+    auto& c = last_control_;
     dds::assign_string(c->run_id, run_id_);
     c->seq = ++seq_;
     c->command = command;
     dds::assign_string(c->target, target);
     dds::assign_string(c->scenario_toml, "");
+    c->seed = 0;
     dds::assign_string(c->arm, "");
     dds::assign_string(c->constraint_set, "");
+    c->disturbance_on = false;
+    c->noise_on = false;
+    c->at_sample = 0;
+    c->until_sample = 0;
+    dds::assign_string(c->controller, "");
     if (fill) fill(*c);
     control_.write(c);
     return c->seq;
   }
+  /// Writes the last Control again, same (run, seq): a duplicate on the wire.
+  void send_again() { control_.write(last_control_); }
 
   unsigned long long reset(const std::string& toml, std::uint64_t seed, const std::string& arm,
                            const std::string& cs, bool disturbance_on, bool noise_on) {
@@ -136,10 +215,30 @@ class Harness {
       c.noise_on = noise_on;
     });
   }
+  unsigned long long reset(const std::string& toml, std::uint64_t seed,
+                           const plant::ArmSetup& setup) {
+    return reset(toml, seed, setup.arm, setup.constraint_set, setup.disturbance_on, setup.noise_on);
+  }
 
   unsigned long long activate(const std::string& target, unsigned long long at) {
     return send(cdlab_msg_CONTROL_ACTIVATE, target,
                 [&](cdlab_msg_Control& c) { c.at_sample = at; });
+  }
+  unsigned long long deactivate(const std::string& target, unsigned long long at) {
+    return send(cdlab_msg_CONTROL_DEACTIVATE, target,
+                [&](cdlab_msg_Control& c) { c.at_sample = at; });
+  }
+  unsigned long long identify(const std::string& target, unsigned long long at) {
+    return send(cdlab_msg_CONTROL_IDENTIFY, target,
+                [&](cdlab_msg_Control& c) { c.at_sample = at; });
+  }
+  /// START plant: Profiles k < until_sample (0: no end).
+  unsigned long long start_plant(unsigned long long until_sample = 0) {
+    return send(cdlab_msg_CONTROL_START, "plant",
+                [&](cdlab_msg_Control& c) { c.until_sample = until_sample; });
+  }
+  unsigned long long pause_plant(unsigned long long at) {
+    return send(cdlab_msg_CONTROL_PAUSE, "plant", [&](cdlab_msg_Control& c) { c.at_sample = at; });
   }
 
   /// Reads Status into the log until `pred` holds for a record (already logged ones count).
@@ -163,14 +262,35 @@ class Harness {
   /// Waits for the answer (READY or FAULT) of `component` to Control `seq`.
   std::optional<StatusRecord> answer(const std::string& component, unsigned long long seq,
                                      std::chrono::milliseconds timeout = 10s) {
-    if (!wait_status(
-            [&](const StatusRecord& s) {
-              return s.component == component && s.control_seq == seq &&
-                     (s.kind == cdlab_msg_STATUS_READY || s.kind == cdlab_msg_STATUS_FAULT);
-            },
-            timeout))
-      return std::nullopt;
-    return found_;
+    auto all = answers(component, seq, 1, timeout);
+    if (all.empty()) return std::nullopt;
+    return all.front();
+  }
+  /// Every answer of `component` to `seq` once `count` arrived (or the timeout passed).
+  std::vector<StatusRecord> answers(const std::string& component, unsigned long long seq,
+                                    std::size_t count, std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      pump();
+      std::vector<StatusRecord> out;
+      for (const auto& s : log_)
+        if (s.component == component && s.control_seq == seq &&
+            (s.kind == cdlab_msg_STATUS_READY || s.kind == cdlab_msg_STATUS_FAULT))
+          out.push_back(s);
+      if (out.size() >= count || Clock::now() >= deadline) return out;
+      std::this_thread::sleep_for(2ms);
+    }
+  }
+  /// Waits for READY of every component in `who` to `seq`; fails the test otherwise.
+  ::testing::AssertionResult all_ready(const std::vector<std::string>& who,
+                                       unsigned long long seq) {
+    for (const auto& c : who) {
+      const auto r = answer(c, seq);
+      if (!r) return ::testing::AssertionFailure() << c << " did not answer\n" << dump_log();
+      if (r->kind != cdlab_msg_STATUS_READY)
+        return ::testing::AssertionFailure() << c << ": " << r->detail;
+    }
+    return ::testing::AssertionSuccess();
   }
 
   const StatusRecord& found() const { return found_; }
@@ -183,16 +303,22 @@ class Harness {
     return out;
   }
   const std::vector<StatusRecord>& log() const { return log_; }
+  std::size_t log_size() {
+    pump();
+    return log_.size();
+  }
   std::string dump_log() const {
     std::string out;
     for (const auto& s : log_)
-      if (s.kind != cdlab_msg_STATUS_HEARTBEAT)
+      if (s.kind != cdlab_msg_STATUS_HEARTBEAT || !s.detail.empty())
         out += s.component + " kind=" + std::to_string(s.kind) +
-               " seq=" + std::to_string(s.control_seq) + " state=" + s.state + " " + s.detail +
-               "\n";
+               " seq=" + std::to_string(s.control_seq) + " k=" + std::to_string(s.k) +
+               " state=" + s.state + " " + s.detail + "\n";
     return out;
   }
 
+  /// Takes whatever arrived on Status, AppliedInput, ActuatorCommand, Profile and
+  /// ControllerDesign into the logs (data of other runs is left out).
   void pump() {
     while (status_.take_valid(status_sample_)) {
       StatusRecord r;
@@ -214,6 +340,53 @@ class Harness {
       a.flags = applied_sample_->flags;
       applied_log_.push_back(std::move(a));
     }
+    dds_sample_info_t info;
+    while (commands_.take(command_sample_, info)) {
+      // An invalid sample carries the key only: an instance state change (unregister).
+      if (str(command_sample_->run_id) != run_id_) continue;
+      command_instance_state_ = info.instance_state;
+      if (!info.valid_data) continue;
+      CommandRecord c;
+      c.k = command_sample_->k;
+      c.controller_id = str(command_sample_->controller_id);
+      c.u = dds::view(command_sample_->u);
+      command_log_.push_back(std::move(c));
+    }
+    while (profiles_.take_valid(profile_sample_)) {
+      if (str(profile_sample_->run_id) != run_id_) continue;
+      profile_log_.push_back({profile_sample_->k, profile_sample_->repeat});
+    }
+    while (designs_.take_valid(design_sample_)) {
+      if (str(design_sample_->run_id) != run_id_) continue;
+      DesignRecord d;
+      d.component = str(design_sample_->component);
+      d.kind = str(design_sample_->kind);
+      d.model_version = design_sample_->model_version;
+      d.unchanged = design_sample_->unchanged;
+      d.report = dds::from_message(*design_sample_);
+      design_log_.push_back(std::move(d));
+    }
+  }
+
+  /// The first ControllerDesign of `component` (from index `from` of the design log on)
+  /// that satisfies `pred`.
+  std::optional<DesignRecord> wait_design(const std::string& component,
+                                          std::chrono::milliseconds timeout,
+                                          const std::function<bool(const DesignRecord&)>& pred = {},
+                                          std::size_t from = 0) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      pump();
+      for (std::size_t i = from; i < design_log_.size(); ++i)
+        if (design_log_[i].component == component && (!pred || pred(design_log_[i])))
+          return design_log_[i];
+      if (Clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(2ms);
+    }
+  }
+  std::size_t design_count() {
+    pump();
+    return design_log_.size();
   }
 
   /// The latest ProcessModel of this run (waits up to `timeout`).
@@ -234,9 +407,14 @@ class Harness {
 
   dds::Writer<cdlab_msg_ProcessModel>& model_writer() { return model_writer_; }
   const std::vector<AppliedRecord>& applied_log() const { return applied_log_; }
-  void clear_applied() {
+  const std::vector<CommandRecord>& command_log() const { return command_log_; }
+  const std::vector<ProfileSeen>& profile_log() const { return profile_log_; }
+  /// Forgets the data logs (AppliedInput, ActuatorCommand, Profile) for a new arm.
+  void clear_data() {
     pump();
     applied_log_.clear();
+    command_log_.clear();
+    profile_log_.clear();
   }
 
   /// Waits until AppliedInput samples up to `k` arrived.
@@ -251,35 +429,49 @@ class Harness {
     return false;
   }
 
+  /// Waits until the command instance of the run is not alive any more: its last owner gave
+  /// it up (unregister; the command writers dispose on unregister, the DDS default, so the
+  /// state is NOT_ALIVE_DISPOSED or NOT_ALIVE_NO_WRITERS) and no other writer took it.
+  bool wait_no_command_writer(std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      pump();
+      if (command_instance_state_ != DDS_IST_ALIVE) return true;
+      if (Clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(2ms);
+    }
+  }
+  dds_instance_state_t command_instance_state() const { return command_instance_state_; }
+
   /// A minimal lockstep plant in the test: publishes Profile k from a PlantSimulator set up
   /// as the in-process path sets it up, waits for the owner's command for k (re-publishing
-  /// with repeat = true every 200 ms), applies it and advances. Runs `samples` samples, or
-  /// until `stop_when_done` says so; returns the commands it applied per sample, or stops
-  /// early (returned size < samples) after `silence` without a command.
-  /// With `duplicate`, every Profile is published twice (the second with repeat = true) and
-  /// both answers are awaited; answers to one k that differ count in mismatched_repeats().
+  /// with repeat = true every 200 ms), applies it and advances. Runs `samples` samples;
+  /// returns the inputs it applied per sample, or stops early (returned size < samples) after
+  /// `silence` without a command. With `duplicate`, every Profile is published twice (the
+  /// second with repeat = true) and both answers are awaited; answers to one k that differ
+  /// count in mismatched_repeats(). Every command received is in command_log().
   std::vector<Eigen::VectorXd> run_plant(const config::Scenario& s, std::uint64_t seed,
-                                         const experiment::ArmSetup& setup, long samples,
+                                         const plant::ArmSetup& setup, long samples,
                                          std::chrono::milliseconds silence = 3s,
                                          bool duplicate = false) {
-    plant::PlantSimulator plant(experiment::plant_settings(s, setup.constraint_set));
-    experiment::reset_plant(plant, s, seed, setup);
-    dds::WaitSet ws(p_);
-    ws.attach(commands_.condition(), 1);
+    plant::PlantSimulator plant(plant::scenario_plant_settings(s, setup.constraint_set));
+    plant::reset_for_arm(plant, s, seed, setup);
     dds::Sample<cdlab_msg_Profile> y;
-    dds::Sample<cdlab_msg_ActuatorCommand> cmd;
     dds::assign_string(y->run_id, run_id_);
     Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Zero(s.plant.n);
     Eigen::VectorXd u(s.plant.n);
     std::vector<Eigen::VectorXd> applied;
     for (long k = 0; k < samples; ++k) {
-      y->k = static_cast<unsigned long long>(k);
+      const auto kk = static_cast<unsigned long long>(k);
+      y->k = kk;
       y->t = plant.time();
       dds::assign(y->y, plant.measure());
       dds::assign(y->y_clean, plant.noise_free_output());
       dds::assign(y->u_applied, plant.applied_input());
       dds::assign(y->limited, limited);
       y->repeat = false;
+      pump();
+      std::size_t scanned = command_log_.size();
       profile_writer_.write(y);
       if (duplicate) {
         y->repeat = true;
@@ -290,18 +482,19 @@ class Harness {
       auto last_publish = Clock::now();
       const auto give_up = Clock::now() + silence;
       while (got < wanted) {
-        ws.wait(20ms);
-        while (commands_.take_valid(cmd))
-          if (cmd->k == static_cast<unsigned long long>(k) && str(cmd->run_id) == run_id_) {
-            if (got == 0) {
-              dds::copy_to(cmd->u, u);
-              commands_from_.push_back(str(cmd->controller_id));
-            } else if (!(dds::view(cmd->u) == u)) {
-              ++mismatched_repeats_;
-            }
-            ++got;
-          }
+        command_ws_.wait(20ms);
         pump();
+        for (; scanned < command_log_.size(); ++scanned) {
+          const CommandRecord& c = command_log_[scanned];
+          if (c.k != kk) continue;
+          if (got == 0) {
+            u = c.u;
+            commands_from_.push_back(c.controller_id);
+          } else if (!(c.u == u)) {
+            ++mismatched_repeats_;
+          }
+          ++got;
+        }
         if (got >= wanted) break;
         if (Clock::now() >= give_up) return applied;
         if (Clock::now() - last_publish >= 200ms) {
@@ -334,6 +527,7 @@ class Harness {
   }
   int repeats() const { return repeats_; }
   int mismatched_repeats() const { return mismatched_repeats_; }
+  /// The writer of the first command the test plant took for each sample, in order.
   const std::vector<std::string>& commands_from() const { return commands_from_; }
 
  private:
@@ -345,19 +539,31 @@ class Harness {
   dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
   dds::Topic<cdlab_msg_Profile> profile_topic_;
   dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
+  dds::Topic<cdlab_msg_ControllerDesign> design_topic_;
   dds::Writer<cdlab_msg_Control> control_;
   dds::Reader<cdlab_msg_Status> status_;
   dds::Reader<cdlab_msg_ProcessModel> models_;
   dds::Writer<cdlab_msg_ProcessModel> model_writer_;
   dds::Reader<cdlab_msg_AppliedInput> applied_;
   dds::Writer<cdlab_msg_Profile> profile_writer_;
-  dds::Reader<cdlab_msg_ActuatorCommand> commands_;
+  dds::Reader<cdlab_msg_Profile> profiles_;
+  CommandTap commands_;
+  dds::Reader<cdlab_msg_ControllerDesign> designs_;
+  dds::WaitSet command_ws_;
+  dds::Sample<cdlab_msg_Control> last_control_;
   dds::Sample<cdlab_msg_Status> status_sample_;
   dds::Sample<cdlab_msg_ProcessModel> model_sample_;
   dds::Sample<cdlab_msg_AppliedInput> applied_sample_;
+  dds::Sample<cdlab_msg_ActuatorCommand> command_sample_;
+  dds::Sample<cdlab_msg_Profile> profile_sample_;
+  dds::Sample<cdlab_msg_ControllerDesign> design_sample_;
   std::vector<StatusRecord> log_;
   std::vector<AppliedRecord> applied_log_;
+  std::vector<CommandRecord> command_log_;
+  std::vector<ProfileSeen> profile_log_;
+  std::vector<DesignRecord> design_log_;
   std::vector<std::string> commands_from_;
+  dds_instance_state_t command_instance_state_ = DDS_IST_ALIVE;
   StatusRecord found_;
   unsigned long long seq_ = 0;
   int repeats_ = 0;
@@ -372,6 +578,22 @@ inline ::testing::AssertionResult bit_equal(const Eigen::VectorXd& a, const Eige
     if (!(a(i) == b(i)))
       return ::testing::AssertionFailure()
              << "entry " << i << ": " << a(i) << " vs " << b(i) << " (diff " << a(i) - b(i) << ")";
+  return ::testing::AssertionSuccess();
+}
+
+/// Bit-for-bit equality of two design reports (names, values, texts, units).
+inline ::testing::AssertionResult same_design(const core::DesignReport& a,
+                                              const core::DesignReport& b) {
+  if (a.facts.size() != b.facts.size())
+    return ::testing::AssertionFailure()
+           << a.facts.size() << " facts and " << b.facts.size() << " facts";
+  for (std::size_t i = 0; i < a.facts.size(); ++i) {
+    const auto& x = a.facts[i];
+    const auto& y = b.facts[i];
+    if (x.name != y.name || x.text != y.text || x.unit != y.unit || x.values != y.values)
+      return ::testing::AssertionFailure()
+             << "fact " << i << " (" << x.name << " / " << y.name << ") differs";
+  }
   return ::testing::AssertionSuccess();
 }
 

@@ -1,13 +1,15 @@
-// cdlab-identifier over DDS (docs/PROTOCOL.md): the test plays the orchestrator. The model the
-// node publishes after a lockstep bump-test run must equal experiment::identify_in_process
-// for the same scenario and seed bit for bit (lockstep determinism, DESIGN §2).
+// cdlab-identifier over DDS (docs/PROTOCOL.md): the test plays the orchestrator (RESET,
+// IDENTIFY, START plant). The model the node publishes after a lockstep bump-test run must
+// equal experiment::identify_in_process for the same scenario and seed bit for bit (lockstep
+// determinism, DESIGN §2), with the scenario's true gains on ProcessModel.
 
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
+#include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
 #include "cdlab/identifier/bump_test_runner.hpp"
+#include "cdlab/identifier/scenario_setup.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 #include "controller_harness.hpp"
 
 using namespace cdlab;
@@ -30,27 +32,37 @@ void expect_same_model(const core::ProcessModel& got, const core::ProcessModel& 
   EXPECT_EQ(got.noise_variance, want.noise_variance);
 }
 
-/// The DONE report of the identifier must carry the model's numbers.
+struct Counts {
+  int unsure = 0, misidentified = 0;
+};
+
+/// Gains whose interval contains zero, and gains of the wrong sign against the truth.
+Counts counts(const core::ProcessModel& m, const Eigen::VectorXd& truth) {
+  Counts c;
+  for (Eigen::Index i = 0; i < m.gains.size(); ++i) {
+    c.unsure += m.confident[static_cast<std::size_t>(i)] ? 0 : 1;
+    c.misidentified += (m.gains(i) > 0) != (truth(i) > 0) ? 1 : 0;
+  }
+  return c;
+}
+
+/// The DONE Status: a human-readable line (not JSON) naming the model version and the counts
+/// of the model on ProcessModel; the numbers themselves are on ProcessModel.
 void expect_report(const std::string& detail, const core::ProcessModel& m,
                    const Eigen::VectorXd& truth) {
-  const auto j = nlohmann::json::parse(detail);
-  for (const char* key : {"params", "gains", "true_gains", "ci_radius", "confident", "tau", "theta",
-                          "unsure", "misidentified"})
-    EXPECT_TRUE(j.contains(key)) << key << " missing in " << detail;
-  ASSERT_EQ(j["gains"].size(), static_cast<std::size_t>(m.gains.size()));
-  for (Eigen::Index i = 0; i < m.gains.size(); ++i) {
-    EXPECT_EQ(j["gains"][static_cast<std::size_t>(i)].get<double>(), m.gains(i));
-    EXPECT_EQ(j["ci_radius"][static_cast<std::size_t>(i)].get<double>(), m.gain_radius(i));
-    EXPECT_EQ(j["true_gains"][static_cast<std::size_t>(i)].get<double>(), truth(i));
-  }
-  int unsure = 0, wrong = 0;
-  for (Eigen::Index i = 0; i < m.gains.size(); ++i) {
-    unsure += m.confident[static_cast<std::size_t>(i)] ? 0 : 1;
-    wrong += (m.gains(i) > 0) != (truth(i) > 0) ? 1 : 0;
-  }
-  EXPECT_EQ(j["unsure"].get<int>(), unsure);
-  EXPECT_EQ(j["misidentified"].get<int>(), wrong);
-  EXPECT_EQ(j["tau"].get<double>(), m.tau);
+  ASSERT_FALSE(detail.empty());
+  EXPECT_NE(detail.front(), '{') << "DONE detail is JSON: " << detail;
+  EXPECT_NE(detail.find("model version " + std::to_string(m.version)), std::string::npos) << detail;
+  ASSERT_EQ(truth.size(), m.gains.size());
+  const Counts c = counts(m, truth);
+  EXPECT_NE(detail.find(std::to_string(m.gains.size()) + " gains"), std::string::npos) << detail;
+  EXPECT_NE(detail.find(std::to_string(c.unsure) + " unsure"), std::string::npos) << detail;
+  EXPECT_NE(detail.find(std::to_string(c.misidentified) + " misidentified"), std::string::npos)
+      << detail;
+}
+
+bool is_done(const StatusRecord& x) {
+  return x.component == "identifier" && x.kind == cdlab_msg_STATUS_DONE;
 }
 
 }  // namespace
@@ -68,11 +80,13 @@ TEST(IdentifierNode, BumpModelOverDdsEqualsInProcessWithTestPlant) {
   const auto r = h.answer("identifier", reset);
   ASSERT_TRUE(r) << h.dump_log();
   ASSERT_EQ(r->kind, cdlab_msg_STATUS_READY) << r->detail;
-  const auto act = h.activate("identifier", 0);
-  ASSERT_TRUE(h.answer("identifier", act)) << h.dump_log();
+  const auto act = h.identify("identifier", 0);
+  const auto a = h.answer("identifier", act);
+  ASSERT_TRUE(a) << h.dump_log();
+  ASSERT_EQ(a->kind, cdlab_msg_STATUS_READY) << a->detail;
 
-  const long samples = ident::BumpTestRunner(experiment::bump_plan(s)).samples_to_done();
-  const auto applied = h.run_plant(s, seed, experiment::identification_setup(s), samples);
+  const long samples = ident::BumpTestRunner(ident::scenario_bump_plan(s)).samples_to_done();
+  const auto applied = h.run_plant(s, seed, plant::identification_setup(s), samples);
   ASSERT_EQ(static_cast<long>(applied.size()), samples) << h.dump_log();
   EXPECT_EQ(h.repeats(), 0);
 
@@ -81,13 +95,11 @@ TEST(IdentifierNode, BumpModelOverDdsEqualsInProcessWithTestPlant) {
   ASSERT_TRUE(model) << h.dump_log();
   const core::ProcessModel want = experiment::identify_in_process(s, seed);
   expect_same_model(*model, want);
-  EXPECT_TRUE(bit_equal(truth, experiment::true_gains(s)));
-  ASSERT_TRUE(h.wait_status(
-      [](const StatusRecord& x) {
-        return x.component == "identifier" && x.kind == cdlab_msg_STATUS_DONE;
-      },
-      5s));
-  expect_report(h.found().detail, *model, experiment::true_gains(s));
+  EXPECT_TRUE(bit_equal(truth, config::true_gains(s)));
+  ASSERT_TRUE(h.wait_status(is_done, 5s));
+  expect_report(h.found().detail, *model, config::true_gains(s));
+  // The plan is done: the identifier gave up the command instance.
+  EXPECT_TRUE(h.wait_no_command_writer(2s));
 
   h.send(cdlab_msg_CONTROL_SHUTDOWN, "*");
   EXPECT_EQ(node->wait(5s), std::optional<int>(0));
@@ -109,23 +121,26 @@ TEST(IdentifierNode, BumpModelOverDdsEqualsInProcessWithRealPlant) {
     ASSERT_TRUE(r) << c << "\n" << h.dump_log();
     ASSERT_EQ(r->kind, cdlab_msg_STATUS_READY) << c << ": " << r->detail;
   }
-  const auto act = h.activate("identifier", 0);
+  const auto act = h.identify("identifier", 0);
   ASSERT_TRUE(h.answer("identifier", act)) << h.dump_log();
-  h.activate("plant", 0);
+  const auto start = h.answer("plant", h.start_plant(0));
+  ASSERT_TRUE(start) << h.dump_log();
+  ASSERT_EQ(start->kind, cdlab_msg_STATUS_READY) << start->detail;
 
   Eigen::VectorXd truth;
   const auto model = h.wait_model(50s, &truth);
   ASSERT_TRUE(model) << h.dump_log();
   expect_same_model(*model, experiment::identify_in_process(s, seed));
-  EXPECT_TRUE(bit_equal(truth, experiment::true_gains(s)));
-  ASSERT_TRUE(h.wait_status(
-      [](const StatusRecord& x) {
-        return x.component == "identifier" && x.kind == cdlab_msg_STATUS_DONE;
-      },
-      5s));
-  expect_report(h.found().detail, *model, experiment::true_gains(s));
+  EXPECT_TRUE(bit_equal(truth, config::true_gains(s)));
+  ASSERT_TRUE(h.wait_status(is_done, 5s));
+  expect_report(h.found().detail, *model, config::true_gains(s));
   std::printf("identified over DDS with cdlab-plant (paper-5x5, seed 7): %s\n",
               h.found().detail.c_str());
+  // The orchestrator stops the plant once the model is in.
+  const auto stop = h.answer("plant", h.send(cdlab_msg_CONTROL_STOP, "plant"));
+  ASSERT_TRUE(stop) << h.dump_log();
+  EXPECT_EQ(stop->kind, cdlab_msg_STATUS_READY) << stop->detail;
+  EXPECT_EQ(stop->state, "idle");
   EXPECT_TRUE(h.faults().empty()) << h.dump_log();
 
   h.send(cdlab_msg_CONTROL_SHUTDOWN, "*");
@@ -147,7 +162,7 @@ TEST(IdentifierNode, GivenModelPublishedAtReset) {
   Eigen::VectorXd truth;
   const auto model = h.wait_model(5s, &truth);
   ASSERT_TRUE(model);
-  const core::ProcessModel want = experiment::given_model(s);
+  const core::ProcessModel want = ident::scenario_given_model(s);
   expect_same_model(*model, want);
   EXPECT_EQ(model->version, 1u);
   // Table 1: c = (1.0900, 0.9013, 0.6878) -> gains 4.2682, 0.5342, 0.0567 (paper), the third
@@ -155,15 +170,18 @@ TEST(IdentifierNode, GivenModelPublishedAtReset) {
   EXPECT_NEAR(model->gains(0), 4.2682, 1e-3);
   EXPECT_NEAR(model->gains(1), 0.5342, 1e-3);
   EXPECT_NEAR(model->gains(2), 0.0567, 1e-3);
-  ASSERT_TRUE(h.wait_status(
-      [](const StatusRecord& x) {
-        return x.component == "identifier" && x.kind == cdlab_msg_STATUS_DONE;
-      },
-      5s));
+  EXPECT_TRUE(bit_equal(truth, config::true_gains(s)));
+  ASSERT_TRUE(h.wait_status(is_done, 5s));
   expect_report(h.found().detail, *model, truth);
-  const auto j = nlohmann::json::parse(h.found().detail);
-  EXPECT_EQ(j["misidentified"].get<int>(), 1);
-  EXPECT_EQ(j["unsure"].get<int>(), 1);
+  EXPECT_NE(h.found().detail.find("given"), std::string::npos) << h.found().detail;
+  const Counts c = counts(*model, truth);
+  EXPECT_EQ(c.misidentified, 1);
+  EXPECT_EQ(c.unsure, 1);
+  // Nothing to identify in mode "given": IDENTIFY is refused.
+  const auto id = h.answer("identifier", h.identify("identifier", 0));
+  ASSERT_TRUE(id);
+  EXPECT_EQ(id->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_NE(id->detail.find("given"), std::string::npos) << id->detail;
   h.send(cdlab_msg_CONTROL_SHUTDOWN, "identifier");
   EXPECT_EQ(node->wait(5s), std::optional<int>(0));
 }
@@ -202,7 +220,7 @@ TEST(IdentifierNode, SilentPlantFaultsAfterTenSeconds) {
   ASSERT_TRUE(h.wait_up({"identifier"}, 15s));
   const auto reset = h.reset(toml, 1, "identification", "CS-1", false, true);
   ASSERT_TRUE(h.answer("identifier", reset));
-  const auto act = h.activate("identifier", 0);
+  const auto act = h.identify("identifier", 0);
   ASSERT_TRUE(h.answer("identifier", act));
   const auto t0 = Clock::now();
   ASSERT_TRUE(h.wait_status(

@@ -1,7 +1,8 @@
 // cdlab-plant's command line and supervision: malformed options and scenarios exit with code 2
 // naming the problem; a malformed RESET is refused with a FAULT naming the key while the node
 // stays up; standalone real time paces Ts/speed; lockstep without a live command writer holds
-// (never advances) and re-publishes with repeat = true every --timeout-ms; SIGTERM exits 0.
+// (never advances) and re-publishes with repeat = true every --timeout-ms; OPEN_LOOP advances
+// on the wall clock and RESUME closes the loop again; SIGTERM exits 0.
 
 #include <signal.h>
 
@@ -90,10 +91,18 @@ TEST(PlantNode, MalformedResetIsRefusedNamingTheKeyAndTheNodeStaysUp) {
   ASSERT_TRUE(bad_cs.has_value());
   EXPECT_EQ(bad_cs->kind, cdlab_msg_STATUS_FAULT);
   EXPECT_NE(bad_cs->detail.find("CS-9"), std::string::npos) << bad_cs->detail;
-  // Not armed: ACTIVATE is refused.
-  const auto early = h.control(cdlab_msg_CONTROL_ACTIVATE);
+  // Not even TOML: the parser's exception inside the RESET handler becomes a FAULT
+  // "RESET: <reason>".
+  const auto garbage = h.reset("bad", 1, {"svd", "CS-1", true, false}, "[plant\nn = = 5\n");
+  ASSERT_TRUE(garbage.has_value());
+  EXPECT_EQ(garbage->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_EQ(garbage->detail.rfind("RESET: ", 0), 0u) << garbage->detail;
+  EXPECT_EQ(garbage->state, "fault");
+  // Not armed: START is refused.
+  const auto early = h.start();
   ASSERT_TRUE(early.has_value());
   EXPECT_EQ(early->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_NE(early->detail.find("not armed"), std::string::npos) << early->detail;
   // A good RESET afterwards works; the plant reports armed.
   const auto good = h.reset("good", 1, {"svd", "CS-1", true, false});
   ASSERT_TRUE(good.has_value());
@@ -207,7 +216,7 @@ TEST(PlantNode, LockstepWithoutLiveCommandWriterHoldsAndRepublishes) {
 TEST(PlantNode, OpenLoopAdvancesWithTheHeldInputSetConstraintsAndResume) {
   PlantHarness h({"--speed", "10"});  // open loop: one sample per 10 ms
   ASSERT_EQ(h.reset("ol", 5, {"svd", "CS-1", true, false})->kind, cdlab_msg_STATUS_READY);
-  ASSERT_EQ(h.control(cdlab_msg_CONTROL_ACTIVATE)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.start()->kind, cdlab_msg_STATUS_READY);
   const Eigen::VectorXd u = Eigen::VectorXd::Constant(5, 0.5);
   for (unsigned long long k = 0; k < 5; ++k) {
     ASSERT_TRUE(h.profile(k).has_value());
@@ -235,12 +244,10 @@ TEST(PlantNode, OpenLoopAdvancesWithTheHeldInputSetConstraintsAndResume) {
                    3s)
                   .has_value());
   // CS-2 allows |u| <= 10: after the switch a command of 3 is applied unclipped.
-  cdlab::experiment::ArmSetup cs2;
-  cs2.constraint_set = "CS-2";
-  const auto sc = h.answer(h.send(cdlab_msg_CONTROL_SET_CONSTRAINTS, "plant", "ol", "", 0, cs2));
+  const auto sc = h.set_constraints("CS-2");
   ASSERT_TRUE(sc.has_value());
   ASSERT_EQ(sc->kind, cdlab_msg_STATUS_READY) << sc->detail;
-  const auto resumed = h.control(cdlab_msg_CONTROL_ACTIVATE);
+  const auto resumed = h.control(cdlab_msg_CONTROL_RESUME);
   ASSERT_TRUE(resumed.has_value());
   ASSERT_EQ(resumed->kind, cdlab_msg_STATUS_READY) << resumed->detail;
   const unsigned long long K = resumed->k;

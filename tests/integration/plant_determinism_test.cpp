@@ -13,8 +13,8 @@ std::vector<ProfileRecord> closed_loop_run(PlantHarness& h, const std::string& r
   std::vector<ProfileRecord> out;
   const auto ready = h.reset(run_id, seed, {"svd", "CS-1", true, true});
   EXPECT_TRUE(ready.has_value() && ready->kind == cdlab_msg_STATUS_READY);
-  const auto active = h.control(cdlab_msg_CONTROL_ACTIVATE);
-  EXPECT_TRUE(active.has_value() && active->kind == cdlab_msg_STATUS_READY);
+  const auto started = h.start();
+  EXPECT_TRUE(started.has_value() && started->kind == cdlab_msg_STATUS_READY);
   for (unsigned long long k = 0; k <= samples; ++k) {
     auto p = h.profile(k);
     if (!p) {

@@ -1,35 +1,35 @@
 // cdlab-plant refuses every bad command (NaN, Inf, wrong length, stale and future sample index)
 // with the right FAULT detail, and its output is unaffected: the Profile stream of a run with
 // bad commands interleaved is bit-identical to an in-process PlantSimulator (built through the
-// same experiment:: setup) fed only the valid commands.
+// same plant:: scenario setup as the node) fed only the valid commands.
 
 #include <cmath>
 #include <limits>
 
 #include "cdlab/config/scenario.hpp"
-#include "cdlab/experiment/setup.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 #include "plant_harness.hpp"
 
 using namespace plant_test;
-namespace ex = cdlab::experiment;
+namespace pl = cdlab::plant;
 
 TEST(PlantNode, BadCommandsAreRefusedAndTheOutputIsUnaffected) {
   PlantHarness h;
   const std::string text = paper_5x5_text();
   const auto s = cdlab::config::parse_scenario(text, "paper-5x5");
   const std::uint64_t seed = 11;
-  const ex::ArmSetup setup{"svd", "CS-1", true, true};
+  const pl::ArmSetup setup{"svd", "CS-1", true, true};
 
   const auto ready = h.reset("faults", seed, setup, text);
   ASSERT_TRUE(ready.has_value());
   ASSERT_EQ(ready->kind, cdlab_msg_STATUS_READY) << ready->detail;
-  const auto active = h.control(cdlab_msg_CONTROL_ACTIVATE);
-  ASSERT_TRUE(active.has_value());
-  ASSERT_EQ(active->kind, cdlab_msg_STATUS_READY) << active->detail;
+  const auto started = h.start();
+  ASSERT_TRUE(started.has_value());
+  ASSERT_EQ(started->kind, cdlab_msg_STATUS_READY) << started->detail;
 
-  cdlab::plant::PlantSimulator ref(ex::plant_settings(s, setup.constraint_set));
-  ex::reset_plant(ref, s, seed, setup);
+  pl::PlantSimulator ref(pl::scenario_plant_settings(s, setup.constraint_set));
+  pl::reset_for_arm(ref, s, seed, setup);
 
   const int n = s.plant.n;
   const unsigned long long samples = 40;

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -19,8 +20,8 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/experiment/setup.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
 
 namespace plant_test {
 
@@ -78,6 +79,9 @@ inline std::vector<bool> to_bools(const dds_sequence_bool& s) {
 
 class PlantHarness {
  public:
+  /// Fills the verb-specific fields of a Control (at_sample, until_sample, ...).
+  using Fill = std::function<void(cdlab_msg_Control&)>;
+
   /// Starts cdlab-plant with `extra` arguments and waits until every endpoint matched.
   explicit PlantHarness(const std::vector<std::string>& extra = {})
       : partition_("plant-test-" + std::to_string(::getpid())),
@@ -114,53 +118,86 @@ class PlantHarness {
   void drop_command_writer() { commands_.reset(); }
   cdlab::orchestrator::ChildProcess& process() { return *plant_; }
 
-  /// Sends a Control command; returns its seq.
+  /// Sends a Control command of run `run_id` with a new seq; returns the seq.
   unsigned long long send(cdlab_msg_ControlCommand command, const std::string& target,
-                          const std::string& run_id, const std::string& scenario = {},
-                          std::uint64_t seed = 0, const cdlab::experiment::ArmSetup& setup = {}) {
-    cdlab::dds::Sample<cdlab_msg_Control> c;
+                          const std::string& run_id, const Fill& fill = {}) {
+    auto& c = last_control_;
     cdlab::dds::assign_string(c->run_id, run_id);
     c->seq = ++seq_;
     c->command = command;
     cdlab::dds::assign_string(c->target, target);
-    cdlab::dds::assign_string(c->scenario_toml, scenario);
-    c->seed = seed;
-    cdlab::dds::assign_string(c->arm, setup.arm);
-    cdlab::dds::assign_string(c->constraint_set, setup.constraint_set);
-    c->disturbance_on = setup.disturbance_on;
-    c->noise_on = setup.noise_on;
+    cdlab::dds::assign_string(c->scenario_toml, "");
+    c->seed = 0;
+    cdlab::dds::assign_string(c->arm, "");
+    cdlab::dds::assign_string(c->constraint_set, "");
+    c->disturbance_on = false;
+    c->noise_on = false;
+    c->at_sample = 0;
+    c->until_sample = 0;
+    cdlab::dds::assign_string(c->controller, "");
+    if (fill) fill(*c);
     control_writer_.write(c);
     return c->seq;
   }
+  /// Writes the last Control again with the same seq (a duplicate on the wire).
+  void send_again() { control_writer_.write(last_control_); }
 
-  /// The plant's READY/FAULT answering `seq`, or nullopt on timeout.
+  /// The plant's first READY/FAULT answering `seq`, or nullopt on timeout.
   std::optional<StatusRecord> answer(unsigned long long seq,
                                      std::chrono::milliseconds timeout = 10s) {
+    auto all = answers(seq, 1, timeout);
+    if (all.empty()) return std::nullopt;
+    return all.front();
+  }
+  /// Every READY/FAULT answering `seq` once `count` of them arrived (or the timeout passed).
+  std::vector<StatusRecord> answers(unsigned long long seq, std::size_t count,
+                                    std::chrono::milliseconds timeout = 10s) {
     const auto deadline = Clock::now() + timeout;
-    std::size_t seen = 0;
     for (;;) {
       poll_status();
-      for (; seen < statuses_.size(); ++seen) {
-        const auto& s = statuses_[seen];
+      std::vector<StatusRecord> out;
+      for (const auto& s : statuses_)
         if (s.control_seq == seq &&
             (s.kind == cdlab_msg_STATUS_READY || s.kind == cdlab_msg_STATUS_FAULT))
-          return s;
-      }
-      if (Clock::now() >= deadline) return std::nullopt;
+          out.push_back(s);
+      if (out.size() >= count || Clock::now() >= deadline) return out;
       ws_status_.wait(20ms);
     }
   }
 
   std::optional<StatusRecord> reset(const std::string& run_id, std::uint64_t seed,
-                                    const cdlab::experiment::ArmSetup& setup,
+                                    const cdlab::plant::ArmSetup& setup,
                                     const std::string& scenario = paper_5x5_text()) {
     run_id_ = run_id;
     last_k_ = -1;
-    return answer(send(cdlab_msg_CONTROL_RESET, "*", run_id, scenario, seed, setup));
+    last_command_.reset();
+    return answer(send(cdlab_msg_CONTROL_RESET, "*", run_id, [&](cdlab_msg_Control& c) {
+      cdlab::dds::assign_string(c.scenario_toml, scenario);
+      c.seed = seed;
+      cdlab::dds::assign_string(c.arm, setup.arm);
+      cdlab::dds::assign_string(c.constraint_set, setup.constraint_set);
+      c.disturbance_on = setup.disturbance_on;
+      c.noise_on = setup.noise_on;
+    }));
   }
+  /// A Control of the current run; waits for its answer.
   std::optional<StatusRecord> control(cdlab_msg_ControlCommand command,
-                                      const std::string& target = "plant") {
-    return answer(send(command, target, run_id_));
+                                      const std::string& target = "plant", const Fill& fill = {}) {
+    return answer(send(command, target, run_id_, fill));
+  }
+  /// START: the clock starts with Profile 0; until_sample 0 = no end.
+  std::optional<StatusRecord> start(unsigned long long until_sample = 0) {
+    return control(cdlab_msg_CONTROL_START, "plant",
+                   [&](cdlab_msg_Control& c) { c.until_sample = until_sample; });
+  }
+  std::optional<StatusRecord> pause(unsigned long long at_sample) {
+    return control(cdlab_msg_CONTROL_PAUSE, "plant",
+                   [&](cdlab_msg_Control& c) { c.at_sample = at_sample; });
+  }
+  std::optional<StatusRecord> set_constraints(const std::string& name) {
+    return control(cdlab_msg_CONTROL_SET_CONSTRAINTS, "plant", [&](cdlab_msg_Control& c) {
+      cdlab::dds::assign_string(c.constraint_set, name);
+    });
   }
 
   /// Collects every Status received so far.
@@ -186,11 +223,12 @@ class PlantHarness {
       if (s.kind == cdlab_msg_STATUS_FAULT && s.control_seq == 0) out.push_back(s);
     return out;
   }
-  /// Waits for a Status matching `pred`.
+  /// Waits for a Status matching `pred`; only records from index `from` of the log count.
   template <class Pred>
-  std::optional<StatusRecord> wait_status(Pred pred, std::chrono::milliseconds timeout) {
+  std::optional<StatusRecord> wait_status(Pred pred, std::chrono::milliseconds timeout,
+                                          std::size_t from = 0) {
     const auto deadline = Clock::now() + timeout;
-    std::size_t seen = 0;
+    std::size_t seen = from;
     for (;;) {
       poll_status();
       for (; seen < statuses_.size(); ++seen)
@@ -199,6 +237,8 @@ class PlantHarness {
       ws_status_.wait(20ms);
     }
   }
+  /// Number of Status records received so far (an index for wait_status's `from`).
+  std::size_t status_count() { return poll_status().size(); }
 
   std::optional<ProfileRecord> next_profile(std::chrono::milliseconds timeout = 10s) {
     const auto deadline = Clock::now() + timeout;
@@ -276,6 +316,42 @@ class PlantHarness {
     }
   }
 
+  /// Runs closed-loop samples `from` .. `to` - 1 with u = `gain` y (Profile k, command k,
+  /// AppliedInput k); the Profiles are returned. Fails the test when one does not come.
+  std::vector<ProfileRecord> closed_loop(unsigned long long from, unsigned long long to,
+                                         double gain = -0.5) {
+    std::vector<ProfileRecord> out;
+    for (unsigned long long k = from; k < to; ++k) {
+      auto p = profile(k);
+      if (!p) {
+        ADD_FAILURE() << "no Profile " << k;
+        return out;
+      }
+      command(k, gain * p->y);
+      const auto a = next_applied();
+      if (!a || a->k != k) {
+        ADD_FAILURE() << "no AppliedInput " << k;
+        return out;
+      }
+      out.push_back(std::move(*p));
+    }
+    return out;
+  }
+
+  /// True when neither a Profile nor an AppliedInput arrives for `quiet`.
+  ::testing::AssertionResult stays_quiet(std::chrono::milliseconds quiet) {
+    const auto deadline = Clock::now() + quiet;
+    while (Clock::now() < deadline) {
+      if (profile_reader_.take_valid(profile_))
+        return ::testing::AssertionFailure()
+               << "Profile " << profile_->k << (profile_->repeat ? " (repeat)" : "");
+      if (applied_reader_.take_valid(applied_))
+        return ::testing::AssertionFailure() << "AppliedInput " << applied_->k;
+      ws_profile_.wait(10ms);
+    }
+    return ::testing::AssertionSuccess();
+  }
+
   int repeats() const { return repeats_; }
   /// Run id of the commands and Controls (set by reset(); for a standalone plant, by hand).
   void set_run_id(const std::string& run_id) { run_id_ = run_id; }
@@ -298,6 +374,7 @@ class PlantHarness {
   cdlab::dds::Sample<cdlab_msg_Status> status_;
   cdlab::dds::Sample<cdlab_msg_Profile> profile_;
   cdlab::dds::Sample<cdlab_msg_AppliedInput> applied_;
+  cdlab::dds::Sample<cdlab_msg_Control> last_control_;
   std::optional<cdlab::dds::Sample<cdlab_msg_ActuatorCommand>> last_command_;
   std::vector<StatusRecord> statuses_;
   std::string run_id_ = "test";

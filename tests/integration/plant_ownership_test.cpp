@@ -18,7 +18,7 @@ TEST(PlantNode, CommandsOfAWriterWithoutOwnershipAreNeverApplied) {
   const auto ready = h.reset("ownership", 3, {"svd", "CS-1", true, false});
   ASSERT_TRUE(ready.has_value());
   ASSERT_EQ(ready->kind, cdlab_msg_STATUS_READY) << ready->detail;
-  ASSERT_EQ(h.control(cdlab_msg_CONTROL_ACTIVATE)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.start()->kind, cdlab_msg_STATUS_READY);
 
   const int n = 5;
   auto strong_u = [n](unsigned long long k) {
@@ -33,15 +33,22 @@ TEST(PlantNode, CommandsOfAWriterWithoutOwnershipAreNeverApplied) {
     ASSERT_TRUE(h.profile(k).has_value()) << "no Profile " << k;
     if (k == 0) {
       // The strong writer claims the instance first (the first writer of an instance owns it
-      // until a stronger one writes).
+      // until a stronger one writes). Its command must have reached the plant before the weak
+      // one is written: until the plant has discovered the strong writer, its samples wait.
       h.command(k, strong_u(k), "strong");
+      const auto a = h.next_applied();
+      ASSERT_TRUE(a.has_value()) << "no AppliedInput " << k;
+      EXPECT_EQ(a->k, k);
+      EXPECT_EQ(a->controller_id, "strong") << k;
+      EXPECT_TRUE(bits_equal(a->u, strong_u(k))) << k;
+      // Were this one accepted, the plant (now at 1) would refuse it as stale.
       h.command(k, weak_u, "weak", &weak);
-    } else {
-      // The weak command for k arrives first: were it accepted, it would be applied.
-      h.command(k, weak_u, "weak", &weak);
-      std::this_thread::sleep_for(2ms);
-      h.command(k, strong_u(k), "strong");
+      continue;
     }
+    // The weak command for k arrives first: were it accepted, it would be applied.
+    h.command(k, weak_u, "weak", &weak);
+    std::this_thread::sleep_for(2ms);
+    h.command(k, strong_u(k), "strong");
     const auto a = h.next_applied();
     ASSERT_TRUE(a.has_value()) << "no AppliedInput " << k;
     EXPECT_EQ(a->k, k);
