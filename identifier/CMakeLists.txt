@@ -1,4 +1,4 @@
-# Identifier (DESIGN §4): bump-test plans and runner, least squares, confidence intervals,
+# Identifier (docs/DESIGN.md §4): bump-test plans and runner, least squares, confidence intervals,
 # dynamics fit. Pure library; the DDS node (node/) maps topics onto it.
 add_library(cdlab_identifier STATIC
   src/bump_plan.cpp

@@ -1,4 +1,4 @@
-# Pure plant library (DESIGN §3): continuous-time CD process integrated with SUNDIALS CVODE,
+# Pure plant library (docs/DESIGN.md §3): continuous-time CD process integrated with SUNDIALS CVODE,
 # transport delay, noise, disturbance and actuator limit enforcement. No DDS include here; the
 # DDS node (cdlab-plant) lives in node/ and only maps topics to this library.
 add_library(cdlab_plant STATIC

@@ -21,7 +21,7 @@ namespace {
 using namespace cdlab;
 
 Eigen::MatrixXd blown_film_g(int n) {
-  // Circulant, c_j = exp(-(j-1)^2 / 8), j = 1..7 (DESIGN §7 blown-film), at any n.
+  // Circulant, c_j = exp(-(j-1)^2 / 8), j = 1..7 (docs/DESIGN.md §7 blown-film), at any n.
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(n, n);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {

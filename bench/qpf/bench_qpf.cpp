@@ -1,4 +1,4 @@
-// Time per QPF scan (DESIGN §6) in closed loop under CS-1, after a warm-up so the weights and
+// Time per QPF scan (docs/DESIGN.md §6) in closed loop under CS-1, after a warm-up so the weights and
 // the warm start are in their steady state. Plant: exact discrete FOPDT (tau = theta = 1,
 // Ts = 0.1) with the model's own G, outside the timed region (manual timing of step() only).
 // n = 5: the paper's 5x5 (c = 1, 0.9, 0.7; disturbance rho 0.8, sigma 0.12);

@@ -1,4 +1,4 @@
-# QPF controller core (DESIGN §6): pure library, Eigen only, no DDS.
+# QPF controller core (docs/DESIGN.md §6): pure library, Eigen only, no DDS.
 add_library(cdlab_qpf STATIC
   src/settings.cpp
   src/cholesky.cpp

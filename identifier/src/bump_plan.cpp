@@ -49,7 +49,7 @@ void BumpPlan::validate() const {
   if (!(std::isfinite(prior_theta) && prior_theta >= 0.0)) {
     fail(*this, "prior_theta = " + num(prior_theta) + " must be >= 0");
   }
-  // DESIGN §4: steady state means t > theta + 5 tau.
+  // docs/DESIGN.md §4: steady state means t > theta + 5 tau.
   if (!(std::isfinite(settle_taus) && settle_taus > 5.0)) {
     fail(*this, "settle_taus = " + num(settle_taus) + " must be > 5 (wait > theta + 5 tau)");
   }

@@ -1,5 +1,5 @@
 #pragma once
-// cdlab-plant: the DDS node around plant::PlantSimulator (docs/PROTOCOL.md, DESIGN §2-§3).
+// cdlab-plant: the DDS node around plant::PlantSimulator (docs/PROTOCOL.md, docs/DESIGN.md §2-§3).
 //
 // The node only maps topics to the plant library; every number comes from the scenario text of
 // the Control RESET through plant::scenario_plant_settings / plant::reset_for_arm, so a run

@@ -26,7 +26,7 @@ TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
 
 // blown-film-45 over 50 seeds: QPF at CS-2 is worse than at CS-1 in most seeds (paper Table 3:
 // 3.5069 vs 0.3642). The share of seeds in which SVD beats QPF at CS-1 is printed: with our
-// QPF reading (DESIGN §6) it is NOT a majority (see the issue notes), so it is reported, not
+// QPF reading (docs/DESIGN.md §6) it is NOT a majority (see the issue notes), so it is reported, not
 // asserted.
 TEST(ExperimentMonteCarlo, BlownFilmQpfWorseUnderWeakerConstraints) {
   const auto s = config::load_scenario("blown-film-45");

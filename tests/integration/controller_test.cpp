@@ -1,6 +1,6 @@
 // cdlab-controller (--controller svd | qpf) over DDS (docs/PROTOCOL.md): designs on the
 // ControllerDesign topic, faults on unusable models, the closed loop against
-// experiment::run_in_process bit for bit (lockstep determinism, DESIGN §2) with the test's
+// experiment::run_in_process bit for bit (lockstep determinism, docs/DESIGN.md §2) with the test's
 // plant and with cdlab-plant, live and scheduled swaps, STOP, duplicated Controls and
 // exceptions in handlers. The test plays the orchestrator.
 
@@ -176,7 +176,7 @@ TEST(ControllerNode, SvdTable1DesignAndMalformedModelFault) {
   ASSERT_EQ(in_process.count("svd"), 1u);
   EXPECT_TRUE(same_design(d->report, in_process.at("svd")));
 
-  // QPF: constraint set and move filter alpha = 1 - exp(-Ts / (1.7 theta + tau)) (DESIGN §6).
+  // QPF: constraint set and move filter alpha = 1 - exp(-Ts / (1.7 theta + tau)) (docs/DESIGN.md §6).
   const auto q = h.wait_design("qpf", 1s);
   ASSERT_TRUE(q);
   EXPECT_EQ(q->kind, "qpf");

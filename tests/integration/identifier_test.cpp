@@ -1,7 +1,7 @@
 // cdlab-identifier over DDS (docs/PROTOCOL.md): the test plays the orchestrator (RESET,
 // IDENTIFY, START plant). The model the node publishes after a lockstep bump-test run must
 // equal experiment::identify_in_process for the same scenario and seed bit for bit (lockstep
-// determinism, DESIGN §2), with the scenario's true gains on ProcessModel.
+// determinism, docs/DESIGN.md §2), with the scenario's true gains on ProcessModel.
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-# Plant library tests (DESIGN §3): closed-form step responses, delay, noise statistics,
+# Plant library tests (docs/DESIGN.md §3): closed-form step responses, delay, noise statistics,
 # determinism, limit enforcement, disturbance; and a separate binary that counts heap
 # allocations in the per-sample path (it replaces the global allocation functions, so it must
 # not share a binary with other tests).

@@ -1,5 +1,5 @@
 // The per-sample path (apply + advance + measure) must not allocate once warmed up
-// (DESIGN §3). The shared counter (tests/support) replaces the C allocation functions, so it
+// (docs/DESIGN.md §3). The shared counter (tests/support) replaces the C allocation functions, so it
 // also sees allocations made inside SUNDIALS, which is C and calls malloc directly, and
 // C++'s operator new, which goes through malloc.
 

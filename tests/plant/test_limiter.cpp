@@ -1,4 +1,4 @@
-// Actuator limit enforcement (DESIGN §3, paper Eq. 15): validation, min-max clipping and the
+// Actuator limit enforcement (docs/DESIGN.md §3, paper Eq. 15): validation, min-max clipping and the
 // Euclidean projection onto box ∩ bending slabs, against hand-computed vectors.
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Measurement noise statistics, reproducibility and the output disturbance (DESIGN §3, §7).
+// Measurement noise statistics, reproducibility and the output disturbance (docs/DESIGN.md §3, §7).
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Step responses of the CVODE plant against closed forms (DESIGN §3), for a delay that is a
+// Step responses of the CVODE plant against closed forms (docs/DESIGN.md §3), for a delay that is a
 // multiple of Ts (theta = 1) and one that is not (theta = 0.37), and against the exact
 // discrete plant.
 

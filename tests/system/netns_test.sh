@@ -2,7 +2,7 @@
 # System test: one cdlab run spread over three "hosts" (network namespaces on a bridge), with
 # a live swap requested from another process, must give the same numbers bit for bit as the
 # same experiment on one host over loopback with the swap scheduled in the scenario
-# (DESIGN §2: results depend on scenario and seed only, never on placement or network).
+# (docs/DESIGN.md §2: results depend on scenario and seed only, never on placement or network).
 #
 #   host A (ns ...-a): cdlab-plant
 #   host B (ns ...-b): cdlab-identifier, cdlab-controller (svd, qpf, loopshaping)

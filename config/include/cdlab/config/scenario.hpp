@@ -1,5 +1,5 @@
 #pragma once
-// A scenario: every number of one experiment (DESIGN §7), loaded from TOML and validated up
+// A scenario: every number of one experiment (docs/DESIGN.md §7), loaded from TOML and validated up
 // front. Errors name the key and the problem ("plant.n: must be an integer >= 2, got -3").
 // Components receive the scenario's text in the Control reset, so a component on another
 // host needs no copy of the file.

@@ -1,5 +1,5 @@
 #pragma once
-// Figures of merit of one closed-loop arm (DESIGN §7, the paper's Tables 2 and 3).
+// Figures of merit of one closed-loop arm (docs/DESIGN.md §7, the paper's Tables 2 and 3).
 //   sigma(y) = sqrt(mean_i y_i^2)
 //   sigma_initial = sigma(d), the disturbance
 //   sigma_final   = RMS of the noise-free output x + d over the samples of the last

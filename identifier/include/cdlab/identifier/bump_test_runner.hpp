@@ -1,5 +1,5 @@
 #pragma once
-// The bump-test sequence as a sample-driven state machine (DESIGN §2 lockstep, §4).
+// The bump-test sequence as a sample-driven state machine (docs/DESIGN.md §2 lockstep, §4).
 //
 // The DDS node and the in-process Monte Carlo drive it the same way: for every profile
 // y_k measured at t_k, on_sample() returns the input u_k to hold on [t_k, t_{k+1}).

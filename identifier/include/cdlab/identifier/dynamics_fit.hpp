@@ -1,6 +1,6 @@
 #pragma once
 // First-order-plus-dead-time fit of tau and theta from the recorded step responses
-// (DESIGN §4, paper Eq. 7: g(s) = e^{-theta s} / (tau s + 1), g(0) = 1).
+// (docs/DESIGN.md §4, paper Eq. 7: g(s) = e^{-theta s} / (tau s + 1), g(0) = 1).
 //
 // Model of point i of test s at time t after the step (t = t_k - t_step, continuous in theta,
 // so a dead time between samples is recovered), superposing every earlier step of the

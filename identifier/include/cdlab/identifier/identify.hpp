@@ -1,5 +1,5 @@
 #pragma once
-// Whole identification (DESIGN §4): bump data -> least squares -> gains and intervals ->
+// Whole identification (docs/DESIGN.md §4): bump data -> least squares -> gains and intervals ->
 // dynamics -> core::ProcessModel, plus a report comparing with the true model when known.
 
 #include <Eigen/Dense>

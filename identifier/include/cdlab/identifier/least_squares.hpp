@@ -1,6 +1,6 @@
 #pragma once
 // Least-squares fit of the structure parameters and confidence intervals of the gains
-// (DESIGN §4, paper "Identification" and Figures 6, 12).
+// (docs/DESIGN.md §4, paper "Identification" and Figures 6, 12).
 //
 // Every scan s gives y_s = G(c) u_s + v_s = Phi(u_s) c + v_s (core::Structure::regressor),
 // v ~ N(0, sigma_v^2 I). Stacking the N = n * scans rows, Phi c = y:
@@ -29,7 +29,7 @@
 namespace cdlab::ident {
 
 struct LeastSquaresSettings {
-  double noise_variance = 0.04;    ///< known sigma_v^2 (DESIGN §7), profile units^2
+  double noise_variance = 0.04;    ///< known sigma_v^2 (docs/DESIGN.md §7), profile units^2
   bool estimate_variance = false;  ///< use s^2 = RSS/(N-m) and Student-t quantiles instead
   double confidence = 0.95;        ///< two-sided interval level, 0 < confidence < 1
   /// Relative tolerance on |R_ii| / |R_00| below which Phi counts as rank deficient.

@@ -2,7 +2,7 @@
 // A DDS domain participant with the Cyclone configuration cdlab needs, plus the publisher and
 // subscriber of the run's partition.
 //
-// Network placement is explicit (DESIGN §2): by default everything stays on the loopback
+// Network placement is explicit (docs/DESIGN.md §2): by default everything stays on the loopback
 // interface with unicast discovery to 127.0.0.1, so a local run never sends a packet to the
 // machine's network. Spreading components over hosts means naming the interface and the
 // peers (NetworkSettings), or handing over a complete Cyclone XML configuration.

@@ -1,5 +1,5 @@
 #pragma once
-// The QoS of every cdlab topic, defined here and nowhere else (DESIGN §2). Only standard
+// The QoS of every cdlab topic, defined here and nowhere else (docs/DESIGN.md §2). Only standard
 // DDS policies, so other vendors' stacks interoperate:
 //   Profile, AppliedInput  reliable, keep-all (bounded), volatile: recorders see every sample
 //   ActuatorCommand        reliable, keep-last 4, EXCLUSIVE ownership, automatic liveliness

@@ -1,5 +1,5 @@
 #pragma once
-// Actuator limit enforcement on every command (DESIGN §3, paper Eq. 15), on a
+// Actuator limit enforcement on every command (docs/DESIGN.md §3, paper Eq. 15), on a
 // core::ConstraintSet:
 //     u_min <= u_i <= u_max,       |u_{i-1} - 2 u_i + u_{i+1}| <= l_b   (bending rows)
 // (periodic neighbours on a circular die; interior rows only on a flat web).

@@ -1,5 +1,5 @@
 #pragma once
-// The continuous-time CD process (DESIGN §3, paper Eq. 12 with a general G):
+// The continuous-time CD process (docs/DESIGN.md §3, paper Eq. 12 with a general G):
 //
 //     tau dx/dt = -x + G u(t - theta),        y = x + d + v
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Transport delay of a zero-order-held input (DESIGN §3).
+// Transport delay of a zero-order-held input (docs/DESIGN.md §3).
 //
 // The applied input is piecewise constant: u(t) = u_j for t_j <= t < t_{j+1}, where t_j is the
 // time input j started to be applied. Delayed by theta, it is again piecewise constant,

@@ -1,5 +1,5 @@
 #pragma once
-// The whole plant core the cdlab-plant node drives (DESIGN §2, §3), in sample time:
+// The whole plant core the cdlab-plant node drives (docs/DESIGN.md §2, §3), in sample time:
 //
 //     tau dx/dt = -x + G u(t - theta),    y_k = x(t_k) + d + v_k,    t_k = k Ts
 //

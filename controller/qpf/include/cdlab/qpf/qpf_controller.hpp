@@ -1,5 +1,5 @@
 #pragma once
-// The QPF controller core (DESIGN §6): a steady-state constrained least-squares move with
+// The QPF controller core (docs/DESIGN.md §6): a steady-state constrained least-squares move with
 // time-varying quadratic penalty weights on the actuator constraints, then a first-order
 // move filter. It uses ALL directions of the identified model G_m (no sign screening), which
 // is what the paper's comparison is about.

@@ -1,5 +1,5 @@
 #pragma once
-// Settings of the quadratic-penalty-function (QPF) controller (DESIGN §6; Chen and Wilhelm
+// Settings of the quadratic-penalty-function (QPF) controller (docs/DESIGN.md §6; Chen and Wilhelm
 // 1986 as we read it). Every number of the method is here with DESIGN's default.
 //
 // Per scan, with measured profile y_k, applied input u_k and model gain G_m:
@@ -37,7 +37,7 @@ struct QpfSettings {
   /// Sample time Ts (> 0) of the scans.
   double sample_time = 0.1;
   /// The move filter's closed-loop time constant is lambda_factor * theta + tau, so the QPF
-  /// is as fast as the SVD controller with lambda = 1.7 theta (DESIGN §6).
+  /// is as fast as the SVD controller with lambda = 1.7 theta (docs/DESIGN.md §6).
   double lambda_factor = 1.7;
   /// Move filter 0 < alpha <= 1. Unset: alpha = 1 - exp(-Ts / (lambda_factor theta + tau))
   /// from the model's tau and theta, recomputed at every set_model().
