@@ -1,11 +1,23 @@
 # The orchestrator: child-process supervision (also used by the integration tests), the run
-# record, reports, Monte Carlo and the `cdlab` executable.
+# record, reports and the `cdlab` executable. The run over DDS is split by responsibility
+# (include/cdlab/orchestrator/dds_run.hpp lists the pieces); their headers are private (src/).
 add_library(cdlab_process STATIC src/child_process.cpp)
 target_include_directories(cdlab_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_process PRIVATE cdlab_options)
 
-add_library(cdlab_orchestrator STATIC src/run_record.cpp src/report.cpp src/dds_run.cpp
-            src/montecarlo.cpp)
+add_library(cdlab_orchestrator STATIC
+  src/text_format.cpp
+  src/run_record.cpp
+  src/report.cpp
+  src/components.cpp
+  src/control_channel.cpp
+  src/sample_joiner.cpp
+  src/design_collector.cpp
+  src/run_loop.cpp
+  src/swap_coordinator.cpp
+  src/phase_runner.cpp
+  src/dds_run.cpp
+  src/remote.cpp)
 target_include_directories(cdlab_orchestrator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_orchestrator PUBLIC cdlab_experiment cdlab_dds cdlab_process
                       nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads

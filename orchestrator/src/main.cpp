@@ -1,6 +1,6 @@
 // cdlab: the user's entry point. Runs the paper's experiments over DDS (starting every
 // component itself, or attaching to components running elsewhere), Monte Carlo studies with
-// the in-process cores, and live controller swaps.
+// the in-process cores, live controller swaps, and checks of scenarios and of who is up.
 
 #include <unistd.h>
 
@@ -9,16 +9,44 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/cli_options.hpp"
+#include "cdlab/experiment/montecarlo.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/orchestrator/components.hpp"
 #include "cdlab/orchestrator/dds_run.hpp"
-#include "cdlab/orchestrator/montecarlo.hpp"
+#include "cdlab/orchestrator/remote.hpp"
 #include "cdlab/orchestrator/report.hpp"
 
 namespace fs = std::filesystem;
 using namespace cdlab;
+
+namespace {
+
+orchestrator::Timeout from_seconds(double s) {
+  return std::chrono::ceil<orchestrator::Timeout>(std::chrono::duration<double>(s));
+}
+
+std::string seconds_text(orchestrator::Timeout t) {
+  std::ostringstream o;
+  o << static_cast<double>(t.count()) / 1000.0;
+  return o.str();
+}
+
+/// --NAME SECONDS (fractions allowed, > 0) into `field`.
+void add_timeout(CLI::App& app, const std::string& flag, orchestrator::Timeout& field,
+                 const std::string& help) {
+  app.add_option_function<double>(
+         flag, [&field](double s) { field = from_seconds(s); },
+         help + " (seconds, fractions allowed)")
+      ->check(CLI::PositiveNumber)
+      ->type_name("SECONDS")
+      ->default_str(seconds_text(field));
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cdlab: cross-directional control testbed (Featherstone & Braatz 1997)"};
@@ -33,27 +61,41 @@ int main(int argc, char** argv) {
   dds::DdsOptions dds_run;
   run->add_option("scenario", scenarios, "shipped scenario name or TOML path (several allowed)")
       ->required();
-  run->add_option("--out", out, "run folder (default runs/<scenario>-seed<N>; with several "
-                                "scenarios, one subfolder each)");
+  run->add_option("--out", out,
+                  "run folder (default runs/<scenario>-seed<N>; with several "
+                  "scenarios, one subfolder each)");
   run->add_option("--seed", seed, "seed of every random draw (default: the scenario's run.seed)");
   run->add_flag("--attach", ro.attach,
                 "use components already running (other hosts, docker compose) instead of "
-                "starting them");
+                "starting them; they stay up, idle, after the run");
   dds::add_dds_options(*run, dds_run);
   run->get_option("--domain")->default_str("100 + pid % 100 (own run), 0 with --attach");
-  run->add_option("--bin-dir", ro.bin_dir, "where cdlab-plant, cdlab-identifier, cdlab-svd, "
-                                           "cdlab-qpf are (default: beside cdlab)");
-  int discovery = 20;
-  run->add_option("--discovery-timeout", discovery, "seconds to wait for the components")
-      ->capture_default_str();
+  run->add_option("--bin-dir", ro.bin_dir,
+                  "where cdlab-plant, cdlab-identifier and cdlab-controller are (default: beside "
+                  "cdlab)");
+  add_timeout(*run, "--discovery-timeout", ro.discovery_timeout,
+              "how long to wait for every component's first Status");
+  add_timeout(*run, "--answer-timeout", ro.answer_timeout,
+              "how long a Control command may go unanswered (also: the external controllers' "
+              "--check-scenario, the children's exit after SHUTDOWN)");
+  add_timeout(*run, "--progress-timeout", ro.progress_timeout,
+              "how long identification or an arm may go without a new sample (also: the "
+              "identifier's model in mode \"given\", the plant's \"finished\" after an arm)");
+  add_timeout(*run, "--design-timeout", ro.design_timeout,
+              "how long to wait for every controller instance's design after the model");
+  add_timeout(*run, "--silence-timeout", ro.silence_timeout,
+              "how long the controller in charge may leave the plant's samples unanswered");
+  add_timeout(*run, "--heartbeat-timeout", ro.heartbeat_timeout,
+              "with --attach: how long a component may send no Status before the run fails");
   run->add_option("--swap-lead", ro.swap_lead,
                   "live swaps take effect this many samples after the request")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
 
   // ---- montecarlo
   auto* mc = app.add_subcommand("montecarlo", "N seeds of a scenario with the in-process cores");
   std::string mc_scenario, mc_out;
-  orchestrator::MonteCarloOptions mo;
+  experiment::MonteCarloOptions mo;
   mc->add_option("scenario", mc_scenario, "shipped scenario name or TOML path")->required();
   mc->add_option("--runs", mo.runs, "number of seeds")->capture_default_str();
   mc->add_option("--jobs", mo.jobs, "worker threads")->capture_default_str();
@@ -66,22 +108,37 @@ int main(int argc, char** argv) {
   auto* swap = app.add_subcommand("swap", "hand the loop of a running run to another controller");
   std::string to;
   dds::DdsOptions dds_swap;
-  swap->add_option("--to", to, "svd or qpf")->required()->check(CLI::IsMember({"svd", "qpf"}));
+  swap->add_option("--to", to, "controller instance of the run's scenario ([controllers.NAME])")
+      ->required();
   dds::add_dds_options(*swap, dds_swap);
   std::string swap_arm;
   unsigned long long swap_at = 0;
-  swap->add_option("--arm", swap_arm, "arm to swap in (default: the one running; a later arm "
-                                      "gets the swap when it starts)");
-  swap->add_option("--at-sample", swap_at, "sample of the arm at which the swap takes effect "
-                                           "(default: --swap-lead samples ahead)");
-  int swap_timeout = 10;
-  swap->add_option("--timeout", swap_timeout, "seconds")->capture_default_str();
+  swap->add_option("--arm", swap_arm,
+                   "arm to swap in (default: the one running; a later arm "
+                   "gets the swap when it starts)");
+  swap->add_option("--at-sample", swap_at,
+                   "sample of the arm at which the swap takes effect "
+                   "(default: --swap-lead samples ahead)");
+  orchestrator::Timeout swap_timeout{10000};
+  add_timeout(*swap, "--timeout", swap_timeout, "how long to wait for the orchestrator's answer");
+
+  // ---- status
+  auto* status = app.add_subcommand(
+      "status", "show the components on a domain/partition and whether a plant is publishing");
+  dds::DdsOptions dds_status;
+  dds::add_dds_options(*status, dds_status);
+  orchestrator::Timeout listen_for{2000};
+  add_timeout(*status, "--listen", listen_for, "how long to listen");
 
   // ---- scenarios
   auto* list = app.add_subcommand("scenarios", "list the shipped scenarios");
-  auto* check = app.add_subcommand("check", "validate a scenario file and exit");
+  auto* check = app.add_subcommand(
+      "check", "validate a scenario file (and its controllers' settings) and exit");
   std::string check_path;
   check->add_option("scenario", check_path)->required();
+  orchestrator::Timeout check_timeout{30000};
+  add_timeout(*check, "--timeout", check_timeout,
+              "how long an external controller's --check-scenario may take");
 
   CLI11_PARSE(app, argc, argv);
 
@@ -92,35 +149,52 @@ int main(int argc, char** argv) {
     }
     if (*check) {
       const auto s = config::load_scenario(check_path);
+      orchestrator::check_controllers(s, check_timeout);
       std::cout << s.origin << ": scenario " << s.name << " is valid\n";
       return 0;
     }
     if (*swap) {
-      std::cout << orchestrator::request_swap(dds_swap, to, swap_arm, swap_at,
-                                              std::chrono::seconds(swap_timeout))
-                << "\n";
+      const auto answer = orchestrator::request_swap(dds_swap, to, swap_arm, swap_at, swap_timeout);
+      if (!answer.accepted) {
+        std::fprintf(stderr, "cdlab: the orchestrator of run %s refused the swap: %s\n",
+                     answer.run_id.c_str(), answer.detail.c_str());
+        return 1;
+      }
+      std::cout << answer.detail << "\n";
+      return 0;
+    }
+    if (*status) {
+      const auto snap = orchestrator::listen(dds_status, listen_for);
+      for (const auto& c : snap.components)
+        std::printf("%-16s %-12s %s\n", c.component.c_str(), c.state.c_str(), c.run_id.c_str());
+      std::printf("profiles: %lld, applied inputs: %lld in %s s\n", snap.profiles, snap.applied,
+                  seconds_text(listen_for).c_str());
       return 0;
     }
     if (*mc) {
       const auto s = config::load_scenario(mc_scenario);
       mo.progress = !quiet;
-      const auto j = orchestrator::run_montecarlo(s, mo);
+      const auto j = experiment::run_montecarlo(s, mo);
       const fs::path dir = mc_out.empty() ? fs::path("runs") / (s.name + "-mc") : fs::path(mc_out);
       fs::create_directories(dir);
       std::ofstream(dir / "montecarlo.json") << j.dump(2) << "\n";
-      std::cout << j.dump(2) << "\n" << "written to " << (dir / "montecarlo.json").string() << "\n";
+      std::cout << j.dump(2) << "\n"
+                << "written to " << (dir / "montecarlo.json").string() << "\n";
       return 0;
     }
-    // run: validate every scenario before starting anything.
+    // run: validate every scenario (and its controllers) before starting anything.
     std::vector<config::Scenario> loaded;
-    for (const auto& name : scenarios) loaded.push_back(config::load_scenario(name));
+    for (const auto& name : scenarios) {
+      loaded.push_back(config::load_scenario(name));
+      orchestrator::check_controllers(loaded.back(), ro.answer_timeout);
+    }
     ro.dds = dds_run;
     if (run->get_option("--domain")->count() == 0)
       ro.dds.domain = ro.attach ? 0 : 100 + static_cast<int>(::getpid() % 100);
     if (run->get_option("--partition")->count() == 0 && !ro.attach)
       ro.dds.partition = "cdlab-" + std::to_string(::getpid());
     if (ro.bin_dir.empty()) ro.bin_dir = orchestrator::executable_dir();
-    ro.discovery_timeout = std::chrono::seconds(discovery);
+    ro.validate();
     std::string tables;
     for (const auto& s : loaded) {
       ro.seed = seed.value_or(s.run.seed);
@@ -138,8 +212,9 @@ int main(int argc, char** argv) {
       const std::string table = orchestrator::sigma_table(s, result);
       tables += table + "  run folder: " + ro.out_dir + "\n\n";
     }
-    std::cout << "\nStandard deviation sigma of the profile (initial disturbance, final per arm)\n\n"
-              << tables;
+    std::cout
+        << "\nStandard deviation sigma of the profile (initial disturbance, final per arm)\n\n"
+        << tables;
     return 0;
   } catch (const config::ScenarioError& e) {
     std::fprintf(stderr, "cdlab: scenario error: %s\n", e.what());

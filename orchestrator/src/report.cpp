@@ -1,5 +1,6 @@
 #include "cdlab/orchestrator/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -8,7 +9,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "cdlab/core/pseudo_svd.hpp"
+#include "text_format.hpp"
 
 namespace cdlab::orchestrator {
 namespace fs = std::filesystem;
@@ -16,17 +17,27 @@ using nlohmann::json;
 
 namespace {
 
-json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-std::string num(double x, int digits = 4) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
-  return buf;
+/// A markdown table cell: "—" when empty, '|' escaped.
+std::string table_cell(const std::string& text) {
+  if (text.empty()) return "—";
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += '\\';
+    out += c;
+  }
+  return out;
 }
+
+/// The sigma table's row label of an arm.
+std::string arm_label(const experiment::ArmMetrics& a) {
+  return a.name + " (" + a.controller + " at " + a.constraint_set + ")";
+}
+
+json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 std::string paper_sigma(const config::Scenario& s, const std::string& key) {
   const auto it = s.paper.sigma.find(key);
-  return it == s.paper.sigma.end() ? "—" : num(it->second);
+  return it == s.paper.sigma.end() ? "—" : fixed(it->second);
 }
 
 void write_file(const fs::path& p, const std::string& text) {
@@ -39,24 +50,46 @@ bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") =
 
 }  // namespace
 
+json model_json(const core::ProcessModel& m) {
+  json j;
+  j["params"] = vec(m.parameters);
+  j["gains"] = vec(m.gains);
+  j["ci_radius"] = vec(m.gain_radius);
+  j["confident"] = m.confident;
+  j["tau"] = m.tau;
+  j["theta"] = m.theta;
+  return j;
+}
+
+json design_facts_json(const core::DesignReport& report) {
+  json facts = json::object();
+  for (const auto& f : report.facts) {
+    json values;
+    if (f.values.size() == 1)
+      values = f.values.front();
+    else
+      values = f.values;
+    if (f.values.empty() && !f.text.empty())
+      facts[f.name] = f.text;
+    else if (!f.text.empty())
+      facts[f.name] = {{"values", values}, {"text", f.text}};
+    else
+      facts[f.name] = values;
+  }
+  return facts;
+}
+
 json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r) {
   json j;
   j["scenario"] = s.name;
   j["seed"] = r.seed;
-  json id;
-  id["params"] = vec(r.model.parameters);
-  id["gains"] = vec(r.model.gains);
+  json id = model_json(r.model);
   id["true_gains"] = vec(r.true_gains);
-  id["ci_radius"] = vec(r.model.gain_radius);
-  id["confident"] = r.model.confident;
-  id["tau"] = r.model.tau;
-  id["theta"] = r.model.theta;
   id["mode"] = s.identification.mode;
   j["identification"] = id;
-  j["svd"] = {{"lambda", r.svd.lambda},
-              {"mu", r.svd.mu_total},
-              {"mu_per_direction", r.svd.mu},
-              {"controlled_directions", r.svd.controlled_directions}};
+  json designs = json::object();
+  for (const auto& [instance, report] : r.designs) designs[instance] = design_facts_json(report);
+  j["designs"] = designs;
   json arms = json::array();
   for (const auto& a : r.arms)
     arms.push_back({{"name", a.name},
@@ -74,14 +107,15 @@ json summary_json(const config::Scenario& s, const experiment::ExperimentResult&
 std::string sigma_table(const config::Scenario& s, const experiment::ExperimentResult& r) {
   std::ostringstream o;
   o << s.name << " (seed " << r.seed << ")\n";
-  o << "  " << std::string(22, ' ') << "  cdlab     paper\n";
+  std::size_t width = std::string("initial disturbance").size();
+  for (const auto& a : r.arms) width = std::max(width, arm_label(a).size());
+  const int w = static_cast<int>(width);
+  o << "  " << std::string(width, ' ') << "  cdlab     paper\n";
   if (!r.arms.empty())
-    o << "  " << std::left << std::setw(22) << "initial disturbance" << "  "
-      << num(r.arms.front().sigma_initial) << "    " << paper_sigma(s, "initial") << "\n";
+    o << "  " << std::left << std::setw(w) << "initial disturbance"
+      << "  " << fixed(r.arms.front().sigma_initial) << "    " << paper_sigma(s, "initial") << "\n";
   for (const auto& a : r.arms) {
-    std::string label = a.controller == "svd" ? "SVD" : "QPF at " + a.constraint_set;
-    if (a.name != "svd" && a.name != "qpf-cs1" && a.name != "qpf-cs2") label += " (" + a.name + ")";
-    o << "  " << std::left << std::setw(22) << label << "  " << num(a.sigma_final) << "    "
+    o << "  " << std::left << std::setw(w) << arm_label(a) << "  " << fixed(a.sigma_final) << "    "
       << paper_sigma(s, a.name) << "\n";
   }
   return o.str();
@@ -102,27 +136,34 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
       d << i + 1 << " " << i << " " << r.model.gains(i) << " " << r.model.gain_radius(i) << " "
         << (i < r.true_gains.size() ? r.true_gains(i) : NAN) << "\n";
     write_file(figs / "gains.dat", d.str());
-    write_file(figs / "gains.gp",
-               "# Paper Figures 6/12: model gains with 95% confidence intervals, true gains (*).\n"
-               "set terminal svg size 800,500 dynamic background rgb 'white'\n"
-               "set output 'gains.svg'\n"
-               "set title '" + s.name + ": identified gains, 95% intervals, true gains'\n"
-               "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\n"
-               "set logscale y 10\nset yrange [1e-3:*]\n"
-               "set key top right\nset grid\n"
-               "set style fill transparent solid 0.3\n"
-               "plot 'gains.dat' using 1:(abs($3)):(abs($3)-$4 > 1e-3 ? abs($3)-$4 : 1e-3):(abs($3)+$4) "
-               "with yerrorbars title '|model gain| with 95% interval', \\\n"
-               "     'gains.dat' using 1:(abs($5)) with points pt 3 ps 1.5 title '|true gain| (*)'\n");
+    write_file(
+        figs / "gains.gp",
+        "# Paper Figures 6/12: model gains with 95% confidence intervals, true gains (*).\n"
+        "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set output 'gains.svg'\n"
+        "set title '" +
+            s.name +
+            ": identified gains, 95% intervals, true gains'\n"
+            "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\n"
+            "set logscale y 10\nset yrange [1e-3:*]\n"
+            "set key top right\nset grid\n"
+            "set style fill transparent solid 0.3\n"
+            "plot 'gains.dat' using 1:(abs($3)):(abs($3)-$4 > 1e-3 ? abs($3)-$4 : "
+            "1e-3):(abs($3)+$4) "
+            "with yerrorbars title '|model gain| with 95% interval', \\\n"
+            "     'gains.dat' using 1:(abs($5)) with points pt 3 ps 1.5 title '|true gain| (*)'\n");
     // A signed, linear-axis version: shows which intervals contain zero.
-    write_file(figs / "gains_signed.gp",
-               "set terminal svg size 800,500 dynamic background rgb 'white'\n"
-               "set output 'gains_signed.svg'\n"
-               "set title '" + s.name + ": signed gains, 95% intervals (interval across 0: sign unsure)'\n"
-               "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\nset grid\n"
-               "set xzeroaxis lt -1\n"
-               "plot 'gains.dat' using 1:3:4 with yerrorbars title 'model gain +- radius', \\\n"
-               "     'gains.dat' using 1:5 with points pt 3 ps 1.5 title 'true gain'\n");
+    write_file(
+        figs / "gains_signed.gp",
+        "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set output 'gains_signed.svg'\n"
+        "set title '" +
+            s.name +
+            ": signed gains, 95% intervals (interval across 0: sign unsure)'\n"
+            "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\nset grid\n"
+            "set xzeroaxis lt -1\n"
+            "plot 'gains.dat' using 1:3:4 with yerrorbars title 'model gain +- radius', \\\n"
+            "     'gains.dat' using 1:5 with points pt 3 ps 1.5 title 'true gain'\n");
   }
   // ---- figures 8 / 13 / 14: final profiles per arm with the initial disturbance
   if (!r.records.empty()) {
@@ -139,10 +180,13 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     }
     write_file(figs / "final_profiles.dat", d.str());
     std::string gp =
-        "# Paper Figures 8/13/14: steady-state profiles after control, initial disturbance dotted.\n"
+        "# Paper Figures 8/13/14: steady-state profiles after control, initial disturbance "
+        "dotted.\n"
         "set terminal svg size 800,500 dynamic background rgb 'white'\n"
         "set output 'final_profiles.svg'\n"
-        "set title '" + s.name + ": final profiles'\nset xlabel 'position'\nset ylabel 'y'\n"
+        "set title '" +
+        s.name +
+        ": final profiles'\nset xlabel 'position'\nset ylabel 'y'\n"
         "set grid\nset key outside right\n"
         "plot 'final_profiles.dat' using 1:2 with lines dt 3 lw 2 title 'initial disturbance'";
     for (std::size_t a = 0; a < r.records.size(); ++a)
@@ -168,14 +212,21 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     std::string gp =
         "# Paper Figures 9-11: time response of the profile (top) and inputs (bottom).\n"
         "set terminal svg size 900,700 dynamic background rgb 'white'\n"
-        "set output 'time_" + name + ".svg'\n"
-        "set multiplot layout 2,1 title '" + s.name + ", " + name + "'\n"
+        "set output 'time_" +
+        name +
+        ".svg'\n"
+        "set multiplot layout 2,1 title '" +
+        s.name + ", " + name +
+        "'\n"
         "set grid\nunset key\nset ylabel 'y (noise free)'\n"
-        "plot for [i=2:" + std::to_string(n + 1) + ":" + std::to_string(stride) +
-        "] 'time_" + name + ".dat' using 1:i with lines\n"
+        "plot for [i=2:" +
+        std::to_string(n + 1) + ":" + std::to_string(stride) + "] 'time_" + name +
+        ".dat' using 1:i with lines\n"
         "set xlabel 'time'\nset ylabel 'applied u'\n"
-        "plot for [i=" + std::to_string(n + 2) + ":" + std::to_string(2 * n + 1) + ":" +
-        std::to_string(stride) + "] 'time_" + name + ".dat' using 1:i with lines\n"
+        "plot for [i=" +
+        std::to_string(n + 2) + ":" + std::to_string(2 * n + 1) + ":" + std::to_string(stride) +
+        "] 'time_" + name +
+        ".dat' using 1:i with lines\n"
         "unset multiplot\n";
     write_file(figs / ("time_" + name + ".gp"), gp);
   }
@@ -189,11 +240,11 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     md << "## Identification (paper Table 1, Figure " << (s.plant.n == 5 ? "6" : "12") << ")\n\n";
     md << "Mode: " << s.identification.mode << ". Parameters c: ";
     for (Eigen::Index i = 0; i < r.model.parameters.size(); ++i)
-      md << (i ? ", " : "") << num(r.model.parameters(i));
+      md << (i ? ", " : "") << fixed(r.model.parameters(i));
     md << " (true: ";
     for (Eigen::Index i = 0; i < s.plant.parameters.size(); ++i)
-      md << (i ? ", " : "") << num(s.plant.parameters(i));
-    md << "). tau = " << num(r.model.tau) << ", theta = " << num(r.model.theta) << ".\n\n";
+      md << (i ? ", " : "") << fixed(s.plant.parameters(i));
+    md << "). tau = " << fixed(r.model.tau) << ", theta = " << fixed(r.model.theta) << ".\n\n";
     md << "| gain | model | 95% radius | true | sign known | sign right |";
     const bool paper_gains = !s.paper.model_gains.empty();
     if (paper_gains) md << " paper model | paper radius |";
@@ -204,31 +255,68 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
       const bool right = i < r.true_gains.size() && r.model.gains(i) * r.true_gains(i) > 0;
       unsure += !conf;
       wrong += !right;
-      md << "| " << i + 1 << " | " << num(r.model.gains(i)) << " | " << num(r.model.gain_radius(i))
-         << " | " << (i < r.true_gains.size() ? num(r.true_gains(i)) : "—") << " | "
+      md << "| " << i + 1 << " | " << fixed(r.model.gains(i)) << " | "
+         << fixed(r.model.gain_radius(i)) << " | "
+         << (i < r.true_gains.size() ? fixed(r.true_gains(i)) : "—") << " | "
          << (conf ? "yes" : "no") << " | " << (right ? "yes" : "**no**") << " |";
       if (paper_gains)
-        md << " " << (static_cast<std::size_t>(i) < s.paper.model_gains.size() ? num(s.paper.model_gains[static_cast<std::size_t>(i)]) : "—")
-           << " | " << (static_cast<std::size_t>(i) < s.paper.gain_radius.size() ? num(s.paper.gain_radius[static_cast<std::size_t>(i)]) : "—") << " |";
+        md << " "
+           << (static_cast<std::size_t>(i) < s.paper.model_gains.size()
+                   ? fixed(s.paper.model_gains[static_cast<std::size_t>(i)])
+                   : "—")
+           << " | "
+           << (static_cast<std::size_t>(i) < s.paper.gain_radius.size()
+                   ? fixed(s.paper.gain_radius[static_cast<std::size_t>(i)])
+                   : "—")
+           << " |";
       md << "\n";
     }
-    md << "\n" << unsure << " of " << r.model.gains.size() << " distinct gains are not known with "
+    md << "\n"
+       << unsure << " of " << r.model.gains.size() << " distinct gains are not known with "
        << "confidence; " << wrong << " have the wrong sign.\n\n";
     md << "![gains](figures/gains.svg)\n\n";
-    md << "## SVD controller design (paper Eqs. 9, 10, 18)\n\n";
-    md << r.svd.controlled_directions << " controlled directions; whole-system mu = "
-       << num(r.svd.mu_total) << (s.paper.mu ? " (paper: " + num(*s.paper.mu) + ")" : std::string())
-       << "; lambda_i = ";
-    for (std::size_t i = 0; i < r.svd.lambda.size(); ++i) md << (i ? ", " : "") << num(r.svd.lambda[i]);
-    md << " (lower bound " << num(s.svd.lambda_min_factor * s.plant.theta) << ").\n\n";
+    md << "## Controller designs\n\n";
+    md << "Each controller instance's design for the identified model, as it reports it";
+    md << (s.paper.design.empty() ? "" : "; the paper's value beside a fact it gives") << ".\n\n";
+    for (const auto& [instance, report] : r.designs) {
+      const auto spec = s.controllers.find(instance);
+      md << "### " << instance;
+      if (spec != s.controllers.end() && spec->second.kind != instance)
+        md << " (" << spec->second.kind << ")";
+      md << "\n\n";
+      if (report.empty()) {
+        md << "No design facts reported.\n\n";
+        continue;
+      }
+      const auto paper = s.paper.design.find(instance);
+      md << "| fact | value | unit | paper |\n|---|---|---|---|\n";
+      for (const auto& f : report.facts) {
+        std::string value;
+        for (std::size_t i = 0; i < f.values.size(); ++i)
+          value += (i ? ", " : "") + general(f.values[i]);
+        if (!f.text.empty()) value += value.empty() ? f.text : " (" + f.text + ")";
+        std::string reference = "—";
+        if (paper != s.paper.design.end())
+          if (const auto p = paper->second.find(f.name); p != paper->second.end())
+            reference = general(p->second);
+        md << "| " << f.name << " | " << table_cell(value) << " | " << table_cell(f.unit) << " | "
+           << reference << " |\n";
+      }
+      // A fact the paper gives that the controller does not report.
+      if (paper != s.paper.design.end())
+        for (const auto& [fact, value] : paper->second)
+          if (report.find(fact) == nullptr)
+            md << "| " << fact << " | — | — | " << general(value) << " |\n";
+      md << "\n";
+    }
     md << "## Closed loop (paper Table " << (s.plant.n == 5 ? "2" : "3") << ")\n\n";
     md << "| arm | controller | constraint set | sigma initial | sigma final | paper | max abs u | "
           "max bending | commands breaking a limit |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& a : r.arms)
       md << "| " << a.name << " | " << a.controller << " | " << a.constraint_set << " | "
-         << num(a.sigma_initial) << " | " << num(a.sigma_final) << " | " << paper_sigma(s, a.name)
-         << " | " << num(a.max_abs_u) << " | " << num(a.max_bending) << " | "
-         << a.constraint_violations << " |\n";
+         << fixed(a.sigma_initial) << " | " << fixed(a.sigma_final) << " | "
+         << paper_sigma(s, a.name) << " | " << fixed(a.max_abs_u) << " | " << fixed(a.max_bending)
+         << " | " << a.constraint_violations << " |\n";
     md << "\nPaper initial disturbance sigma: " << paper_sigma(s, "initial")
        << ". A single run matches the paper in kind (ordering, ratios), not digit for digit: "
           "disturbance and noise are random.\n\n";
@@ -237,7 +325,7 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
       const auto m = rec.metrics();
       md << "![" << m.name << "](figures/time_" << m.name << ".svg)\n\n";
       for (const auto& e : rec.events())
-        md << "- event at t = " << num(e.t, 1) << " (k = " << e.k << "): " << e.kind << " "
+        md << "- event at t = " << fixed(e.t, 1) << " (k = " << e.k << "): " << e.kind << " "
            << e.detail << "\n";
     }
     write_file(dir / "report.md", md.str());
@@ -255,7 +343,8 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
                               e.path().filename().string() + "' 2>>gnuplot.log";
       if (std::system(cmd.c_str()) != 0) ok = false;
     }
-  if (!ok) std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", figs.c_str());
+  if (!ok)
+    std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", figs.c_str());
   return ok;
 }
 

@@ -1,4 +1,5 @@
-// End-to-end tests of `cdlab run` with every component as a real process over DDS.
+// End-to-end tests of `cdlab run` with every component as a real process over DDS
+// (docs/PROTOCOL.md "Phases of a run", "Swaps"), and of `cdlab check`.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -25,7 +27,8 @@ const std::string kBin = CDLAB_BIN_DIR;
 const int kDomain = CDLAB_TEST_DOMAIN;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("cdlab-test-" + name + "-" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("cdlab-test-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -36,6 +39,10 @@ std::string slurp(const fs::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
 }
 
 int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int timeout_s = 600) {
@@ -52,78 +59,54 @@ bool any_process_on_domain(int domain) {
   return std::system(cmd.c_str()) == 0;
 }
 
-}  // namespace
-
-// paper-5x5-table1: the paper's mu, the ordering SVD < QPF CS-1 < QPF CS-2, QPF within its
-// limits, and the DDS numbers equal the in-process cores' bit for bit (lockstep determinism).
-TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
-  const fs::path dir = fresh_dir("table1");
-  const int domain = kDomain;
-  ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--seed", "1", "--out", (dir / "run").string(),
-                       "--domain", std::to_string(domain)},
-                      dir / "cdlab.log"),
-            0)
-      << slurp(dir / "cdlab.log");
-  const json j = json::parse(slurp(dir / "run" / "summary.json"));
-  EXPECT_NEAR(j["svd"]["mu"].get<double>(), 0.5416, 0.001);  // paper: 0.5416
-  EXPECT_EQ(j["svd"]["controlled_directions"].get<int>(), 3);
-  std::map<std::string, json> arm;
-  for (const auto& a : j["arms"]) arm[a["name"]] = a;
-  const double svd = arm["svd"]["sigma_final"], cs1 = arm["qpf-cs1"]["sigma_final"],
-               cs2 = arm["qpf-cs2"]["sigma_final"];
-  EXPECT_LT(svd, cs1);
-  EXPECT_LT(cs1, cs2);
-  EXPECT_EQ(arm["qpf-cs1"]["constraint_violations"].get<int>(), 0);
-  EXPECT_EQ(arm["qpf-cs2"]["constraint_violations"].get<int>(), 0);
-  // The Monte Carlo path (in-process cores) gives the same numbers for the same seed.
-  const auto s = cdlab::config::load_scenario("paper-5x5-table1");
-  const auto in = cdlab::experiment::run_in_process(s, 1, false);
-  for (const auto& a : in.arms) {
-    EXPECT_EQ(arm[a.name]["sigma_final"].get<double>(), a.sigma_final) << a.name;
-    EXPECT_EQ(arm[a.name]["sigma_initial"].get<double>(), a.sigma_initial) << a.name;
-    EXPECT_EQ(arm[a.name]["max_abs_u"].get<double>(), a.max_abs_u) << a.name;
-  }
-  EXPECT_TRUE(fs::exists(dir / "run" / "report.md"));
-  EXPECT_TRUE(fs::exists(dir / "run" / "run.sqlite"));
-  EXPECT_TRUE(fs::exists(dir / "run" / "figures" / "final_profiles.gp"));
-  EXPECT_FALSE(any_process_on_domain(domain));
-  fs::remove_all(dir);
+/// The pid `cdlab run` reported for a component it started ("cdlab: started svd (pid N)").
+pid_t started_pid(const std::string& log, const std::string& component) {
+  const std::string key = "cdlab: started " + component + " (pid ";
+  const auto at = log.find(key);
+  if (at == std::string::npos) return -1;
+  return static_cast<pid_t>(std::stol(log.substr(at + key.size())));
 }
 
-// Killing a component mid-run ends the run with its name in the error and no orphans.
-TEST(IntegrationOrchestrator, KilledComponentEndsRunWithItsName) {
-  const fs::path dir = fresh_dir("kill");
-  const int domain = kDomain + 1;
-  ChildProcess run("cdlab",
-                   {kBin + "/cdlab", "run", "blown-film-45", "--out", (dir / "run").string(),
-                    "--domain", std::to_string(domain)},
-                   (dir / "cdlab.log").string());
-  // Wait until the first closed-loop arm runs, then kill the controller in charge (SVD).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (slurp(dir / "cdlab.log").find("arm svd") == std::string::npos) {
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
-    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const std::string kill = "pkill -KILL -f -- 'cdlab-sv[d] --domain " + std::to_string(domain) + " '";
-  ASSERT_EQ(std::system(kill.c_str()), 0);
-  const auto rc = run.wait(std::chrono::seconds(60));
-  ASSERT_TRUE(rc.has_value());
-  EXPECT_EQ(*rc, 1);
-  const std::string log = slurp(dir / "cdlab.log");
-  EXPECT_NE(log.find("cdlab-svd"), std::string::npos) << log;
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_FALSE(any_process_on_domain(domain));
-  fs::remove_all(dir);
+/// The shipped paper-5x5-table1 text with its [[arms]] replaced by `arms`.
+std::string table1_with_arms(const std::string& arms) {
+  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
+  const auto cut = toml.find("[[arms]]");
+  const auto paper = toml.find("[paper]");
+  if (cut == std::string::npos || paper == std::string::npos || paper < cut) return {};
+  return toml.substr(0, cut) + arms + "\n" + toml.substr(paper);
 }
 
-namespace {
+struct Rows {
+  long long count = 0;
+  long long distinct_k = 0;
+  long long min_k = -1;
+  long long max_k = -1;
+};
+
+/// Rows of `table` (profile or applied) of one arm in the run record.
+Rows rows_of(const fs::path& db, const std::string& table, const std::string& arm) {
+  Rows r;
+  sqlite3* h = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return r;
+  sqlite3_stmt* st = nullptr;
+  const std::string sql =
+      "SELECT count(*), count(DISTINCT k), min(k), max(k) FROM " + table + " WHERE arm = ?";
+  sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr);
+  sqlite3_bind_text(st, 1, arm.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st) == SQLITE_ROW)
+    r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), sqlite3_column_int64(st, 2),
+         sqlite3_column_int64(st, 3)};
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return r;
+}
+
 struct AppliedRow {
   long long k;
   std::string controller;
   std::vector<double> u;
 };
+
 std::vector<AppliedRow> applied_rows(const fs::path& db, const std::string& arm) {
   sqlite3* h = nullptr;
   std::vector<AppliedRow> rows;
@@ -141,22 +124,143 @@ std::vector<AppliedRow> applied_rows(const fs::path& db, const std::string& arm)
   sqlite3_close(h);
   return rows;
 }
+
 double max_step(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;
   for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
   return m;
 }
+
+/// Every arm of the run published exactly `samples` Profiles and AppliedInputs, k = 0 ..
+/// samples - 1, none past the end.
+void expect_exact_samples(const fs::path& db, const cdlab::config::Scenario& s) {
+  const long long samples = std::lround(s.run.duration / s.plant.sample_time);
+  for (const auto& arm : s.run.arms)
+    for (const char* table : {"profile", "applied"}) {
+      const Rows r = rows_of(db, table, arm.name);
+      EXPECT_EQ(r.count, samples) << table << " of arm " << arm.name;
+      EXPECT_EQ(r.distinct_k, samples) << table << " of arm " << arm.name;
+      EXPECT_EQ(r.min_k, 0) << table << " of arm " << arm.name;
+      EXPECT_EQ(r.max_k, samples - 1) << table << " of arm " << arm.name;
+    }
+}
+
+/// summary.json's design facts of one instance equal the in-process design report's.
+void expect_same_design(const json& facts, const cdlab::core::DesignReport& report,
+                        const std::string& instance) {
+  for (const auto& f : report.facts) {
+    ASSERT_TRUE(facts.contains(f.name)) << instance << "." << f.name;
+    const json& j = facts[f.name];
+    const json& values = j.is_object() ? j["values"] : j;
+    if (f.values.size() == 1) {
+      EXPECT_EQ(values.get<double>(), f.values.front()) << instance << "." << f.name;
+    } else if (!f.values.empty() || f.text.empty()) {
+      EXPECT_EQ(values.get<std::vector<double>>(), f.values) << instance << "." << f.name;
+    }
+    if (!f.text.empty()) {
+      const json& text = j.is_object() ? j["text"] : j;
+      EXPECT_EQ(text.get<std::string>(), f.text) << instance << "." << f.name;
+    }
+  }
+}
+
+/// A component started by the test (--attach runs): a built-in controller node or a cdlab
+/// executable, with the DDS options of the test.
+std::unique_ptr<ChildProcess> start_component(const std::string& id, std::vector<std::string> argv,
+                                              int domain, const std::string& partition,
+                                              const fs::path& dir) {
+  argv.insert(argv.end(), {"--domain", std::to_string(domain), "--partition", partition});
+  return std::make_unique<ChildProcess>(id, argv, (dir / (id + ".log")).string());
+}
+
 }  // namespace
+
+// paper-5x5-table1: the paper's mu, the ordering SVD < QPF CS-1 < QPF CS-2, QPF within its
+// limits, the DDS numbers and designs equal the in-process cores' bit for bit (lockstep
+// determinism), and every arm has exactly its samples (the plant stops by itself).
+TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
+  const fs::path dir = fresh_dir("table1");
+  const int domain = kDomain;
+  ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--seed", "1", "--out", (dir / "run").string(),
+                       "--domain", std::to_string(domain)},
+                      dir / "cdlab.log"),
+            0)
+      << slurp(dir / "cdlab.log");
+  const json j = json::parse(slurp(dir / "run" / "summary.json"));
+  EXPECT_NEAR(j["designs"]["svd"]["mu_total"].get<double>(), 0.5416, 0.001);  // paper: 0.5416
+  EXPECT_EQ(j["designs"]["svd"]["controlled_directions"].get<int>(), 3);
+  std::map<std::string, json> arm;
+  for (const auto& a : j["arms"]) arm[a["name"]] = a;
+  const double svd = arm["svd"]["sigma_final"], cs1 = arm["qpf-cs1"]["sigma_final"],
+               cs2 = arm["qpf-cs2"]["sigma_final"];
+  EXPECT_LT(svd, cs1);
+  EXPECT_LT(cs1, cs2);
+  EXPECT_EQ(arm["qpf-cs1"]["constraint_violations"].get<int>(), 0);
+  EXPECT_EQ(arm["qpf-cs2"]["constraint_violations"].get<int>(), 0);
+  // The Monte Carlo path (in-process cores) gives the same numbers for the same seed.
+  const auto s = cdlab::config::load_scenario("paper-5x5-table1");
+  const auto in = cdlab::experiment::run_in_process(s, 1, false);
+  ASSERT_EQ(arm.size(), in.arms.size());
+  for (const auto& a : in.arms) {
+    ASSERT_TRUE(arm.count(a.name)) << a.name;
+    EXPECT_EQ(arm[a.name]["sigma_final"].get<double>(), a.sigma_final) << a.name;
+    EXPECT_EQ(arm[a.name]["sigma_initial"].get<double>(), a.sigma_initial) << a.name;
+    EXPECT_EQ(arm[a.name]["max_abs_u"].get<double>(), a.max_abs_u) << a.name;
+  }
+  // Every instance's design over DDS is the in-process design.
+  ASSERT_EQ(j["designs"].size(), s.controllers.size());
+  for (const auto& [instance, report] : in.designs) {
+    ASSERT_TRUE(j["designs"].contains(instance)) << instance;
+    expect_same_design(j["designs"][instance], report, instance);
+  }
+  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  const std::string report = slurp(dir / "run" / "report.md");
+  EXPECT_TRUE(contains(report, "## Controller designs")) << report;
+  EXPECT_TRUE(contains(report, "| mu_total | 0.5416 | 1 | 0.5416 |")) << report;
+  EXPECT_TRUE(fs::exists(dir / "run" / "run.sqlite"));
+  EXPECT_TRUE(fs::exists(dir / "run" / "figures" / "final_profiles.gp"));
+  EXPECT_FALSE(any_process_on_domain(domain));
+  fs::remove_all(dir);
+}
+
+// Killing a component mid-run ends the run with its name in the error and no orphans.
+TEST(IntegrationOrchestrator, KilledComponentEndsRunWithItsName) {
+  const fs::path dir = fresh_dir("kill");
+  const int domain = kDomain + 1;
+  ChildProcess run("cdlab",
+                   {kBin + "/cdlab", "run", "blown-film-45", "--out", (dir / "run").string(),
+                    "--domain", std::to_string(domain)},
+                   (dir / "cdlab.log").string());
+  // Wait until the first closed-loop arm runs, then kill the controller in charge (svd), by
+  // the pid `cdlab run` reported for it.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
+    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const pid_t svd = started_pid(slurp(dir / "cdlab.log"), "svd");
+  ASSERT_GT(svd, 0) << slurp(dir / "cdlab.log");
+  ASSERT_EQ(::kill(svd, SIGKILL), 0);
+  const auto rc = run.wait(std::chrono::seconds(60));
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 1);
+  const std::string log = slurp(dir / "cdlab.log");
+  EXPECT_TRUE(contains(log, "component svd died")) << log;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_FALSE(any_process_on_domain(domain));
+  fs::remove_all(dir);
+}
 
 // A scheduled swap QPF -> SVD at t = 30: at the scheduled sample, recorded, and bumpless (the
 // applied input does not jump by more than the controllers' normal move size).
 TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
   const fs::path dir = fresh_dir("swap");
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
-  const auto cut = toml.find("[[arms]]");
-  toml = toml.substr(0, cut) +
-         "[[arms]]\nname = \"swap\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n"
-         "swaps = [{at = 30.0, to = \"svd\"}]\n\n" + toml.substr(toml.find("[paper]"));
+  const std::string toml = table1_with_arms(
+      "[[arms]]\nname = \"swap\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n"
+      "swaps = [{at = 30.0, to = \"svd\"}]\n");
+  ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "swap.toml") << toml;
   ASSERT_EQ(run_cdlab({"run", (dir / "swap.toml").string(), "--out", (dir / "run").string(),
                        "--domain", std::to_string(kDomain + 2)},
@@ -164,7 +268,7 @@ TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
             0)
       << slurp(dir / "cdlab.log");
   const auto rows = applied_rows(dir / "run" / "run.sqlite", "swap");
-  ASSERT_GE(rows.size(), 600u);
+  ASSERT_EQ(rows.size(), 600u);
   const long long K = 300;  // t = 30 / Ts = 0.1
   double normal = 0;        // largest move elsewhere in the arm (after the first second)
   for (std::size_t i = 11; i < rows.size(); ++i) {
@@ -176,12 +280,13 @@ TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
   }
   EXPECT_LE(max_step(rows[K].u, rows[K - 1].u), normal);
   const std::string report = slurp(dir / "run" / "report.md");
-  EXPECT_NE(report.find("swap"), std::string::npos);
+  EXPECT_TRUE(contains(report, "swap to svd at k = 300: sample applied from svd")) << report;
   fs::remove_all(dir);
 }
 
 // `cdlab swap` from another process switches a running run: at the announced sample, from
-// the applied input, recorded.
+// the applied input, recorded. A swap for a later arm is kept for it; a sample that has passed
+// and a controller that is not an instance of the scenario are refused (Status FAULT).
 TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   const fs::path dir = fresh_dir("live");
   std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
@@ -197,40 +302,46 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
                     (dir / "run").string(), "--domain", domain, "--partition", partition},
                    (dir / "cdlab.log").string());
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (slurp(dir / "cdlab.log").find("arm svd") == std::string::npos) {
+  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
     ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
     ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ChildProcess swap("cdlab swap",
-                    {kBin + "/cdlab", "swap", "--to", "qpf", "--domain", domain, "--partition",
-                     partition},
-                    (dir / "swap.log").string());
-  const auto swap_rc = swap.wait(std::chrono::seconds(30));
-  ASSERT_TRUE(swap_rc.has_value());
-  ASSERT_EQ(*swap_rc, 0) << slurp(dir / "swap.log");
+  auto swap = [&](const std::vector<std::string>& args, const std::string& log) {
+    std::vector<std::string> argv{kBin + "/cdlab", "swap"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), {"--domain", domain, "--partition", partition});
+    ChildProcess p("cdlab swap", argv, (dir / log).string());
+    return p.wait(std::chrono::seconds(30)).value_or(-1);
+  };
+  ASSERT_EQ(swap({"--to", "qpf"}, "swap.log"), 0) << slurp(dir / "swap.log");
   const std::string answer = slurp(dir / "swap.log");
   const auto at = answer.find("at sample ");
   ASSERT_NE(at, std::string::npos) << answer;
   const long long K = std::stoll(answer.substr(at + 10));
+  EXPECT_TRUE(contains(answer, "swap to qpf at sample " + std::to_string(K) + " of arm svd"))
+      << answer;
   // A swap for a later arm at a chosen sample: kept, and sent before that arm starts.
-  ChildProcess later("cdlab swap",
-                     {kBin + "/cdlab", "swap", "--to", "svd", "--arm", "qpf-cs1", "--at-sample",
-                      "100", "--domain", domain, "--partition", partition},
-                     (dir / "swap2.log").string());
-  const auto later_rc = later.wait(std::chrono::seconds(30));
-  ASSERT_TRUE(later_rc.has_value());
-  ASSERT_EQ(*later_rc, 0) << slurp(dir / "swap2.log");
-  EXPECT_NE(slurp(dir / "swap2.log").find("at sample 100 of arm qpf-cs1"), std::string::npos);
+  ASSERT_EQ(swap({"--to", "svd", "--arm", "qpf-cs1", "--at-sample", "100"}, "swap2.log"), 0)
+      << slurp(dir / "swap2.log");
+  EXPECT_TRUE(contains(slurp(dir / "swap2.log"), "at sample 100 of arm qpf-cs1"));
   // A swap for a sample that has passed is refused with a reason.
-  ChildProcess late("cdlab swap",
-                    {kBin + "/cdlab", "swap", "--to", "svd", "--at-sample", "1", "--domain",
-                     domain, "--partition", partition},
-                    (dir / "swap3.log").string());
-  const auto late_rc = late.wait(std::chrono::seconds(30));
-  ASSERT_TRUE(late_rc.has_value());
-  EXPECT_EQ(*late_rc, 1);
-  EXPECT_NE(slurp(dir / "swap3.log").find("refused"), std::string::npos) << slurp(dir / "swap3.log");
+  EXPECT_EQ(swap({"--to", "svd", "--at-sample", "1"}, "swap3.log"), 1);
+  EXPECT_TRUE(
+      contains(slurp(dir / "swap3.log"), "refused the swap: sample 1 of arm svd has passed"))
+      << slurp(dir / "swap3.log");
+  // A controller that is not an instance of the scenario is refused, naming the instances.
+  const auto s = cdlab::config::load_scenario((dir / "live.toml").string());
+  EXPECT_EQ(swap({"--to", "nosuch"}, "swap4.log"), 1);
+  const std::string unknown = slurp(dir / "swap4.log");
+  std::string instances;
+  for (const auto& [name, spec] : s.controllers)
+    instances += (instances.empty() ? "" : ", ") + name;
+  EXPECT_TRUE(contains(unknown, "no controller instance \"nosuch\"")) << unknown;
+  EXPECT_TRUE(contains(unknown, "(instances: " + instances + ")")) << unknown;
+  // So is an arm the scenario does not have.
+  EXPECT_EQ(swap({"--to", "qpf", "--arm", "nosuch"}, "swap5.log"), 1);
+  EXPECT_TRUE(contains(slurp(dir / "swap5.log"), "no arm \"nosuch\"")) << slurp(dir / "swap5.log");
   const auto rc = run.wait(std::chrono::seconds(600));
   ASSERT_TRUE(rc.has_value());
   ASSERT_EQ(*rc, 0) << slurp(dir / "cdlab.log");
@@ -241,6 +352,124 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   ASSERT_GT(rows2.size(), 101u);
   for (const auto& r : rows2) EXPECT_EQ(r.controller, r.k < 100 ? "qpf" : "svd") << r.k;
   const std::string report = slurp(dir / "run" / "report.md");
-  EXPECT_NE(report.find("to qpf at k = " + std::to_string(K)), std::string::npos) << report;
+  EXPECT_TRUE(contains(report, "to qpf at k = " + std::to_string(K))) << report;
+  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  fs::remove_all(dir);
+}
+
+// `cdlab run --attach` with components the test started: the run uses them, and after it
+// they stay up and idle (STOP *): no Profile arrives for 2 s after the run ended.
+TEST(IntegrationOrchestrator, AttachedComponentsStayIdleAfterTheRun) {
+  const fs::path dir = fresh_dir("attach");
+  const int domain = kDomain + 4;
+  const std::string partition = "attach-" + std::to_string(::getpid());
+  const auto s = cdlab::config::load_scenario("paper-5x5-table1");
+  std::vector<std::unique_ptr<ChildProcess>> nodes;
+  nodes.push_back(start_component("plant", {kBin + "/cdlab-plant"}, domain, partition, dir));
+  nodes.push_back(
+      start_component("identifier", {kBin + "/cdlab-identifier"}, domain, partition, dir));
+  for (const auto& [name, spec] : s.controllers) {
+    ASSERT_FALSE(spec.external()) << name;
+    nodes.push_back(start_component(name,
+                                    {kBin + "/cdlab-controller", "--controller", spec.kind, "--id",
+                                     name, "--strength", std::to_string(spec.strength)},
+                                    domain, partition, dir));
+  }
+  ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--attach", "--out", (dir / "run").string(),
+                       "--domain", std::to_string(domain), "--partition", partition},
+                      dir / "cdlab.log"),
+            0)
+      << slurp(dir / "cdlab.log");
+  for (auto& n : nodes) EXPECT_TRUE(n->running()) << n->name() << " exited after the run";
+  ASSERT_EQ(run_cdlab({"status", "--domain", std::to_string(domain), "--partition", partition,
+                       "--listen", "2"},
+                      dir / "status.log", 30),
+            0)
+      << slurp(dir / "status.log");
+  const std::string status = slurp(dir / "status.log");
+  EXPECT_TRUE(contains(status, "profiles: 0, applied inputs: 0")) << status;
+  std::istringstream lines(status);
+  std::string line;
+  bool plant_seen = false;
+  while (std::getline(lines, line))
+    if (line.rfind("plant ", 0) == 0) {
+      plant_seen = true;
+      EXPECT_TRUE(contains(line, " idle ")) << line;
+    }
+  EXPECT_TRUE(plant_seen) << status;
+  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  nodes.clear();
+  fs::remove_all(dir);
+}
+
+// An external controller ([controllers.NAME] command = ...) is started from its command with
+// its args, --id and --strength, and drives its arm.
+TEST(IntegrationOrchestrator, ExternalControllerRunsFromItsCommand) {
+  const fs::path dir = fresh_dir("external");
+  std::string toml = table1_with_arms(
+      "[controllers.ext]\nkind = \"svd\"\ncommand = \"" + kBin +
+      "/cdlab-controller\"\nargs = [\"--controller\", \"svd\"]\nlambda_min_factor = 1.7\n\n"
+      "[[arms]]\nname = \"ext\"\ncontroller = \"ext\"\nconstraint_set = \"CS-1\"\n");
+  ASSERT_FALSE(toml.empty());
+  const auto run_at = toml.find("duration = 60.0");
+  ASSERT_NE(run_at, std::string::npos);
+  toml.replace(run_at, std::string("duration = 60.0").size(), "duration = 20.0");
+  std::ofstream(dir / "ext.toml") << toml;
+  ASSERT_EQ(run_cdlab({"run", (dir / "ext.toml").string(), "--out", (dir / "run").string(),
+                       "--domain", std::to_string(kDomain + 5)},
+                      dir / "cdlab.log"),
+            0)
+      << slurp(dir / "cdlab.log");
+  const auto rows = applied_rows(dir / "run" / "run.sqlite", "ext");
+  ASSERT_EQ(rows.size(), 200u);
+  for (const auto& r : rows) EXPECT_EQ(r.controller, "ext") << r.k;
+  const json j = json::parse(slurp(dir / "run" / "summary.json"));
+  EXPECT_NEAR(j["designs"]["ext"]["mu_total"].get<double>(), 0.5416, 0.001);
+  EXPECT_TRUE(fs::exists(dir / "run" / "logs" / "ext.log"));
+  EXPECT_FALSE(any_process_on_domain(kDomain + 5));
+  fs::remove_all(dir);
+}
+
+// `cdlab check` validates the controllers' settings with the controllers' own rules, and
+// runs an external controller's --check-scenario.
+TEST(IntegrationOrchestrator, CheckValidatesControllerSettings) {
+  const fs::path dir = fresh_dir("check");
+  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
+  ASSERT_EQ(run_cdlab({"check", "paper-5x5-table1"}, dir / "ok.log", 60), 0)
+      << slurp(dir / "ok.log");
+  // [controllers.qpf] beta = 0 is refused by QPF's own validation, naming the key.
+  const auto beta = toml.find("beta = 1e-6");
+  ASSERT_NE(beta, std::string::npos);
+  std::string bad = toml;
+  bad.replace(beta, std::string("beta = 1e-6").size(), "beta = 0");
+  std::ofstream(dir / "beta.toml") << bad;
+  EXPECT_EQ(run_cdlab({"check", (dir / "beta.toml").string()}, dir / "beta.log", 60), 2);
+  EXPECT_TRUE(contains(slurp(dir / "beta.log"), "controllers.qpf.beta")) << slurp(dir / "beta.log");
+  // `cdlab run` refuses it before starting anything.
+  EXPECT_EQ(run_cdlab({"run", (dir / "beta.toml").string(), "--out", (dir / "run").string(),
+                       "--domain", std::to_string(kDomain + 6)},
+                      dir / "run.log", 60),
+            2);
+  EXPECT_TRUE(contains(slurp(dir / "run.log"), "controllers.qpf.beta")) << slurp(dir / "run.log");
+  EXPECT_FALSE(fs::exists(dir / "run" / "run.sqlite"));
+  // An external controller's own check: its kind is not what the executable serves, so its
+  // --check-scenario exits 2 and `cdlab check` names the instance and the exit code.
+  const auto arms = toml.find("[[arms]]");
+  ASSERT_NE(arms, std::string::npos);
+  std::string ext = toml;
+  ext.insert(arms, "[controllers.ext]\nkind = \"mine\"\ncommand = \"" + kBin +
+                       "/cdlab-controller\"\nargs = [\"--controller\", \"svd\"]\n\n");
+  std::ofstream(dir / "ext.toml") << ext;
+  EXPECT_EQ(run_cdlab({"check", (dir / "ext.toml").string()}, dir / "ext.log", 60), 2);
+  const std::string ext_log = slurp(dir / "ext.log");
+  EXPECT_TRUE(contains(ext_log, "controllers.ext")) << ext_log;
+  EXPECT_TRUE(contains(ext_log, "exit code 2")) << ext_log;
+  // A command that does not exist is named before anything runs.
+  std::string missing = toml;
+  missing.insert(arms, "[controllers.ext]\ncommand = \"/nonexistent/controller\"\n\n");
+  std::ofstream(dir / "missing.toml") << missing;
+  EXPECT_EQ(run_cdlab({"check", (dir / "missing.toml").string()}, dir / "missing.log", 60), 2);
+  EXPECT_TRUE(contains(slurp(dir / "missing.log"), "controllers.ext.command"))
+      << slurp(dir / "missing.log");
   fs::remove_all(dir);
 }

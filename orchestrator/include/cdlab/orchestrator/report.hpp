@@ -1,15 +1,26 @@
 #pragma once
-// Run folder outputs: summary.json, report.md (our Table 1 / Figure 6 / Table 2 or 3 beside
-// the paper's numbers), figures drawn by gnuplot from .dat files with the .gp scripts kept
-// beside them (users restyle and re-run `gnuplot fig8.gp`).
+// Run folder outputs: summary.json, report.md (our Table 1 / Figure 6, the controller designs
+// and Table 2 or 3 beside the paper's numbers), figures drawn by gnuplot from .dat files with
+// the .gp scripts kept beside them (users restyle and re-run `gnuplot fig8.gp`).
 
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/core/design_report.hpp"
+#include "cdlab/core/process_model.hpp"
 #include "cdlab/experiment/in_process.hpp"
 
 namespace cdlab::orchestrator {
+
+/// The identified model as JSON (params, gains, ci_radius, confident, tau, theta): the
+/// "identification" block of summary.json and the model rows of the run record.
+nlohmann::json model_json(const core::ProcessModel& model);
+
+/// A controller's design facts as JSON, {fact: value}: a number when the fact has one value,
+/// an array when it has several (or none and no text), its text otherwise; a fact with both
+/// values and text becomes {"values": ..., "text": ...}.
+nlohmann::json design_facts_json(const core::DesignReport& report);
 
 nlohmann::json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r);
 /// The sigma table (initial and final per arm, ours and the paper's) as plain text.

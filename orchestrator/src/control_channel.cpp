@@ -1,0 +1,164 @@
+#include "control_channel.hpp"
+
+#include "cdlab/dds/component.hpp"
+
+namespace cdlab::orchestrator {
+
+namespace {
+constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
+constexpr const char* kSelf = "orchestrator";
+}  // namespace
+
+ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id,
+                               std::string scenario_toml, std::uint64_t seed)
+    : run_id_(std::move(run_id)),
+      scenario_toml_(std::move(scenario_toml)),
+      seed_(seed),
+      control_topic_(participant),
+      status_topic_(participant),
+      control_writer_(participant, control_topic_),
+      control_reader_(participant, control_topic_),
+      status_writer_(participant, status_topic_),
+      status_reader_(participant, status_topic_) {
+  dds::assign_string(status_out_->component, kSelf);
+  dds::assign_string(status_out_->run_id, run_id_);
+}
+
+void ControlChannel::attach(dds::WaitSet& ws, dds_attach_t first) {
+  ws.attach(status_reader_.condition(), first);
+  ws.attach(control_reader_.condition(), first + 1);
+}
+
+unsigned long long ControlChannel::send(const Command& c) {
+  cdlab_msg_Control& m = *control_out_;
+  dds::assign_string(m.run_id, run_id_);
+  m.seq = ++seq_;
+  m.command = c.verb;
+  dds::assign_string(m.target, c.target);
+  dds::assign_string(m.scenario_toml,
+                     c.verb == cdlab_msg_CONTROL_RESET ? scenario_toml_ : std::string());
+  m.seed = seed_;
+  dds::assign_string(m.arm, c.arm);
+  dds::assign_string(m.constraint_set, c.constraint_set);
+  m.disturbance_on = c.disturbance_on;
+  m.noise_on = c.noise_on;
+  m.at_sample = c.at_sample;
+  m.until_sample = c.until_sample;
+  dds::assign_string(m.controller, "");
+  control_writer_.write(control_out_);
+  return m.seq;
+}
+
+void ControlChannel::drain(const EventSink& events) {
+  while (status_reader_.take_valid(status_in_)) {
+    const cdlab_msg_Status& st = *status_in_;
+    const std::string component(dds::text(st.component));
+    if (component == kSelf) continue;
+    Peer& p = peers_[component];
+    p.last_seen = Clock::now();
+    p.state = std::string(dds::text(st.state));
+    p.run_id = std::string(dds::text(st.run_id));
+    if (p.run_id != run_id_) continue;
+    const std::string detail(dds::text(st.detail));
+    switch (st.kind) {
+      case cdlab_msg_STATUS_READY:
+        if (st.control_seq > 0) replies_[{component, st.control_seq}] = Reply{true, detail};
+        break;
+      case cdlab_msg_STATUS_FAULT:
+        if (st.control_seq > 0) {
+          replies_[{component, st.control_seq}] = Reply{false, detail};
+        } else {
+          faults_.emplace(component, detail);  // the first one is kept
+        }
+        events("fault", component + ": " + detail);
+        break;
+      case cdlab_msg_STATUS_INFO:
+        events("info", component + ": " + detail);
+        break;
+      case cdlab_msg_STATUS_DONE:
+        done_.insert(component);
+        break;
+      case cdlab_msg_STATUS_HEARTBEAT:
+        break;
+    }
+  }
+  while (control_reader_.take_valid(control_in_)) {
+    const cdlab_msg_Control& c = *control_in_;
+    if (c.command != cdlab_msg_CONTROL_SWAP || dds::text(c.target) != kSelf) continue;
+    // A request of another run belongs to another orchestrator on this partition.
+    if (dds::text(c.run_id) != run_id_) continue;
+    const auto seen = requested_.find(c.seq);
+    if (seen != requested_.end()) {
+      if (seen->second) {
+        SwapRequest again;
+        again.seq = c.seq;
+        answer_request(again, seen->second->first, seen->second->second);
+      }
+      continue;
+    }
+    requested_[c.seq] = std::nullopt;
+    requests_.push_back(
+        {c.seq, std::string(dds::text(c.controller)), std::string(dds::text(c.arm)), c.at_sample});
+  }
+}
+
+std::optional<Reply> ControlChannel::reply(const std::string& component,
+                                           unsigned long long seq) const {
+  const auto it = replies_.find({component, seq});
+  if (it == replies_.end()) return std::nullopt;
+  return it->second;
+}
+
+const Peer* ControlChannel::peer(const std::string& component) const {
+  const auto it = peers_.find(component);
+  return it == peers_.end() ? nullptr : &it->second;
+}
+
+std::optional<std::string> ControlChannel::fault_of(const std::string& component) const {
+  const auto it = faults_.find(component);
+  if (it == faults_.end()) return std::nullopt;
+  return it->second;
+}
+
+void ControlChannel::clear_notices() {
+  faults_.clear();
+  done_.clear();
+}
+
+std::optional<SwapRequest> ControlChannel::next_request() {
+  if (requests_.empty()) return std::nullopt;
+  SwapRequest r = std::move(requests_.front());
+  requests_.pop_front();
+  return r;
+}
+
+void ControlChannel::answer_request(const SwapRequest& r, const Reply& answer,
+                                    unsigned long long k) {
+  requested_[r.seq] = std::make_pair(answer, k);
+  publish(answer.ready ? cdlab_msg_STATUS_READY : cdlab_msg_STATUS_FAULT, r.seq, k, answer.detail);
+}
+
+void ControlChannel::set_state(const std::string& state, const std::string& detail) {
+  state_ = state;
+  state_detail_ = detail;
+  publish(cdlab_msg_STATUS_HEARTBEAT, 0, 0, detail);
+}
+
+void ControlChannel::heartbeat_if_due() {
+  if (Clock::now() - last_heartbeat_ >= kHeartbeatPeriod)
+    publish(cdlab_msg_STATUS_HEARTBEAT, 0, 0, state_detail_);
+}
+
+void ControlChannel::publish(cdlab_msg_StatusKind kind, unsigned long long control_seq,
+                             unsigned long long k, const std::string& detail) {
+  cdlab_msg_Status& st = *status_out_;
+  st.kind = kind;
+  st.control_seq = control_seq;
+  st.k = k;
+  dds::assign_string(st.state, state_);
+  dds::assign_string(st.detail, detail);
+  status_writer_.write(status_out_);
+  last_heartbeat_ = Clock::now();
+}
+
+}  // namespace cdlab::orchestrator

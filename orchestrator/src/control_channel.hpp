@@ -1,0 +1,136 @@
+#pragma once
+// The orchestrator's side of Control and Status (docs/PROTOCOL.md "Control handling"):
+//
+//   out    Control samples of the run, seq increasing per Control; a Command names its fields
+//          (no positional flags); RESET always carries the scenario text and the seed.
+//   in     Status of every component: last seen and state word (heartbeats, any run); for the
+//          run: the answer to each Control by (component, seq) as READY or FAULT with its
+//          detail (told apart by the Status kind, never by text), unsolicited FAULTs and DONE
+//          since clear_notices(), INFO and FAULT as events of the run record.
+//   requests   Control SWAP addressed to "orchestrator" of this run, queued for the
+//          swap coordinator; answered with Status READY/FAULT to the request's seq.
+//   own Status   heartbeats with the orchestrator's state word (starting, running, finished,
+//          failed) every 500 ms and on every change.
+
+#include <chrono>
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/waitset.hpp"
+
+namespace cdlab::orchestrator {
+
+using Clock = std::chrono::steady_clock;
+
+/// One Control command, by field (docs/PROTOCOL.md lists which verb reads which).
+struct Command {
+  cdlab_msg_ControlCommand verb = cdlab_msg_CONTROL_RESET;
+  std::string target{};                 ///< component id or "*"
+  std::string arm{};                    ///< RESET: the arm ("identification" or an arm name)
+  std::string constraint_set{};         ///< RESET, SET_CONSTRAINTS
+  bool disturbance_on = false;          ///< RESET
+  bool noise_on = false;                ///< RESET
+  unsigned long long at_sample = 0;     ///< ACTIVATE, DEACTIVATE, IDENTIFY, PAUSE
+  unsigned long long until_sample = 0;  ///< START (0: no end)
+};
+
+/// A component's answer to one Control.
+struct Reply {
+  bool ready = false;  ///< Status READY; false: FAULT (refused)
+  std::string detail;  ///< what was done, or why it was refused
+};
+
+/// What is known of a component from its Status.
+struct Peer {
+  Clock::time_point last_seen{};
+  std::string state;   ///< state word of its latest Status
+  std::string run_id;  ///< run of its latest Status
+};
+
+/// A live swap request (Control SWAP to "orchestrator").
+struct SwapRequest {
+  unsigned long long seq = 0;
+  std::string controller;            ///< instance to hand the loop to
+  std::string arm;                   ///< empty: the arm running
+  unsigned long long at_sample = 0;  ///< 0: the orchestrator chooses
+};
+
+class ControlChannel {
+ public:
+  /// An event of the run worth recording: kind ("fault", "info"), detail.
+  using EventSink = std::function<void(const std::string& kind, const std::string& detail)>;
+
+  ControlChannel(dds::Participant& participant, std::string run_id, std::string scenario_toml,
+                 std::uint64_t seed);
+
+  /// Wakes `ws` on Status and Control (tokens `first`, `first` + 1).
+  void attach(dds::WaitSet& ws, dds_attach_t first);
+
+  /// Publishes the command; returns its seq.
+  unsigned long long send(const Command& c);
+
+  /// Takes every Status and Control that arrived. `events` receives FAULT and INFO of the run.
+  void drain(const EventSink& events);
+
+  /// The answer of `component` to Control `seq`, once it arrived.
+  std::optional<Reply> reply(const std::string& component, unsigned long long seq) const;
+  /// nullptr until a Status of `component` arrived.
+  const Peer* peer(const std::string& component) const;
+
+  /// The first unsolicited FAULT (control_seq 0) of `component` in this run since
+  /// clear_notices().
+  std::optional<std::string> fault_of(const std::string& component) const;
+  /// Whether `component` sent Status DONE in this run since clear_notices().
+  bool done(const std::string& component) const { return done_.count(component) > 0; }
+  void clear_notices();
+
+  /// The next queued swap request, oldest first.
+  std::optional<SwapRequest> next_request();
+  /// Answers a swap request: Status READY or FAULT with control_seq = its seq, k, detail.
+  void answer_request(const SwapRequest& r, const Reply& answer, unsigned long long k);
+
+  /// The orchestrator's state word (published at once and with every heartbeat).
+  void set_state(const std::string& state, const std::string& detail);
+  void heartbeat_if_due();
+
+  const std::string& run_id() const { return run_id_; }
+
+ private:
+  void publish(cdlab_msg_StatusKind kind, unsigned long long control_seq, unsigned long long k,
+               const std::string& detail);
+
+  std::string run_id_;
+  std::string scenario_toml_;
+  std::uint64_t seed_;
+  dds::Topic<cdlab_msg_Control> control_topic_;
+  dds::Topic<cdlab_msg_Status> status_topic_;
+  dds::Writer<cdlab_msg_Control> control_writer_;
+  dds::Reader<cdlab_msg_Control> control_reader_;
+  dds::Writer<cdlab_msg_Status> status_writer_;
+  dds::Reader<cdlab_msg_Status> status_reader_;
+  dds::Sample<cdlab_msg_Control> control_out_;
+  dds::Sample<cdlab_msg_Control> control_in_;
+  dds::Sample<cdlab_msg_Status> status_in_;
+  dds::Sample<cdlab_msg_Status> status_out_;
+
+  unsigned long long seq_ = 0;
+  std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
+  std::map<std::string, Peer> peers_;
+  std::map<std::string, std::string> faults_;
+  std::set<std::string> done_;
+  std::deque<SwapRequest> requests_;
+  // Requests seen, by seq: a repeat is answered again with the first answer (or dropped while
+  // the first is still queued).
+  std::map<unsigned long long, std::optional<std::pair<Reply, unsigned long long>>> requested_;
+  std::string state_ = "starting";
+  std::string state_detail_;
+  Clock::time_point last_heartbeat_{};
+};
+
+}  // namespace cdlab::orchestrator

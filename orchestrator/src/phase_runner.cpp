@@ -1,0 +1,244 @@
+#include "phase_runner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/plant/scenario_setup.hpp"
+#include "text_format.hpp"
+
+namespace cdlab::orchestrator {
+
+namespace {
+
+/// How long the best-effort STOP after an error waits for answers (at most answer_timeout).
+constexpr Timeout kAbortStopTimeout{2000};
+
+}  // namespace
+
+PhaseRunner::PhaseRunner(const config::Scenario& s, RunLoop& loop, SwapCoordinator& swaps)
+    : s_(s), loop_(loop), swaps_(swaps) {}
+
+void PhaseRunner::tick(std::chrono::milliseconds wait) {
+  loop_.pump(wait);
+  swaps_.process_requests();
+}
+
+void PhaseRunner::discover() {
+  const RunOptions& o = loop_.options();
+  const auto deadline = Clock::now() + o.discovery_timeout;
+  for (;;) {
+    tick(std::chrono::milliseconds(100));
+    std::vector<std::string> missing;
+    for (const auto& c : loop_.components())
+      if (loop_.control().peer(c) == nullptr) missing.push_back(c);
+    if (missing.empty()) break;
+    if (Clock::now() > deadline)
+      throw std::runtime_error("component(s) " + join(missing) + " never appeared on domain " +
+                               std::to_string(o.dds.domain) + ", partition " + o.dds.partition +
+                               " within " + seconds(o.discovery_timeout) +
+                               " (--discovery-timeout)");
+  }
+  loop_.watch_heartbeats();
+  loop_.control().set_state("running", "components up: " + join(loop_.components()));
+}
+
+void PhaseRunner::identify(experiment::ExperimentResult& res) {
+  const RunOptions& o = loop_.options();
+  const plant::ArmSetup setup = plant::identification_setup(s_);
+  const bool bump = s_.identification.mode != "given";
+  loop_.samples().begin_phase(setup.arm);
+  loop_.control().clear_notices();
+  loop_.event("phase", "identification (" + s_.identification.mode + ")");
+  loop_.call({.verb = cdlab_msg_CONTROL_RESET,
+              .target = "*",
+              .arm = setup.arm,
+              .constraint_set = setup.constraint_set,
+              .disturbance_on = setup.disturbance_on,
+              .noise_on = setup.noise_on},
+             loop_.components(), "RESET for identification");
+  if (bump) {
+    loop_.call({.verb = cdlab_msg_CONTROL_IDENTIFY, .target = "identifier", .at_sample = 0},
+               {"identifier"}, "IDENTIFY at sample 0");
+    loop_.call({.verb = cdlab_msg_CONTROL_START, .target = "plant", .until_sample = 0}, {"plant"},
+               "START for identification");
+  }
+  const auto started = Clock::now();
+  while (!loop_.control().done("identifier") || !loop_.designs().model()) {
+    tick(std::chrono::milliseconds(100));
+    if (const auto f = loop_.control().fault_of("identifier"))
+      throw std::runtime_error("component identifier: " + *f);
+    const auto now = Clock::now();
+    if (bump && now - loop_.samples().last_progress() > o.progress_timeout)
+      throw std::runtime_error("component plant or identifier made no progress for " +
+                               seconds(o.progress_timeout) +
+                               " during identification (last sample " +
+                               std::to_string(loop_.samples().last_k()) + ", --progress-timeout)");
+    if (!bump && now - started > o.progress_timeout)
+      throw std::runtime_error("component identifier published no model within " +
+                               seconds(o.progress_timeout) + " (--progress-timeout)");
+  }
+  if (bump)
+    loop_.call({.verb = cdlab_msg_CONTROL_STOP, .target = "plant"}, {"plant"},
+               "STOP after identification");
+  res.model = *loop_.designs().model();
+  if (loop_.designs().true_gains().size() == res.model.gains.size())
+    res.true_gains = loop_.designs().true_gains();
+}
+
+void PhaseRunner::collect_designs(experiment::ExperimentResult& res) {
+  const RunOptions& o = loop_.options();
+  const unsigned long version = loop_.designs().model()->version;
+  const auto deadline = Clock::now() + o.design_timeout;
+  for (;;) {
+    std::vector<std::string> missing;
+    for (const auto& [name, spec] : s_.controllers) {
+      const ReceivedDesign* d = loop_.designs().design(name);
+      if (d == nullptr || d->model_version < version) missing.push_back(name);
+    }
+    if (missing.empty()) break;
+    for (const auto& name : missing)
+      if (const auto f = loop_.control().fault_of(name))
+        throw std::runtime_error("component " + name + " has no design for the model: " + *f);
+    if (Clock::now() > deadline)
+      throw std::runtime_error(
+          "component(s) " + join(missing) + " published no ControllerDesign for model version " +
+          std::to_string(version) + " within " + seconds(o.design_timeout) + " (--design-timeout)");
+    tick(std::chrono::milliseconds(50));
+  }
+  for (const auto& [name, spec] : s_.controllers) {
+    const ReceivedDesign& d = *loop_.designs().design(name);
+    res.designs[name] = d.report;
+    const nlohmann::json j = {{"controller", name},
+                              {"kind", d.kind},
+                              {"model_version", d.model_version},
+                              {"facts", design_facts_json(d.report)}};
+    loop_.event("design", j.dump());
+  }
+}
+
+void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) {
+  const RunOptions& o = loop_.options();
+  const config::ArmSpec& arm = s_.run.arms.at(index);
+  const plant::ArmSetup setup = plant::arm_setup(s_, arm);
+  const long long samples = std::lround(s_.run.duration / s_.plant.sample_time);
+  std::fprintf(stderr, "cdlab: %s: arm %s (%s at %s)\n", s_.name.c_str(), arm.name.c_str(),
+               arm.controller.c_str(), arm.constraint_set.c_str());
+  swaps_.begin_arm(index);
+  loop_.control().clear_notices();
+  loop_.record_event(arm.name, 0, 0.0, "phase",
+                     "arm " + arm.name + ": " + arm.controller + " at " + arm.constraint_set);
+  loop_.call({.verb = cdlab_msg_CONTROL_RESET,
+              .target = "*",
+              .arm = setup.arm,
+              .constraint_set = setup.constraint_set,
+              .disturbance_on = setup.disturbance_on,
+              .noise_on = setup.noise_on},
+             loop_.components(), "RESET for arm " + arm.name);
+  experiment::ArmRecorder recorder(arm.name, arm.controller, s_.constraint_set(arm.constraint_set),
+                                   plant::scenario_disturbance(s_, o.seed), s_.run.duration,
+                                   s_.run.settle_window, true);
+  loop_.call({.verb = cdlab_msg_CONTROL_ACTIVATE, .target = arm.controller, .at_sample = 0},
+             {arm.controller}, "ACTIVATE at sample 0 of arm " + arm.name);
+  loop_.samples().begin_arm(arm.name, samples, recorder);
+  // The joiner feeds `recorder` only while this arm runs (also when it ends by an error).
+  struct EndArm {
+    SampleJoiner& joiner;
+    ~EndArm() { joiner.end_arm(); }
+  } end_arm{loop_.samples()};
+  swaps_.schedule();
+  const auto start = loop_.send({.verb = cdlab_msg_CONTROL_START,
+                                 .target = "plant",
+                                 .until_sample = static_cast<unsigned long long>(samples)});
+  swaps_.plant_started();
+  loop_.await(start, {"plant"}, "START of arm " + arm.name);
+  loop_.samples().note_progress();
+  SampleJoiner& joiner = loop_.samples();
+  while (!joiner.complete()) {
+    tick(std::chrono::milliseconds(100));
+    const auto now = Clock::now();
+    if (now - joiner.last_progress() > o.progress_timeout)
+      throw std::runtime_error(
+          "component plant made no progress for " + seconds(o.progress_timeout) + " in arm " +
+          arm.name + " (last sample " + std::to_string(joiner.last_k()) + ", --progress-timeout)");
+    // The plant re-publishes a sample nobody answered; that for silence_timeout means the
+    // controller in charge is gone.
+    if (joiner.repeats() > 0 && now - joiner.last_applied_progress() > o.silence_timeout) {
+      const long long k = std::max(joiner.last_k(), 0LL);
+      throw std::runtime_error("component " + swaps_.in_charge(k) +
+                               " stopped answering the plant in arm " + arm.name + " (sample " +
+                               std::to_string(k) + ", no command for " +
+                               seconds(o.silence_timeout) + ", --silence-timeout)");
+    }
+  }
+  wait_plant_state("finished", "the end of arm " + arm.name);
+  swaps_.end_arm();
+  loop_.samples().end_arm();
+  res.arms.push_back(recorder.metrics());
+  res.records.push_back(std::move(recorder));
+}
+
+void PhaseRunner::wait_plant_state(const std::string& word, const std::string& what) {
+  const RunOptions& o = loop_.options();
+  const auto deadline = Clock::now() + o.progress_timeout;
+  for (;;) {
+    const Peer* p = loop_.control().peer("plant");
+    if (p != nullptr && p->state == word) return;
+    if (Clock::now() > deadline)
+      throw std::runtime_error("component plant is not \"" + word + "\" after " + what +
+                               " within " + seconds(o.progress_timeout) +
+                               " (state: " + (p != nullptr ? p->state : std::string("unknown")) +
+                               ", --progress-timeout)");
+    tick(std::chrono::milliseconds(20));
+  }
+}
+
+void PhaseRunner::finish() {
+  const RunOptions& o = loop_.options();
+  loop_.samples().begin_phase("end");
+  // Requests that came during the last arm are answered (the arms are over).
+  swaps_.process_requests();
+  const auto stop = loop_.send({.verb = cdlab_msg_CONTROL_STOP, .target = "*"});
+  std::map<std::string, Reply> replies;
+  const auto missing = loop_.collect(stop, loop_.components(), o.answer_timeout, replies);
+  for (const auto& [name, r] : replies)
+    if (!r.ready) {
+      std::fprintf(stderr, "cdlab: warning: component %s refused STOP: %s\n", name.c_str(),
+                   r.detail.c_str());
+      loop_.event("fault", name + " refused STOP: " + r.detail);
+    }
+  if (!missing.empty()) {
+    std::fprintf(stderr, "cdlab: warning: no answer to STOP from %s within %s\n",
+                 join(missing).c_str(), seconds(o.answer_timeout).c_str());
+    loop_.event("fault", "no answer to STOP from " + join(missing));
+  }
+  loop_.stop_supervising();
+  if (loop_.has_children() && o.shutdown_components) {
+    loop_.send({.verb = cdlab_msg_CONTROL_SHUTDOWN, .target = "*"});
+    const auto stopped = loop_.wait_children_exit(o.answer_timeout);
+    if (!stopped.empty())
+      std::fprintf(stderr, "cdlab: warning: %s did not exit after SHUTDOWN; stopped\n",
+                   join(stopped).c_str());
+  }
+  loop_.event("phase", "finished");
+  loop_.control().set_state("finished", "all arms done");
+}
+
+void PhaseRunner::abort(const std::string& why) noexcept {
+  try {
+    loop_.stop_supervising();
+    loop_.control().set_state("failed", why);
+    const auto stop = loop_.send({.verb = cdlab_msg_CONTROL_STOP, .target = "*"});
+    std::map<std::string, Reply> replies;
+    (void)loop_.collect(stop, loop_.components(),
+                        std::min(loop_.options().answer_timeout, kAbortStopTimeout), replies);
+    loop_.event("phase", "failed: " + why);
+  } catch (...) {
+    // Best effort: the error that brought us here is the one to report.
+  }
+}
+
+}  // namespace cdlab::orchestrator

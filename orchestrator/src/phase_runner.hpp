@@ -1,0 +1,53 @@
+#pragma once
+// The phases of a run (docs/PROTOCOL.md "Phases of a run"):
+//
+//   discover          every component of the run has sent a Status (discovery_timeout)
+//   identify          RESET * (arm "identification"); mode "bump": IDENTIFY identifier at 0,
+//                     START plant (no end); the run's ProcessModel and Status DONE of the
+//                     identifier (progress_timeout), then STOP plant. Mode "given": the
+//                     identifier publishes the model at RESET.
+//   collect_designs   every controller instance's ControllerDesign for that model
+//                     (design_timeout); recorded as "design" events
+//   run_arm           RESET * (the arm), ACTIVATE its controller at 0, the scheduled swaps,
+//                     START plant until the arm's samples; every sample joined into the arm's
+//                     recorder (progress_timeout, silence_timeout), then the plant reports
+//                     "finished"
+//   finish            STOP * (answers awaited); SHUTDOWN * and the children's exit when the
+//                     orchestrator started them
+//   abort             after an error: STOP * (best effort, short), so attached components do
+//                     not keep stepping
+// Swap requests are answered while any phase waits.
+
+#include <string>
+
+#include "cdlab/config/scenario.hpp"
+#include "cdlab/experiment/in_process.hpp"
+#include "run_loop.hpp"
+#include "swap_coordinator.hpp"
+
+namespace cdlab::orchestrator {
+
+class PhaseRunner {
+ public:
+  PhaseRunner(const config::Scenario& s, RunLoop& loop, SwapCoordinator& swaps);
+
+  void discover();
+  void identify(experiment::ExperimentResult& res);
+  void collect_designs(experiment::ExperimentResult& res);
+  void run_arm(std::size_t index, experiment::ExperimentResult& res);
+  void finish();
+  /// Never throws.
+  void abort(const std::string& why) noexcept;
+
+ private:
+  /// pump() and the swap requests that came.
+  void tick(std::chrono::milliseconds wait);
+  /// Waits until the plant's state word is `word` (progress_timeout).
+  void wait_plant_state(const std::string& word, const std::string& what);
+
+  const config::Scenario& s_;
+  RunLoop& loop_;
+  SwapCoordinator& swaps_;
+};
+
+}  // namespace cdlab::orchestrator

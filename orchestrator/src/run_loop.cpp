@@ -1,0 +1,184 @@
+#include "run_loop.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include "cdlab/orchestrator/components.hpp"
+#include "text_format.hpp"
+
+namespace cdlab::orchestrator {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+std::atomic<dds_entity_t> g_wake_guard{0};
+
+void on_signal(int) {
+  g_interrupted.store(true);
+  const dds_entity_t guard = g_wake_guard.load();
+  if (guard > 0) (void)dds_set_guardcondition(guard, true);
+}
+
+// Waitset tokens of the readers.
+constexpr dds_attach_t kControlTokens = 1;  // Status, Control
+constexpr dds_attach_t kSampleTokens = 3;   // Profile, AppliedInput
+constexpr dds_attach_t kDesignTokens = 5;   // ProcessModel, ControllerDesign
+
+}  // namespace
+
+// ------------------------------------------------------------------------------ signals
+
+InterruptScope::InterruptScope() {
+  g_interrupted.store(false);
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
+
+InterruptScope::~InterruptScope() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+bool InterruptScope::interrupted() { return g_interrupted.load(); }
+void InterruptScope::set_wake_guard(dds_entity_t guard) { g_wake_guard.store(guard); }
+
+// ------------------------------------------------------------------------------ run loop
+
+RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run_id,
+                 RunRecord& record)
+    : s_(s),
+      o_(o),
+      components_(run_components(s)),
+      record_(record),
+      participant_(o.dds.domain, o.dds.partition, o.dds.network),
+      ws_(participant_),
+      control_(participant_, run_id, s.source, o.seed),
+      samples_(participant_, run_id, record),
+      designs_(participant_, run_id, record) {
+  control_.attach(ws_, kControlTokens);
+  samples_.attach(ws_, kSampleTokens);
+  designs_.attach(ws_, kDesignTokens);
+  InterruptScope::set_wake_guard(ws_.guard());
+}
+
+RunLoop::~RunLoop() { InterruptScope::set_wake_guard(0); }
+
+void RunLoop::start_children() {
+  if (o_.attach) return;
+  const fs::path logs = fs::path(o_.out_dir) / "logs";
+  fs::create_directories(logs);
+  for (const LaunchSpec& c : launch_plan(s_, o_.bin_dir, o_.dds)) {
+    const std::string log = (logs / (c.id + ".log")).string();
+    children_.emplace_back(c.id, c.argv, log);
+    std::fprintf(stderr, "cdlab: started %s (pid %d): %s, log %s\n", c.id.c_str(),
+                 static_cast<int>(children_.back().pid()), c.argv.front().c_str(), log.c_str());
+  }
+}
+
+void RunLoop::pump(std::chrono::milliseconds wait) {
+  if (supervising_ && InterruptScope::interrupted()) throw std::runtime_error("interrupted");
+  ws_.wait(wait);
+  ws_.clear_wake();
+  control_.drain(
+      [this](const std::string& kind, const std::string& detail) { event(kind, detail); });
+  samples_.drain();
+  designs_.drain();
+  control_.heartbeat_if_due();
+  if (supervising_) supervise();
+}
+
+void RunLoop::supervise() {
+  if (InterruptScope::interrupted()) throw std::runtime_error("interrupted");
+  for (auto& c : children_)
+    if (!c.running()) {
+      const auto code = c.exit_code();
+      throw std::runtime_error(
+          "component " + c.name() + " died (exit code " + std::to_string(code.value_or(-1)) +
+          "); its log: " + (fs::path(o_.out_dir) / "logs" / (c.name() + ".log")).string());
+    }
+  if (o_.attach && watch_heartbeats_) {
+    const auto now = Clock::now();
+    for (const auto& name : components_) {
+      const Peer* p = control_.peer(name);
+      if (p != nullptr && now - p->last_seen > o_.heartbeat_timeout)
+        throw std::runtime_error("component " + name + " sent no Status for " +
+                                 seconds(o_.heartbeat_timeout) +
+                                 " (--heartbeat-timeout): it is gone or cut off");
+    }
+  }
+}
+
+std::vector<std::string> RunLoop::collect(unsigned long long seq,
+                                          const std::vector<std::string>& who, Timeout timeout,
+                                          std::map<std::string, Reply>& replies) {
+  std::set<std::string> missing(who.begin(), who.end());
+  const auto deadline = Clock::now() + timeout;
+  for (;;) {
+    for (auto it = missing.begin(); it != missing.end();) {
+      if (auto r = control_.reply(*it, seq)) {
+        replies[*it] = std::move(*r);
+        it = missing.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (missing.empty() || Clock::now() >= deadline) break;
+    pump(std::chrono::milliseconds(20));
+  }
+  return {missing.begin(), missing.end()};
+}
+
+void RunLoop::await(unsigned long long seq, const std::vector<std::string>& who,
+                    const std::string& what) {
+  std::map<std::string, Reply> replies;
+  const auto missing = collect(seq, who, o_.answer_timeout, replies);
+  for (const auto& [name, r] : replies)
+    if (!r.ready)
+      throw std::runtime_error("component " + name + " refused " + what + ": " + r.detail);
+  if (!missing.empty())
+    throw std::runtime_error("no answer to " + what + " from component(s) " + join(missing) +
+                             " within " + seconds(o_.answer_timeout) + " (--answer-timeout)");
+}
+
+Reply RunLoop::await_reply(unsigned long long seq, const std::string& component,
+                           const std::string& what) {
+  std::map<std::string, Reply> replies;
+  if (!collect(seq, {component}, o_.answer_timeout, replies).empty())
+    throw std::runtime_error("no answer to " + what + " from component " + component + " within " +
+                             seconds(o_.answer_timeout) + " (--answer-timeout)");
+  return replies.at(component);
+}
+
+void RunLoop::call(const Command& c, const std::vector<std::string>& who, const std::string& what) {
+  await(send(c), who, what);
+}
+
+std::vector<std::string> RunLoop::wait_children_exit(Timeout timeout) {
+  const auto deadline = Clock::now() + timeout;
+  std::vector<std::string> stopped;
+  for (auto& c : children_) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (!c.wait(std::max(left, std::chrono::milliseconds(0)))) {
+      stopped.push_back(c.name());
+      c.stop();
+    }
+  }
+  return stopped;
+}
+
+void RunLoop::event(const std::string& kind, const std::string& detail) {
+  record_.event(samples_.label(), std::max(samples_.last_k(), 0LL), samples_.last_t(), kind,
+                detail);
+}
+
+}  // namespace cdlab::orchestrator

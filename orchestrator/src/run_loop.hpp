@@ -1,0 +1,117 @@
+#pragma once
+// What every phase of a run waits on: one wait set over the orchestrator's readers, drained
+// by pump(), with the supervision that turns a lost component into an error naming it (a
+// child that exited; with --attach, a component whose Status stopped for heartbeat_timeout),
+// SIGINT/SIGTERM, and the Control round trips (send, wait for the READY of each component
+// addressed, answer_timeout).
+
+#include <signal.h>
+
+#include <chrono>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cdlab/config/scenario.hpp"
+#include "cdlab/dds/participant.hpp"
+#include "cdlab/dds/waitset.hpp"
+#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/orchestrator/dds_run.hpp"
+#include "cdlab/orchestrator/run_record.hpp"
+#include "control_channel.hpp"
+#include "design_collector.hpp"
+#include "sample_joiner.hpp"
+
+namespace cdlab::orchestrator {
+
+/// SIGINT/SIGTERM end the run: while one exists, pump() throws "interrupted" after a signal.
+/// Restores the previous handlers on destruction.
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+  static bool interrupted();
+  /// The guard condition a signal sets, so a blocked wait returns at once (0: none).
+  static void set_wake_guard(dds_entity_t guard);
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+class RunLoop {
+ public:
+  RunLoop(const config::Scenario& s, const RunOptions& o, std::string run_id, RunRecord& record);
+  ~RunLoop();
+  RunLoop(const RunLoop&) = delete;
+  RunLoop& operator=(const RunLoop&) = delete;
+
+  const config::Scenario& scenario() const { return s_; }
+  const RunOptions& options() const { return o_; }
+  /// The component ids of the run (plant, identifier, controller instances).
+  const std::vector<std::string>& components() const { return components_; }
+  ControlChannel& control() { return control_; }
+  SampleJoiner& samples() { return samples_; }
+  DesignCollector& designs() { return designs_; }
+
+  /// Starts every component as a child process (not with --attach); logs in <out>/logs.
+  void start_children();
+  bool has_children() const { return !children_.empty(); }
+  /// From now on a component whose Status stops for heartbeat_timeout fails the run (--attach
+  /// only; children are watched as processes).
+  void watch_heartbeats() { watch_heartbeats_ = true; }
+  /// No more supervision (children may exit, signals no longer interrupt): the end of a run
+  /// and the cleanup after an error.
+  void stop_supervising() { supervising_ = false; }
+
+  /// Waits up to `wait` for data, takes everything that arrived, publishes the orchestrator's
+  /// heartbeat when due, then checks the supervision (throws std::runtime_error naming the
+  /// component, or "interrupted").
+  void pump(std::chrono::milliseconds wait);
+
+  unsigned long long send(const Command& c) { return control_.send(c); }
+  /// Waits until every component of `who` answered Control `seq` or `timeout` passed; the
+  /// answers that came are put into `replies`. Returns the components that did not answer.
+  std::vector<std::string> collect(unsigned long long seq, const std::vector<std::string>& who,
+                                   Timeout timeout, std::map<std::string, Reply>& replies);
+  /// collect() with answer_timeout; throws naming the component that refused `what` (with its
+  /// detail) or the ones that did not answer.
+  void await(unsigned long long seq, const std::vector<std::string>& who, const std::string& what);
+  /// The answer of one component to `seq` (READY or FAULT); throws when none comes within
+  /// answer_timeout.
+  Reply await_reply(unsigned long long seq, const std::string& component, const std::string& what);
+  /// send() then await().
+  void call(const Command& c, const std::vector<std::string>& who, const std::string& what);
+
+  /// Waits until the children exit (after SHUTDOWN); stops those still running after
+  /// `timeout`. Returns the ids of those that had to be stopped.
+  std::vector<std::string> wait_children_exit(Timeout timeout);
+
+  /// An event of the run at the current sample of the current phase.
+  void event(const std::string& kind, const std::string& detail);
+  /// An event of the run at sample k of phase `phase`.
+  void record_event(const std::string& phase, long long k, double t, const std::string& kind,
+                    const std::string& detail) {
+    record_.event(phase, k, t, kind, detail);
+  }
+
+ private:
+  void supervise();
+
+  const config::Scenario& s_;
+  RunOptions o_;
+  std::vector<std::string> components_;
+  RunRecord& record_;
+  dds::Participant participant_;
+  dds::WaitSet ws_;
+  ControlChannel control_;
+  SampleJoiner samples_;
+  DesignCollector designs_;
+  std::vector<ChildProcess> children_;
+  bool watch_heartbeats_ = false;
+  bool supervising_ = true;
+};
+
+}  // namespace cdlab::orchestrator

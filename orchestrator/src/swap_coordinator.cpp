@@ -1,0 +1,223 @@
+#include "swap_coordinator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "text_format.hpp"
+
+namespace cdlab::orchestrator {
+
+SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop) : s_(s), loop_(loop) {}
+
+const config::ArmSpec& SwapCoordinator::arm() const {
+  return s_.run.arms.at(static_cast<std::size_t>(current_));
+}
+
+std::vector<std::string> SwapCoordinator::instances() const {
+  std::vector<std::string> names;
+  for (const auto& [name, spec] : s_.controllers) names.push_back(name);
+  return names;
+}
+
+std::vector<std::string> SwapCoordinator::arm_names() const {
+  std::vector<std::string> names;
+  for (const auto& a : s_.run.arms) names.push_back(a.name);
+  return names;
+}
+
+long long SwapCoordinator::arm_samples() const {
+  return std::lround(s_.run.duration / s_.plant.sample_time);
+}
+
+void SwapCoordinator::begin_arm(std::size_t index) {
+  current_ = static_cast<int>(index);
+  running_ = false;
+  timeline_.clear();
+  timeline_[0] = arm().controller;
+}
+
+void SwapCoordinator::end_arm() {
+  running_ = false;
+  finished_ = current_ + 1;
+}
+
+std::string SwapCoordinator::in_charge(long long k) const {
+  auto it = timeline_.upper_bound(k);
+  if (it == timeline_.begin()) return {};
+  return std::prev(it)->second;
+}
+
+Reply SwapCoordinator::activate(long long k, const std::string& to) {
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_ACTIVATE,
+                               .target = to,
+                               .at_sample = static_cast<unsigned long long>(k)});
+  return loop_.await_reply(seq, to, "ACTIVATE at sample " + std::to_string(k));
+}
+
+std::string SwapCoordinator::hand_over(long long k, const std::string& to) {
+  const std::string outgoing = in_charge(k - 1);
+  const auto off = loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE,
+                               .target = outgoing,
+                               .at_sample = static_cast<unsigned long long>(k)});
+  // A switch after K (scheduled before this swap came) hands the loop on from `to`.
+  const auto next = timeline_.upper_bound(k);
+  if (next != timeline_.end() && next->second != to) {
+    const auto later = loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE,
+                                   .target = to,
+                                   .at_sample = static_cast<unsigned long long>(next->first)});
+    loop_.await(later, {to}, "DEACTIVATE at sample " + std::to_string(next->first));
+  }
+  loop_.await(off, {outgoing}, "DEACTIVATE at sample " + std::to_string(k));
+  timeline_[k] = to;
+  loop_.samples().expect_swap(k, to);
+  return outgoing;
+}
+
+void SwapCoordinator::schedule() {
+  const config::ArmSpec& a = arm();
+  std::map<long long, std::string> planned;  // K -> incoming
+  for (const auto& sw : a.swaps) planned[std::lround(sw.at / s_.plant.sample_time)] = sw.to;
+  // A request for this arm at the sample of a scenario swap replaces it.
+  if (const auto p = pending_.find(a.name); p != pending_.end()) {
+    for (const auto& [k, to] : p->second) planned[k] = to;
+    pending_.erase(p);
+  }
+  for (const auto& [k, to] : planned) {
+    const std::string outgoing = in_charge(k - 1);
+    if (outgoing == to) {
+      timeline_[k] = to;
+      loop_.event("swap-scheduled", "to " + to + " at k = " + std::to_string(k) +
+                                        ": in charge already, nothing to do");
+      continue;
+    }
+    const Reply r = activate(k, to);
+    if (!r.ready)
+      throw std::runtime_error("component " + to + " refused the scheduled swap at sample " +
+                               std::to_string(k) + " of arm " + a.name + ": " + r.detail);
+    hand_over(k, to);
+    loop_.event("swap-scheduled",
+                "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
+  }
+}
+
+void SwapCoordinator::resume() {
+  loop_.call({.verb = cdlab_msg_CONTROL_RESUME, .target = "plant"}, {"plant"},
+             "RESUME after a swap");
+  loop_.samples().note_progress();
+}
+
+void SwapCoordinator::process_requests() {
+  while (auto r = loop_.control().next_request()) {
+    Outcome o;
+    try {
+      o = handle(*r);
+    } catch (const std::exception& e) {
+      loop_.control().answer_request(*r, Reply{false, e.what()}, 0);
+      throw;
+    }
+    loop_.control().answer_request(*r, o.reply, o.k);
+    if (!o.reply.ready) loop_.event("swap-refused", "to " + r->controller + ": " + o.reply.detail);
+    std::fprintf(stderr, "cdlab: swap request %s: %s\n", o.reply.ready ? "accepted" : "refused",
+                 o.reply.detail.c_str());
+  }
+}
+
+SwapCoordinator::Outcome SwapCoordinator::handle(const SwapRequest& r) {
+  if (s_.controllers.count(r.controller) == 0)
+    return refuse("no controller instance \"" + r.controller + "\" in scenario " + s_.name +
+                  " (instances: " + join(instances()) + ")");
+  const std::string arms = join(arm_names());
+  std::string where = r.arm;
+  if (where.empty()) {
+    if (current_ < 0 || current_ < finished_)
+      return refuse("no arm is running now; name one (arms of " + s_.name + ": " + arms + ")");
+    where = arm().name;
+  }
+  const auto found = std::find_if(s_.run.arms.begin(), s_.run.arms.end(),
+                                  [&](const config::ArmSpec& a) { return a.name == where; });
+  if (found == s_.run.arms.end())
+    return refuse("no arm \"" + where + "\" in scenario " + s_.name + " (arms: " + arms + ")");
+  const int index = static_cast<int>(found - s_.run.arms.begin());
+  if (index < finished_)
+    return refuse("arm " + where + " is over" +
+                  (current_ >= finished_ ? " (running: " + arm().name + ")" : std::string()));
+  const long long samples = arm_samples();
+  if (static_cast<long long>(r.at_sample) >= samples)
+    return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where + " (0.." +
+                  std::to_string(samples - 1) + ")");
+  const bool live = index == current_ && running_;
+  if (!live) {
+    // A later arm, or this one before its plant starts: sent with the arm's scheduled swaps.
+    const long long k =
+        r.at_sample > 0 ? static_cast<long long>(r.at_sample) : loop_.options().swap_lead;
+    if (k >= samples)
+      return refuse("sample " + std::to_string(k) + " is outside arm " + where + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    pending_[where][k] = r.controller;
+    loop_.record_event(where, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+                       "to " + r.controller + " (pending until the arm starts)");
+    return {Reply{true, "swap to " + r.controller + " at sample " + std::to_string(k) + " of arm " +
+                            where},
+            static_cast<unsigned long long>(k)};
+  }
+  return live_swap(r.controller, r.at_sample);
+}
+
+SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsigned long long at) {
+  const std::string& name = arm().name;
+  const long long samples = arm_samples();
+  SampleJoiner& joiner = loop_.samples();
+  const auto accepted = [&](long long k, const std::string& note) {
+    return Outcome{
+        Reply{true, "swap to " + to + " at sample " + std::to_string(k) + " of arm " + name + note},
+        static_cast<unsigned long long>(k)};
+  };
+  if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
+    return refuse("sample " + std::to_string(at) + " of arm " + name +
+                  " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
+  std::string last_refusal;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const long long k = at > 0 ? static_cast<long long>(at)
+                               : std::max(joiner.last_k(), 0LL) +
+                                     (static_cast<long long>(loop_.options().swap_lead) << attempt);
+    if (k >= samples)
+      return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    if (const auto it = timeline_.find(k); it != timeline_.end()) {
+      if (it->second != to)
+        return refuse("a swap to " + it->second + " is scheduled at sample " + std::to_string(k) +
+                      " of arm " + name + " already; choose another sample");
+      return accepted(k, " (scheduled already)");
+    }
+    if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
+    // Lockstep hand-over: the plant holds Profile K back until both controllers have
+    // acknowledged their part, whatever the timing.
+    const auto pause = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
+                                   .target = "plant",
+                                   .at_sample = static_cast<unsigned long long>(k)});
+    const Reply paused = loop_.await_reply(pause, "plant", "PAUSE at sample " + std::to_string(k));
+    if (!paused.ready) {
+      if (at > 0)
+        return refuse("the plant cannot pause before sample " + std::to_string(k) + " of arm " +
+                      name + ": " + paused.detail);
+      last_refusal = paused.detail;
+      continue;  // the plant was faster: choose a later sample, twice as far ahead
+    }
+    const Reply on = activate(k, to);
+    if (!on.ready) {
+      resume();
+      return refuse(to + " refused ACTIVATE at sample " + std::to_string(k) + ": " + on.detail);
+    }
+    const std::string outgoing = hand_over(k, to);
+    resume();
+    loop_.event("swap-requested",
+                "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
+    return accepted(k, "");
+  }
+  return refuse("the plant kept passing the chosen sample of arm " + name + " (" + last_refusal +
+                ")");
+}
+
+}  // namespace cdlab::orchestrator

@@ -1,0 +1,77 @@
+#pragma once
+// Controller swaps (docs/PROTOCOL.md "Swaps"). The arm's timeline says which controller
+// instance owns which samples: its controller from 0, then every swap (K, incoming).
+//
+//   scheduled   before an arm's START: the scenario's swaps and the pending requests for the
+//               arm, sorted by K: ACTIVATE the incoming and DEACTIVATE the outgoing (whoever
+//               owns K - 1) at K, both answered READY.
+//   pending     a request for a later arm, or for this arm before its plant starts: kept and
+//               sent with that arm's scheduled swaps.
+//   live        a request for the running arm: PAUSE plant at K (a FAULT answer: K has
+//               passed; a chosen K is moved on and tried again), ACTIVATE the incoming and
+//               DEACTIVATE the outgoing at K (and the incoming at the next switch after K),
+//               then RESUME plant.
+// Every request is answered with Status READY (k = K, "swap to X at sample K of arm A") or
+// FAULT (why: not an instance of the scenario, an unknown or finished arm, a sample outside
+// the arm or one that has passed).
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cdlab/config/scenario.hpp"
+#include "run_loop.hpp"
+
+namespace cdlab::orchestrator {
+
+class SwapCoordinator {
+ public:
+  SwapCoordinator(const config::Scenario& s, RunLoop& loop);
+
+  /// Arm `index` of the scenario begins (before its RESET): its timeline starts with its
+  /// controller.
+  void begin_arm(std::size_t index);
+  /// Sends the arm's scheduled swaps (the scenario's and the pending requests) and expects
+  /// them on the data path. Call after the arm's ACTIVATE at 0, before START.
+  void schedule();
+  /// The plant's clock runs: requests for this arm are live swaps from now on.
+  void plant_started() { running_ = true; }
+  /// The running arm is over.
+  void end_arm();
+
+  /// Answers every queued request (a live swap waits for the answers it needs).
+  void process_requests();
+
+  /// The controller instance owning sample k of the running arm.
+  std::string in_charge(long long k) const;
+
+ private:
+  struct Outcome {
+    Reply reply;
+    unsigned long long k = 0;
+  };
+  Outcome handle(const SwapRequest& r);
+  Outcome live_swap(const std::string& to, unsigned long long at);
+  /// ACTIVATE `to` at K; its answer.
+  Reply activate(long long k, const std::string& to);
+  /// After `to` accepted K: DEACTIVATE the outgoing (the owner of K - 1) at K and, when a later
+  /// switch hands the loop to someone else, `to` at that switch; the READYs are awaited and the
+  /// timeline gets K -> to. Returns the outgoing.
+  std::string hand_over(long long k, const std::string& to);
+  void resume();
+  long long arm_samples() const;
+  std::vector<std::string> instances() const;
+  std::vector<std::string> arm_names() const;
+  const config::ArmSpec& arm() const;
+  Outcome refuse(std::string why) const { return {Reply{false, std::move(why)}, 0}; }
+
+  const config::Scenario& s_;
+  RunLoop& loop_;
+  int current_ = -1;                           ///< index of the arm begun last (-1: none yet)
+  bool running_ = false;                       ///< its plant was started and it is not over
+  int finished_ = 0;                           ///< arms 0 .. finished_ - 1 are over
+  std::map<long long, std::string> timeline_;  ///< the running arm: K -> owner from K
+  std::map<std::string, std::map<long long, std::string>> pending_;  ///< by arm: K -> incoming
+};
+
+}  // namespace cdlab::orchestrator

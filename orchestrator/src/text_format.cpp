@@ -1,0 +1,31 @@
+#include "text_format.hpp"
+
+#include <cstdio>
+
+namespace cdlab::orchestrator {
+
+std::string fixed(double x, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+std::string general(double x, int significant) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", significant, x);
+  return buf;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& x : items) out += (out.empty() ? "" : ", ") + x;
+  return out;
+}
+
+std::string seconds(std::chrono::milliseconds d) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g s", static_cast<double>(d.count()) / 1000.0);
+  return buf;
+}
+
+}  // namespace cdlab::orchestrator
