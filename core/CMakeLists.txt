@@ -8,6 +8,7 @@ add_library(cdlab_core STATIC
   src/statistics.cpp
   src/fopdt.cpp
   src/process_model.cpp
+  src/modal_basis.cpp
   src/settings_table.cpp
   src/design_report.cpp
   src/controller_registry.cpp

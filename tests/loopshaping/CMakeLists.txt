@@ -6,6 +6,6 @@ if(TARGET cdlab_loopshaping)
     test_design.cpp
     test_controller.cpp)
   target_link_libraries(cdlab_loopshaping_tests PRIVATE cdlab_loopshaping cdlab_core
-                        cdlab_alloc_counter GTest::gtest_main cdlab_options)
+                        cdlab_alloc_counter cdlab_test_support GTest::gtest_main cdlab_options)
   gtest_discover_tests(cdlab_loopshaping_tests TEST_PREFIX "loopshaping." DISCOVERY_TIMEOUT 60)
 endif()

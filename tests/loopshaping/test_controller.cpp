@@ -12,22 +12,24 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/seed.hpp"
 #include "cdlab/loopshaping/loopshaping_controller.hpp"
-#include "loopshaping_test_support.hpp"
 
-// Counts every heap allocation of the program (tests/support).
+// The paper's models and plants, the lockstep loop, and the ControllerCore checks (misuse,
+// no allocation in step(): tests/support's counter sees every heap allocation).
 #include "alloc_counter.hpp"
+#include "closed_loop.hpp"
+#include "controller_checks.hpp"
 
 namespace cdlab::loopshaping {
 namespace {
 
-using testing::blown_film_c;
-using testing::circulant_model;
-using testing::paper_c;
-using testing::paper_plant;
-using testing::simulate;
-using testing::table1_model;
-using testing::Trace;
-using testing::window_sigma;
+using test::blown_film_c;
+using test::circulant_model;
+using test::paper_c;
+using test::paper_plant;
+using test::simulate;
+using test::table1_model;
+using test::Trace;
+using test::window_sigma;
 
 LoopShapingController make(int n, LoopShapingSettings s = {}) {
   return LoopShapingController(s, n, 0.1);
@@ -45,14 +47,7 @@ double sigma_before(const Trace& t) {
 TEST(LoopShapingController, BumplessStartHoldsAppliedInput) {
   LoopShapingController c = make(5);
   c.set_model(table1_model());
-  const Eigen::VectorXd u0 = (Eigen::VectorXd(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished();
-  c.start(u0);
-  Eigen::VectorXd u(5);
-  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
-  for (int k = 0; k < 50; ++k) {
-    c.step(Eigen::VectorXd::Zero(5), u0, limited, u);
-    ASSERT_LT((u - u0).cwiseAbs().maxCoeff(), 1e-12) << "sample " << k;
-  }
+  test::expect_bumpless_start(c, (Eigen::VectorXd(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished());
 }
 
 TEST(LoopShapingController, PaperPlantTrueModelReducesPeriodicDisturbance) {
@@ -62,7 +57,7 @@ TEST(LoopShapingController, PaperPlantTrueModelReducesPeriodicDisturbance) {
   const Eigen::VectorXd u0 = Eigen::VectorXd::Zero(5);
   const Eigen::MatrixXd r = core::real_fourier_matrix(5);
   const core::ProcessModel truth = circulant_model(5, paper_c(), 0.01);  // all confident
-  const double s0 = testing::sigma(d);
+  const double s0 = test::sigma(d);
 
   LoopShapingController c = make(5);  // defaults: k = 2 beyond the automatic bandwidth
   c.set_model(truth);
@@ -155,7 +150,7 @@ BlownFilm blown_film_run(const core::ProcessModel& model, std::uint64_t seed) {
   LoopShapingController c = make(n);
   c.set_model(model);
   const Trace t = simulate(c, g, d, Eigen::VectorXd::Zero(n), kSteps, 1.0);  // CS-1 limits
-  return {testing::sigma(d), sigma_final(t), sigma_before(t), t.u.cwiseAbs().maxCoeff(),
+  return {test::sigma(d), sigma_final(t), sigma_before(t), t.u.cwiseAbs().maxCoeff(),
           c.design().controlled_directions};
 }
 
@@ -212,7 +207,7 @@ TEST(LoopShapingController, FlatWebToeplitzThroughPseudoSvdDirections) {
   // The largest gain belongs to the smoothest direction.
   EXPECT_LE(des.modes[0].frequency, 0.5 / n + 1e-12);
   const Trace t = simulate(c, g, d, Eigen::VectorXd::Zero(n), kSteps, 1.0);
-  const double s0 = testing::sigma(d), s1 = sigma_final(t);
+  const double s0 = test::sigma(d), s1 = sigma_final(t);
   EXPECT_LT(s1, 0.5 * s0);
   EXPECT_LE(s1, sigma_before(t) + 1e-12);
   std::printf(
@@ -228,7 +223,7 @@ TEST(LoopShapingController, AntiWindupFromTheAppliedInput) {
   const Eigen::VectorXd d_off = Eigen::VectorXd::Zero(5);
   LoopShapingController c = make(5);
   c.set_model(table1_model());
-  const Trace t = testing::simulate_with(
+  const Trace t = test::simulate_with(
       c, paper_plant(), [&](int k) -> const Eigen::VectorXd& { return k < kSteps ? d_on : d_off; },
       Eigen::VectorXd::Zero(5), 2 * kSteps, 1.0);
   ASSERT_GE(t.first_limited, 0);
@@ -313,59 +308,24 @@ TEST(LoopShapingController, DesignReportFacts) {
 
 TEST(LoopShapingController, RejectsMisuse) {
   LoopShapingController c = make(5);
-  EXPECT_FALSE(c.has_model());
-  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(5)), std::logic_error);
-  c.set_model(table1_model());
-  Eigen::VectorXd u(5);
-  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
-  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), limited, u),
-               std::logic_error);
-  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(4)), std::invalid_argument);
-  c.start(Eigen::VectorXd::Zero(5));
-  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(4), Eigen::VectorXd::Zero(5), limited, u),
-               std::invalid_argument);
-  // A failing model keeps the old design.
-  core::ProcessModel bad = table1_model();
-  bad.tau = -1.0;
-  EXPECT_THROW(c.set_model(bad), std::invalid_argument);
+  test::expect_refuses_misuse(c, table1_model());
+  // A model for another n than the plant's is refused too; the old design stays.
   EXPECT_THROW(c.set_model(circulant_model(6, paper_c(), 0.01)), std::invalid_argument);
   EXPECT_EQ(c.design().controlled_directions, 3);
 }
 
 TEST(LoopShapingController, StepDoesNotAllocate) {
-  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
-  {  // the counter sees an Eigen allocation (so the test below can fail)
-    const long before = cdlab::test::allocation_count();
-    Eigen::VectorXd probe = Eigen::VectorXd::Random(1000);
-    EXPECT_GT(cdlab::test::allocation_count() - before, 0);
-    EXPECT_GT(probe.size(), 0);
-  }
+  if (!test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
+  test::expect_counter_sees_allocations();
   std::vector<core::ProcessModel> models;
   for (const int n : {5, 45, 64, 1000})  // dense R below 64, FFTW from 64 on
     models.push_back(circulant_model(n, Eigen::Vector3d(1.0, 0.5, 0.2), 0.05));
-  const core::ProcessModel base = circulant_model(20, Eigen::Vector3d(1.0, 0.5, 0.2), 0.05);
-  core::ProcessModel general = base;
-  general.structure = core::StructureKind::general;
-  general.parameters = Eigen::VectorXd::Zero(400);
-  general.parameter_covariance.resize(0, 0);
-  general.gains = base.direction_gains();
-  general.gain_radius = base.direction_radius();
-  general.confident = base.direction_confident();
-  general.u = core::real_fourier_matrix(20);
-  general.v = general.u;
-  models.push_back(general);
+  models.push_back(test::as_general(circulant_model(20, Eigen::Vector3d(1.0, 0.5, 0.2), 0.05)));
   for (const core::ProcessModel& m : models) {
-    const int n = m.n;
-    LoopShapingController c = make(n);
+    LoopShapingController c = make(m.n);
     c.set_model(m);
     ASSERT_GT(c.design().controlled_directions, 0);
-    Eigen::VectorXd y = Eigen::VectorXd::Constant(n, 0.1), u(n), ua = Eigen::VectorXd::Zero(n);
-    Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
-    c.start(ua);
-    limited(0) = true;
-    const long before = cdlab::test::allocation_count();
-    for (int k = 0; k < 100; ++k) c.step(y, ua, limited, u);
-    EXPECT_EQ(cdlab::test::allocation_count() - before, 0) << "n = " << n;
+    EXPECT_EQ(test::step_allocations(c, m.n), 0) << "n = " << m.n;
   }
 }
 

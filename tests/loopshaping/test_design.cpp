@@ -9,14 +9,14 @@
 
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/loopshaping/design.hpp"
-#include "loopshaping_test_support.hpp"
+#include "closed_loop.hpp"
 
 namespace cdlab::loopshaping {
 namespace {
 
-using testing::circulant_model;
-using testing::paper_c;
-using testing::table1_model;
+using test::circulant_model;
+using test::paper_c;
+using test::table1_model;
 
 // Spectral radius of the closed loop 1 + gamma L_0(z) = 0 of one mode (design.hpp): with
 // A = (1 - z^-1)(1 - a z^-1) and B = K ((1 + c) - z^-1) z^-(1+D) (b1 + b2 z^-1), the roots of
@@ -181,15 +181,7 @@ TEST(LoopShapingDesign, InconsistentConfidenceCountsAsUnsure) {
 
 TEST(LoopShapingDesign, GeneralStructureUsesItsDirections) {
   const core::ProcessModel c = circulant_model(5, paper_c(), 0.01);
-  core::ProcessModel g = c;
-  g.structure = core::StructureKind::general;
-  g.parameters = Eigen::VectorXd::Zero(25);
-  g.parameter_covariance = Eigen::MatrixXd::Zero(25, 25);
-  g.gains = c.direction_gains();
-  g.gain_radius = c.direction_radius();
-  g.confident = c.direction_confident();
-  g.u = core::real_fourier_matrix(5);
-  g.v = g.u;
+  const core::ProcessModel g = test::as_general(c);
   LoopShapingSettings s;
   s.spatial_bandwidth = 1.0;  // window = 1 on [0, 0.5]: no roll-off, same gains per column
   const LoopShapingDesign dc = design_loop_shaping(c, s, 0.1);

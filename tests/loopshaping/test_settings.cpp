@@ -8,17 +8,13 @@
 
 #include "cdlab/core/controller.hpp"
 #include "cdlab/loopshaping/loopshaping_controller.hpp"
+#include "settings_checks.hpp"
 
 namespace cdlab::loopshaping {
 namespace {
 
 core::ControllerContext context(core::SettingsTable t = {}) {
-  core::ControllerContext ctx;
-  ctx.name = "ls";
-  ctx.n = 5;
-  ctx.sample_time = 0.1;
-  ctx.settings = std::move(t);
-  return ctx;
+  return test::controller_context("ls", 5, 0.1, std::move(t));
 }
 
 TEST(LoopShapingSettings, DefaultsAreValid) {
@@ -55,7 +51,7 @@ TEST(LoopShapingSettings, ReadsEveryKeyByItsName) {
 }
 
 TEST(LoopShapingSettings, EachBadValueNamesItsKey) {
-  const std::vector<std::pair<std::string, core::SettingsTable::Value>> bad = {
+  const std::vector<test::BadSetting> bad = {
       {"lambda_factor", -0.1},       {"lambda_factor", std::string("fast")},
       {"lambda_floor", -1.0},        {"spatial_bandwidth", -0.01},
       {"spatial_bandwidth", 1.5},    {"rolloff_width", 0.0},
@@ -65,27 +61,14 @@ TEST(LoopShapingSettings, EachBadValueNamesItsKey) {
       {"gain_margin", true},         {"fourier_min_n", std::int64_t{0}},
       {"fourier_min_n", 64.0},  // not an integer
   };
-  for (const auto& [key, value] : bad) {
-    core::SettingsTable t;
-    t.set(key, value);
-    try {
-      LoopShapingController c(context(t));
-      ADD_FAILURE() << key << ": no error";
-    } catch (const core::SettingError& e) {
-      EXPECT_EQ(e.key(), key) << e.what();
-    }
-  }
+  test::expect_each_refused_under_its_key(
+      bad, [](const core::SettingsTable& t) { LoopShapingController c(context(t)); });
 }
 
 TEST(LoopShapingSettings, ValidateNamesTheField) {
   LoopShapingSettings s;
   s.gain_margin = 0.5;
-  try {
-    s.validate();
-    FAIL() << "no error";
-  } catch (const core::SettingError& e) {
-    EXPECT_EQ(e.key(), "gain_margin");
-  }
+  EXPECT_EQ(test::setting_error_key([&] { s.validate(); }), "gain_margin");
 }
 
 TEST(LoopShapingSettings, UnknownKeyIsLeftUnreadAndTheRegistryRefusesIt) {
@@ -97,18 +80,10 @@ TEST(LoopShapingSettings, UnknownKeyIsLeftUnreadAndTheRegistryRefusesIt) {
   EXPECT_DOUBLE_EQ(c.settings().lambda_factor, 2.0);
   EXPECT_EQ(ctx.settings.unread(), std::vector<std::string>{"lamda_factor"});
 
-  core::ControllerRegistry registry;
-  registry.add("loopshaping", "spatial filter times temporal PI",
-               core::ControllerRegistry::factory_of<LoopShapingController>());
-  try {
-    registry.make("loopshaping", context(t));
-    FAIL() << "unknown key accepted";
-  } catch (const core::SettingError& e) {
-    EXPECT_EQ(e.key(), "lamda_factor");
-  }
   core::SettingsTable good;
   good.set("lambda_factor", 2.0);
-  EXPECT_EQ(registry.make("loopshaping", context(good))->name(), "loopshaping");
+  test::expect_registry_refuses_unknown_key<LoopShapingController>("loopshaping", context(good),
+                                                                   "lamda_factor");
 }
 
 TEST(LoopShapingSettings, BadContextIsRefused) {

@@ -12,21 +12,19 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/structure.hpp"
 #include "cdlab/qpf/qpf_controller.hpp"
+#include "closed_loop.hpp"
 
 namespace cdlab::qpf::test {
+
+// From tests/support/closed_loop.hpp: the blown-film parameters and sigma(y).
+using cdlab::test::blown_film_c;
+using cdlab::test::sigma;
 
 inline Eigen::VectorXd vec(std::initializer_list<double> v) {
   Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
   Eigen::Index i = 0;
   for (double x : v) out(i++) = x;
   return out;
-}
-
-/// c_j = exp(-(j-1)^2 / 8), j = 1..7: the blown-film interaction parameters (DESIGN §7).
-inline Eigen::VectorXd blown_film_c() {
-  Eigen::VectorXd c(7);
-  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
-  return c;
 }
 
 /// A circulant ProcessModel with parameters c, tau = theta = 1 (radii zero, all confident:
@@ -77,8 +75,6 @@ class FopdtPlant {
   std::vector<Eigen::VectorXd> past_;
   int head_ = 0;
 };
-
-inline double sigma(const Eigen::VectorXd& y) { return std::sqrt(y.squaredNorm() / y.size()); }
 
 /// Closed loop from u = 0: records y_k and the commands u_k for k = 0..samples-1.
 struct LoopRecord {

@@ -12,6 +12,7 @@
 #include "cdlab/core/controller.hpp"
 #include "cdlab/core/disturbance.hpp"
 #include "qpf_test_support.hpp"
+#include "settings_checks.hpp"
 
 #include "alloc_counter.hpp"
 
@@ -37,10 +38,7 @@ TEST(QpfAlloc, CounterSeesOperatorNewAndMalloc) {
 long count_steady_state(int n, const Eigen::VectorXd& c, double rho_d, double sigma_d, int warmup,
                         int counted, qpf::ScanInfo* last, bool from_context = false) {
   const core::ProcessModel model = circulant_model(n, c);
-  core::ControllerContext ctx;
-  ctx.name = "qpf";
-  ctx.n = n;
-  ctx.sample_time = 0.1;
+  const core::ControllerContext ctx = cdlab::test::controller_context("qpf", n, 0.1);
   QpfController ctrl =
       from_context ? QpfController(ctx) : QpfController(QpfSettings{}, core::ConstraintSet::cs1());
   if (from_context) ctrl.set_constraints(core::ConstraintSet::cs1());

@@ -15,6 +15,7 @@
 #include "cdlab/core/disturbance.hpp"
 #include "cdlab/core/settings_table.hpp"
 #include "qpf_test_support.hpp"
+#include "settings_checks.hpp"
 
 namespace cdlab::qpf::test {
 namespace {
@@ -38,22 +39,8 @@ void expect_same(const QpfSettings& a, const QpfSettings& b) {
   EXPECT_EQ(a.alpha, b.alpha);
 }
 
-std::string error_key(const SettingsTable& table, double sample_time = 0.1) {
-  try {
-    settings_from(table, sample_time);
-  } catch (const SettingError& e) {
-    return e.key();
-  }
-  return "";
-}
-
 core::ControllerContext context(SettingsTable settings = {}) {
-  core::ControllerContext ctx;
-  ctx.name = "qpf";
-  ctx.n = 5;
-  ctx.sample_time = 0.1;
-  ctx.settings = std::move(settings);
-  return ctx;
+  return cdlab::test::controller_context("qpf", 5, 0.1, std::move(settings));
 }
 
 TEST(QpfSettingsFrom, EmptyTableGivesTheDefaults) {
@@ -97,7 +84,7 @@ TEST(QpfSettingsFrom, EveryFieldIsReadByItsName) {
 }
 
 TEST(QpfSettingsFrom, BadValueIsRefusedUnderItsKey) {
-  const std::vector<std::pair<std::string, SettingsTable::Value>> bad = {
+  const std::vector<cdlab::test::BadSetting> bad = {
       {"beta", 0.0},  // used to pass scenario checking and fail only at the controller
       {"beta", -1e-6},
       {"beta", std::string("small")},  // wrong type: the table's own check
@@ -116,12 +103,10 @@ TEST(QpfSettingsFrom, BadValueIsRefusedUnderItsKey) {
       {"alpha", -0.2},
       {"alpha", false},
   };
-  for (const auto& [key, value] : bad) {
-    SettingsTable t;
-    t.set(key, value);
-    EXPECT_EQ(error_key(t), key) << key;
-  }
-  EXPECT_EQ(error_key(SettingsTable{}, 0.0), "sample_time");
+  cdlab::test::expect_each_refused_under_its_key(
+      bad, [](const SettingsTable& t) { settings_from(t, 0.1); });
+  EXPECT_EQ(cdlab::test::setting_error_key([] { settings_from(SettingsTable{}, 0.0); }),
+            "sample_time");
 
   SettingsTable t;
   t.set("beta", 0.0);
@@ -202,26 +187,14 @@ TEST(QpfPlugin, ContextConstructorIsAnOverrideOfTheInterface) {
   EXPECT_EQ(q.constraints().name, "CS-2");
   EXPECT_EQ(q.rows().b(0), 10.0);
 
-  core::ControllerRegistry reg;
-  reg.add("qpf", "QPF controller", core::ControllerRegistry::factory_of<QpfController>());
   SettingsTable t;
   t.set("beta", 1e-5);
-  EXPECT_EQ(reg.make("qpf", context(t))->name(), "qpf");
-  t.set("betta", 1e-5);
-  try {
-    reg.make("qpf", context(t));
-    FAIL() << "no throw";
-  } catch (const SettingError& e) {
-    EXPECT_EQ(e.key(), "betta");
-  }
+  cdlab::test::expect_registry_refuses_unknown_key<QpfController>("qpf", context(t), "betta");
+  core::ControllerRegistry reg;  // a bad value, too, is refused under its key
+  reg.add("qpf", "QPF controller", core::ControllerRegistry::factory_of<QpfController>());
   SettingsTable zero;
   zero.set("beta", 0.0);
-  try {
-    reg.make("qpf", context(zero));
-    FAIL() << "no throw";
-  } catch (const SettingError& e) {
-    EXPECT_EQ(e.key(), "beta");
-  }
+  EXPECT_EQ(cdlab::test::setting_error_key([&] { reg.make("qpf", context(zero)); }), "beta");
 }
 
 // The closed loop of QpfClosedLoop.TightLimitsCommandsSatisfyEveryRow (CS-1 binds, weights

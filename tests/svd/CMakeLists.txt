@@ -4,8 +4,8 @@ add_executable(test_svd
   test_design.cpp
   test_controller.cpp
   test_settings.cpp)
-target_link_libraries(test_svd PRIVATE cdlab_svd cdlab_core cdlab_alloc_counter GTest::gtest_main
-                      cdlab_options)
+target_link_libraries(test_svd PRIVATE cdlab_svd cdlab_core cdlab_alloc_counter cdlab_test_support
+                      GTest::gtest_main cdlab_options)
 gtest_discover_tests(test_svd TEST_PREFIX "svd." DISCOVERY_TIMEOUT 60)
 
 # Cross-check of the full-system mu (Eq. 17) with SLICOT AB13MD (Debian libslicot-dev),
@@ -13,7 +13,7 @@ gtest_discover_tests(test_svd TEST_PREFIX "svd." DISCOVERY_TIMEOUT 60)
 find_library(CDLAB_SLICOT_LIBRARY slicot)
 if(CDLAB_SLICOT_LIBRARY)
   add_executable(test_svd_slicot test_slicot.cpp)
-  target_link_libraries(test_svd_slicot PRIVATE cdlab_svd cdlab_core ${CDLAB_SLICOT_LIBRARY}
-                        GTest::gtest_main cdlab_options)
+  target_link_libraries(test_svd_slicot PRIVATE cdlab_svd cdlab_core cdlab_test_support
+                        ${CDLAB_SLICOT_LIBRARY} GTest::gtest_main cdlab_options)
   gtest_discover_tests(test_svd_slicot TEST_PREFIX "svd." DISCOVERY_TIMEOUT 60)
 endif()

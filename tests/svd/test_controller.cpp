@@ -4,86 +4,46 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <deque>
 #include <vector>
 
 #include "cdlab/core/pseudo_svd.hpp"
-#include "cdlab/core/structure.hpp"
 #include "cdlab/svd/svd_controller.hpp"
 
-// Counts every heap allocation of the program (tests/support), to check that step() never
-// allocates.
+// The paper's models and plant, the lockstep loop, and the ControllerCore checks (misuse,
+// no allocation in step(): tests/support's counter sees every heap allocation).
 #include "alloc_counter.hpp"
-using cdlab::test::allocation_count;
-
-#include "svd_test_models.hpp"
+#include "closed_loop.hpp"
+#include "controller_checks.hpp"
+#include "settings_checks.hpp"
 
 namespace cdlab::svd {
 namespace {
 
-using testing::table1_model;
+using test::table1_model;
 
-Eigen::MatrixXd true_plant() {
-  return core::CirculantStructure(5, 3).matrix(Eigen::Vector3d(1.0, 0.9, 0.7));
-}
+Eigen::MatrixXd true_plant() { return test::paper_plant(); }
 
-struct Trace {
-  Eigen::MatrixXd y;       // n x steps, measured
-  Eigen::MatrixXd u;       // n x steps, applied
-  Eigen::MatrixXd m_cmd;   // n x steps, modal commands V^T u_cmd
-  int first_limited = -1;  // first sample with a clipped actuator
+struct Trace : test::Trace {
+  Eigen::MatrixXd m_cmd;  // n x steps, modal commands V^T u_cmd (modal_command())
 };
 
-// Lockstep loop: y_k -> controller (with u_{k-1} as applied and its limited flags) -> u_k,
-// clipped to [-limit, limit].
+// test::simulate (tests/support/closed_loop.hpp) that also records the modal command.
 Trace simulate(SvdController& c, const Eigen::MatrixXd& g, const Eigen::VectorXd& d,
                const Eigen::VectorXd& u0, int steps, double limit = 1e300) {
-  const int n = static_cast<int>(g.rows());
-  const double ts = 0.1, tau = 1.0;
-  const int delay = 10;
-  const double a = std::exp(-ts / tau);
   Trace t;
-  t.y.resize(n, steps);
-  t.u.resize(n, steps);
-  t.m_cmd.resize(n, steps);
-  std::deque<Eigen::VectorXd> pipe(delay, u0);  // u_{k-10} .. u_{k-1}
-  Eigen::VectorXd x = g * u0;                   // at rest under u0
-  Eigen::VectorXd u_applied = u0, u_cmd(n), y(n);
-  Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
-  c.start(u0);
-  for (int k = 0; k < steps; ++k) {
-    y = x + d;
-    c.step(y, u_applied, limited, u_cmd);
-    for (int i = 0; i < n; ++i) {
-      u_applied(i) = std::clamp(u_cmd(i), -limit, limit);
-      limited(i) = u_applied(i) != u_cmd(i);
-    }
-    if (t.first_limited < 0 && limited.any()) t.first_limited = k;
-    t.y.col(k) = y;
-    t.u.col(k) = u_applied;
-    t.m_cmd.col(k) = c.modal_command();
-    pipe.push_back(u_applied);
-    x = a * x + (1.0 - a) * g * pipe.front();
-    pipe.pop_front();
-  }
+  t.m_cmd.resize(g.rows(), steps);
+  static_cast<test::Trace&>(t) = test::simulate_with(
+      c, g, [&d](int) -> const Eigen::VectorXd& { return d; }, u0, steps, limit,
+      [&](int k) { t.m_cmd.col(k) = c.modal_command(); });
   return t;
 }
 
 TEST(SvdController, BumplessStartHoldsAppliedInput) {
   SvdController c;
   c.set_model(table1_model());
-  const Eigen::VectorXd u0 = (Eigen::VectorXd(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished();
-  c.start(u0);
-  Eigen::VectorXd u(5);
-  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
-  for (int k = 0; k < 50; ++k) {
-    c.step(Eigen::VectorXd::Zero(5), u0, limited, u);
-    ASSERT_LT((u - u0).cwiseAbs().maxCoeff(), 1e-12) << "sample " << k;
-  }
+  test::expect_bumpless_start(c, (Eigen::VectorXd(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished());
 }
 
 TEST(SvdController, ControlledModesGoToZeroUncontrolledLeftAlone) {
@@ -166,16 +126,8 @@ TEST(SvdController, BackCalculationStopsWindup) {
 }
 
 TEST(SvdController, DenseAndFourierPathsAgree) {
-  core::ProcessModel c = table1_model();
-  core::ProcessModel g = c;
-  g.structure = core::StructureKind::general;
-  g.parameters = Eigen::VectorXd::Zero(25);
-  g.parameter_covariance = Eigen::MatrixXd::Zero(25, 25);
-  g.gains = c.direction_gains();
-  g.gain_radius = c.direction_radius();
-  g.confident = c.direction_confident();
-  g.u = core::real_fourier_matrix(5);
-  g.v = g.u;
+  const core::ProcessModel c = table1_model();
+  const core::ProcessModel g = test::as_general(c);
   SvdSettings fourier;
   fourier.fourier_min_n = 1;  // force the FFTW path at n = 5
   SvdController fc(fourier), dc;
@@ -188,34 +140,19 @@ TEST(SvdController, DenseAndFourierPathsAgree) {
 }
 
 TEST(SvdController, StepDoesNotAllocate) {
-  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
-  {  // the counter sees an Eigen allocation (so the test below can fail)
-    const long before = allocation_count();
-    Eigen::VectorXd probe = Eigen::VectorXd::Random(1000);
-    EXPECT_GT(allocation_count() - before, 0);
-    EXPECT_GT(probe.size(), 0);
-  }
-  // n = 64, 1000: FFTW path; n = 5, 45: dense R (fourier_min_n = 64).
+  if (!test::allocation_counting_available()) GTEST_SKIP() << "off under AddressSanitizer";
+  test::expect_counter_sees_allocations();
+  // n = 64, 1000: FFTW path; n = 5, 45: dense R (fourier_min_n = 64). Actuator 0 is flagged
+  // limited: the anti-windup path runs too.
   for (const int n : {5, 45, 64, 1000}) {
-    core::ProcessModel m;
-    m.n = n;
-    m.parameters = Eigen::Vector3d(1.0, 0.5, 0.2);
-    m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-4;
-    m.gains = core::circulant_gain_map(n, 3) * m.parameters;
-    m.gain_radius = Eigen::VectorXd::Constant(m.gains.size(), 0.05);
-    m.confident.assign(static_cast<std::size_t>(m.gains.size()), false);
-    for (int k = 0; k < m.gains.size(); ++k)
-      m.confident[static_cast<std::size_t>(k)] = std::abs(m.gains(k)) > 0.05;
     SvdController c;
-    c.set_model(m);
-    Eigen::VectorXd y = Eigen::VectorXd::Constant(n, 0.1), u(n), ua = Eigen::VectorXd::Zero(n);
-    Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(n, false);
-    c.start(ua);
-    limited(0) = true;  // exercise the anti-windup path too
-    const long before = allocation_count();
-    for (int k = 0; k < 100; ++k) c.step(y, ua, limited, u);
-    EXPECT_EQ(allocation_count() - before, 0) << "n = " << n;
+    c.set_model(test::circulant_model(n, Eigen::Vector3d(1.0, 0.5, 0.2), 0.05));
+    EXPECT_EQ(test::step_allocations(c, n), 0) << "n = " << n;
   }
+  // A general structure: dense U^T and V.
+  SvdController g;
+  g.set_model(test::as_general(test::circulant_model(20, Eigen::Vector3d(1.0, 0.5, 0.2), 0.05)));
+  EXPECT_EQ(test::step_allocations(g, 20), 0) << "general n = 20";
 }
 
 TEST(SvdController, NewModelWhileRunningIsBumpless) {
@@ -240,31 +177,14 @@ TEST(SvdController, NewModelWhileRunningIsBumpless) {
 
 TEST(SvdController, RejectsMisuse) {
   SvdController c;
-  EXPECT_FALSE(c.has_model());
-  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(5)), std::logic_error);
-  c.set_model(table1_model());
-  Eigen::VectorXd u(5);
-  const Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Constant(5, false);
-  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), limited, u),
-               std::logic_error);
-  EXPECT_THROW(c.start(Eigen::VectorXd::Zero(4)), std::invalid_argument);
-  c.start(Eigen::VectorXd::Zero(5));
-  EXPECT_THROW(c.step(Eigen::VectorXd::Zero(4), Eigen::VectorXd::Zero(5), limited, u),
-               std::invalid_argument);
-  // A failing model keeps the old design.
-  core::ProcessModel bad = table1_model();
-  bad.tau = -1.0;
-  EXPECT_THROW(c.set_model(bad), std::invalid_argument);
-  EXPECT_EQ(c.design().info.controlled_directions, 3);
+  test::expect_refuses_misuse(c, table1_model());
+  EXPECT_EQ(c.design().info.controlled_directions, 3);  // a failing model keeps the old design
 }
 
 TEST(SvdController, ContextConstructorGivesBitIdenticalCommands) {
   // The windup case (limits bind, so the back-calculation path runs too) and the Table 1
   // disturbance rejection, each through both constructors with the same non-default setting.
-  core::ControllerContext ctx;
-  ctx.name = "svd";
-  ctx.n = 5;
-  ctx.sample_time = 0.1;
+  core::ControllerContext ctx = test::controller_context("svd", 5, 0.1);
   ctx.settings.set("lambda_min_factor", 2.0);
   ctx.settings.set("tracking_time", 0.5);
   SvdSettings s;

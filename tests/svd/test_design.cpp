@@ -8,13 +8,12 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/svd/design.hpp"
 #include "cdlab/svd/robustness.hpp"
-
-#include "svd_test_models.hpp"
+#include "closed_loop.hpp"
 
 namespace cdlab::svd {
 namespace {
 
-using testing::table1_model;
+using test::table1_model;
 
 TEST(SvdDesign, Table1GainsFromParameters) {
   const core::ProcessModel m = table1_model();
@@ -123,15 +122,7 @@ TEST(SvdDesign, RadiusAboveGainCannotBeMadeRobust) {
 TEST(SvdDesign, DenseModelMatchesCirculant) {
   // The same Table 1 model handed over as a general structure with U = V = R.
   const core::ProcessModel c = table1_model();
-  core::ProcessModel g = c;
-  g.structure = core::StructureKind::general;
-  g.parameters = Eigen::VectorXd::Zero(25);
-  g.parameter_covariance = Eigen::MatrixXd::Zero(25, 25);
-  g.gains = c.direction_gains();
-  g.gain_radius = c.direction_radius();
-  g.confident = c.direction_confident();
-  g.u = core::real_fourier_matrix(5);
-  g.v = g.u;
+  const core::ProcessModel g = test::as_general(c);
   const SvdDesign dc = design_svd(c, SvdSettings{});
   const SvdDesign dg = design_svd(g, SvdSettings{});
   ASSERT_EQ(dg.directions.size(), 5u);

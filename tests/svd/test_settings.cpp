@@ -13,6 +13,7 @@
 #include "cdlab/core/settings_table.hpp"
 #include "cdlab/svd/settings.hpp"
 #include "cdlab/svd/svd_controller.hpp"
+#include "settings_checks.hpp"
 
 namespace cdlab::svd {
 namespace {
@@ -41,16 +42,6 @@ void expect_same(const SvdSettings& a, const SvdSettings& b) {
   EXPECT_EQ(a.tracking_time, b.tracking_time);
   EXPECT_EQ(a.fourier_min_n, b.fourier_min_n);
   EXPECT_EQ(a.setpoint.size(), b.setpoint.size());
-}
-
-/// The key of the SettingError settings_from throws for `table`, or "" when none.
-std::string error_key(const SettingsTable& table, double sample_time = 0.1) {
-  try {
-    settings_from(table, sample_time);
-  } catch (const SettingError& e) {
-    return e.key();
-  }
-  return "";
 }
 
 TEST(SvdSettingsFrom, EmptyTableGivesTheDefaults) {
@@ -113,7 +104,7 @@ TEST(SvdSettingsFrom, EveryFieldIsReadByItsName) {
 }
 
 TEST(SvdSettingsFrom, BadValueIsRefusedUnderItsKey) {
-  const std::vector<std::pair<std::string, SettingsTable::Value>> bad = {
+  const std::vector<test::BadSetting> bad = {
       {"lambda_min_factor", -0.1},
       {"lambda_min_factor", std::string("fast")},  // wrong type: the table's own check
       {"lambda_floor", 0.0},
@@ -139,13 +130,10 @@ TEST(SvdSettingsFrom, BadValueIsRefusedUnderItsKey) {
       {"tracking_time", true},
       {"fourier_min_n", std::int64_t{0}},
   };
-  for (const auto& [key, value] : bad) {
-    SettingsTable t;
-    t.set(key, value);
-    EXPECT_EQ(error_key(t), key) << key;
-  }
-  EXPECT_EQ(error_key(SettingsTable{}, 0.0), "sample_time");
-  EXPECT_EQ(error_key(SettingsTable{}, -0.1), "sample_time");
+  test::expect_each_refused_under_its_key(bad,
+                                          [](const SettingsTable& t) { settings_from(t, 0.1); });
+  for (const double ts : {0.0, -0.1})
+    EXPECT_EQ(test::setting_error_key([&] { settings_from(SettingsTable{}, ts); }), "sample_time");
 
   SettingsTable t;
   t.set("gain_path", std::string("dynamic"));
@@ -180,14 +168,7 @@ TEST(SvdSettingsFrom, UnknownKeysStayUnread) {
 }
 
 TEST(SvdSettingsValidate, SettingErrorKeyIsTheFieldName) {
-  auto key_of = [](const SvdSettings& s) {
-    try {
-      s.validate();
-    } catch (const SettingError& e) {
-      return e.key();
-    }
-    return std::string();
-  };
+  auto key_of = [](const SvdSettings& s) { return test::setting_error_key([&] { s.validate(); }); };
   SvdSettings s;
   EXPECT_EQ(key_of(s), "");
   s.input_weight.k = -1.0;
@@ -213,10 +194,7 @@ TEST(SvdSettingsValidate, SettingErrorKeyIsTheFieldName) {
 }
 
 TEST(SvdPlugin, ContextConstructorAndRegistry) {
-  core::ControllerContext ctx;
-  ctx.name = "svd_a";
-  ctx.n = 5;
-  ctx.sample_time = 0.2;
+  core::ControllerContext ctx = test::controller_context("svd_a", 5, 0.2);
   ctx.settings.set("lambda_min_factor", 2.0);
   const SvdController c(ctx);
   EXPECT_EQ(c.name(), "svd");
@@ -229,17 +207,7 @@ TEST(SvdPlugin, ContextConstructorAndRegistry) {
   bad.settings.set("lambda_floor", 0.0);
   EXPECT_THROW(SvdController{bad}, SettingError);
 
-  core::ControllerRegistry reg;
-  reg.add("svd", "SVD controller", core::ControllerRegistry::factory_of<SvdController>());
-  EXPECT_EQ(reg.make("svd", ctx)->name(), "svd");
-  core::ControllerContext typo = ctx;
-  typo.settings.set("lambda_min_factr", 2.0);
-  try {
-    reg.make("svd", typo);
-    FAIL() << "no throw";
-  } catch (const SettingError& e) {
-    EXPECT_EQ(e.key(), "lambda_min_factr");
-  }
+  test::expect_registry_refuses_unknown_key<SvdController>("svd", ctx, "lambda_min_factr");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/svd/design.hpp"
 #include "cdlab/svd/robustness.hpp"
+#include "closed_loop.hpp"
 
 extern "C" void ab13md_(const char* fact, const int* n, std::complex<double>* z, const int* ldz,
                         const int* m, const int* nblock, const int* itype, double* x, double* bound,
@@ -41,13 +42,7 @@ double ab13md_bound(Eigen::MatrixXcd z, const std::vector<int>& blocks) {
 }
 
 TEST(SvdSlicot, FullSystemMuEqualsMaxOfSisoMu) {
-  core::ProcessModel model;
-  model.n = 5;
-  model.parameters = Eigen::Vector3d(1.0900, 0.9013, 0.6878);
-  model.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-3;
-  model.gains = core::circulant_gain_map(5, 3) * model.parameters;
-  model.gain_radius = Eigen::Vector3d(0.3920, 0.2772, 0.2772);
-  model.confident = {true, true, false};
+  const core::ProcessModel model = test::table1_model();
   const SvdSettings s;
   const SvdDesign design = design_svd(model, s);
   const int n = 5;

@@ -150,10 +150,6 @@ LoopShapingDesign design_loop_shaping(const core::ProcessModel& model,
   d.tau = model.tau;
   d.theta = model.theta;
   d.sample_time = ts;
-  if (!circulant) {
-    d.u = model.u;
-    d.v = model.v;
-  }
 
   // Modes: spatial frequency, gain, radius, sign confidence.
   const int count = circulant ? core::distinct_gain_count(n) : n;

@@ -11,13 +11,7 @@ namespace cdlab::loopshaping {
 
 namespace {
 
-void require_length(const char* what, Eigen::Index got, int n) {
-  if (got != n) {
-    std::ostringstream os;
-    os << "LoopShapingController: " << what << " has length " << got << ", expected n = " << n;
-    throw std::invalid_argument(os.str());
-  }
-}
+constexpr const char* kWho = "LoopShapingController";
 
 double finite_or(double v, double cap) { return std::isfinite(v) ? v : cap; }
 
@@ -38,10 +32,6 @@ LoopShapingController::LoopShapingController(LoopShapingSettings settings, int n
   if (n_ < 0) throw std::invalid_argument("LoopShapingController: n must be >= 0");
 }
 
-LoopShapingController::~LoopShapingController() = default;
-LoopShapingController::LoopShapingController(LoopShapingController&&) noexcept = default;
-LoopShapingController& LoopShapingController::operator=(LoopShapingController&&) noexcept = default;
-
 const LoopShapingDesign& LoopShapingController::design() const {
   if (!design_) throw std::logic_error("LoopShapingController::design: no model yet");
   return *design_;
@@ -54,37 +44,23 @@ void LoopShapingController::set_model(const core::ProcessModel& model) {
     throw std::invalid_argument(os.str());
   }
   LoopShapingDesign d = design_loop_shaping(model, settings_, ts_);  // throws first
+  core::ModalBasis basis(model, settings_.fourier_min_n);
   const bool keep_running = running_ && design_ && design_->n == d.n;
   Eigen::VectorXd e_last;
   if (keep_running) e_last = e_;
-  install(std::move(d));
+  install(std::move(d), std::move(basis));
   running_ = keep_running;
   if (keep_running) {
     // The last profile error in the new directions: the next increment continues smoothly.
     e_ = e_last;
-    to_modal_output(e_, e_m_);
+    basis_.to_modal_output(e_, e_m_);
     e_prev_ = e_m_.array();
   }
 }
 
-void LoopShapingController::install(LoopShapingDesign d) {
+void LoopShapingController::install(LoopShapingDesign d, core::ModalBasis basis) {
   const int n = d.n;
-  if (d.structure == core::StructureKind::circulant && n >= settings_.fourier_min_n) {
-    if (!fft_ || fft_->size() != n) fft_ = std::make_unique<core::RealFourierTransform>(n);
-    ut_.resize(0, 0);
-    v_.resize(0, 0);
-    vt_.resize(0, 0);
-  } else if (d.structure == core::StructureKind::circulant) {
-    fft_.reset();
-    v_ = core::real_fourier_matrix(n);
-    ut_ = v_.transpose();
-    vt_ = ut_;
-  } else {
-    fft_.reset();
-    ut_ = d.u.transpose();
-    v_ = d.v;
-    vt_ = d.v.transpose();
-  }
+  basis_ = std::move(basis);
   kp_ = d.kp_column.array();
   ki_ts_ = d.ki_ts_column.array();
   e_prev_.setZero(n);
@@ -95,36 +71,10 @@ void LoopShapingController::install(LoopShapingDesign d) {
   design_ = std::move(d);
 }
 
-void LoopShapingController::to_modal_input(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                           Eigen::Ref<Eigen::VectorXd> m) {
-  if (fft_)
-    fft_->forward(x, m);
-  else
-    m.noalias() = vt_ * x;
-}
-
-void LoopShapingController::to_modal_output(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                            Eigen::Ref<Eigen::VectorXd> m) {
-  if (fft_)
-    fft_->forward(x, m);
-  else
-    m.noalias() = ut_ * x;
-}
-
-void LoopShapingController::from_modal_input(const Eigen::Ref<const Eigen::VectorXd>& m,
-                                             Eigen::Ref<Eigen::VectorXd> x) {
-  if (fft_)
-    fft_->inverse(m, x);
-  else
-    x.noalias() = v_ * m;
-}
-
 void LoopShapingController::start(const Eigen::VectorXd& u_applied) {
   if (!design_) throw std::logic_error("LoopShapingController::start: no model yet");
-  require_length("u_applied", u_applied.size(), design_->n);
-  if (!u_applied.allFinite())
-    throw std::invalid_argument("LoopShapingController::start: u_applied has non-finite entries");
-  to_modal_input(u_applied, m_cmd_);
+  core::require_start_input(kWho, design_->n, u_applied);
+  basis_.to_modal_input(u_applied, m_cmd_);
   e_prev_.setZero();
   e_.setZero();
   running_ = true;
@@ -134,19 +84,15 @@ core::ControllerStepInfo LoopShapingController::step(
     const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
     const Eigen::Ref<const Eigen::VectorX<bool>>& limited, Eigen::Ref<Eigen::VectorXd> u_next) {
   if (!running_) throw std::logic_error("LoopShapingController::step: start() has not been called");
-  const int n = design_->n;
-  require_length("y", y.size(), n);
-  require_length("u_applied", u_applied.size(), n);
-  require_length("limited", limited.size(), n);
-  require_length("u_next", u_next.size(), n);
+  core::require_step_lengths(kWho, design_->n, y, u_applied, limited, u_next);
 
   e_.noalias() = -y;
-  to_modal_output(e_, e_m_);
-  to_modal_input(u_applied, m_applied_);
+  basis_.to_modal_output(e_, e_m_);
+  basis_.to_modal_input(u_applied, m_applied_);
   const auto em = e_m_.array();
   m_cmd_.array() = m_applied_.array() + kp_ * (em - e_prev_) + ki_ts_ * em;
   e_prev_ = em;
-  from_modal_input(m_cmd_, u_next);
+  basis_.from_modal_input(m_cmd_, u_next);
   return {};
 }
 

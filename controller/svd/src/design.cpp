@@ -114,10 +114,6 @@ SvdDesign design_svd(const core::ProcessModel& model, const SvdSettings& setting
   d.tau = model.tau;
   d.theta = model.theta;
   d.sample_time = settings.sample_time;
-  if (!circulant) {
-    d.u = model.u;
-    d.v = model.v;
-  }
   const Eigen::VectorXd gains = model.direction_gains();
   const Eigen::VectorXd radius = model.direction_radius();
   const std::vector<bool> confident = model.direction_confident();

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -11,13 +10,7 @@ namespace cdlab::svd {
 
 namespace {
 
-void require_length(const char* what, Eigen::Index got, int n) {
-  if (got != n) {
-    std::ostringstream os;
-    os << "SvdController: " << what << " has length " << got << ", expected n = " << n;
-    throw std::invalid_argument(os.str());
-  }
-}
+constexpr const char* kWho = "SvdController";
 
 }  // namespace
 
@@ -27,10 +20,6 @@ SvdController::SvdController(SvdSettings settings) : settings_(std::move(setting
 
 SvdController::SvdController(const core::ControllerContext& ctx)
     : SvdController(settings_from(ctx.settings, ctx.sample_time)) {}
-
-SvdController::~SvdController() = default;
-SvdController::SvdController(SvdController&&) noexcept = default;
-SvdController& SvdController::operator=(SvdController&&) noexcept = default;
 
 const SvdDesign& SvdController::design() const {
   if (!design_) throw std::logic_error("SvdController::design: no model yet");
@@ -61,35 +50,21 @@ core::DesignReport SvdController::design_report() const {
 
 void SvdController::set_model(const core::ProcessModel& model) {
   SvdDesign d = design_svd(model, settings_);  // throws before anything changes
+  core::ModalBasis basis(model, settings_.fourier_min_n);
   // Take over from the last command when running (bumpless model change).
   std::optional<Eigen::VectorXd> u_last;
   if (running_ && design_ && design_->n == d.n) {
     u_last = Eigen::VectorXd(d.n);
-    from_modal_input(m_cmd_, *u_last);
+    basis_.from_modal_input(m_cmd_, *u_last);
   }
-  install(std::move(d));
+  install(std::move(d), std::move(basis));
   running_ = false;
   if (u_last) start(*u_last);
 }
 
-void SvdController::install(SvdDesign d) {
+void SvdController::install(SvdDesign d, core::ModalBasis basis) {
   const int n = d.n;
-  if (d.structure == core::StructureKind::circulant && n >= settings_.fourier_min_n) {
-    if (!fft_ || fft_->size() != n) fft_ = std::make_unique<core::RealFourierTransform>(n);
-    ut_.resize(0, 0);
-    v_.resize(0, 0);
-    vt_.resize(0, 0);
-  } else if (d.structure == core::StructureKind::circulant) {
-    fft_.reset();
-    v_ = core::real_fourier_matrix(n);
-    ut_ = v_.transpose();
-    vt_ = ut_;
-  } else {
-    fft_.reset();
-    ut_ = d.u.transpose();
-    v_ = d.v;
-    vt_ = d.v.transpose();
-  }
+  basis_ = std::move(basis);
   setpoint_ = settings_.setpoint.size() == n ? settings_.setpoint : Eigen::VectorXd::Zero(n);
   a_i_.setZero(n);
   pole_.setZero(n);
@@ -121,36 +96,10 @@ void SvdController::install(SvdDesign d) {
   design_ = std::move(d);
 }
 
-void SvdController::to_modal_input(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                   Eigen::Ref<Eigen::VectorXd> m) {
-  if (fft_)
-    fft_->forward(x, m);
-  else
-    m.noalias() = vt_ * x;
-}
-
-void SvdController::to_modal_output(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                    Eigen::Ref<Eigen::VectorXd> m) {
-  if (fft_)
-    fft_->forward(x, m);
-  else
-    m.noalias() = ut_ * x;
-}
-
-void SvdController::from_modal_input(const Eigen::Ref<const Eigen::VectorXd>& m,
-                                     Eigen::Ref<Eigen::VectorXd> x) {
-  if (fft_)
-    fft_->inverse(m, x);
-  else
-    x.noalias() = v_ * m;
-}
-
 void SvdController::start(const Eigen::VectorXd& u_applied) {
   if (!design_) throw std::logic_error("SvdController::start: no model yet");
-  require_length("u_applied", u_applied.size(), design_->n);
-  if (!u_applied.allFinite())
-    throw std::invalid_argument("SvdController::start: u_applied has non-finite entries");
-  to_modal_input(u_applied, m_cmd_);
+  core::require_start_input(kWho, design_->n, u_applied);
+  basis_.to_modal_input(u_applied, m_cmd_);
   x_i_ = m_cmd_.array();
   x_f_.setZero();
   e_prev_.setZero();
@@ -162,19 +111,15 @@ core::ControllerStepInfo SvdController::step(const Eigen::VectorXd& y,
                                              const Eigen::Ref<const Eigen::VectorX<bool>>& limited,
                                              Eigen::Ref<Eigen::VectorXd> u_next) {
   if (!running_) throw std::logic_error("SvdController::step: start() has not been called");
-  const int n = design_->n;
-  require_length("y", y.size(), n);
-  require_length("u_applied", u_applied.size(), n);
-  require_length("limited", limited.size(), n);
-  require_length("u_next", u_next.size(), n);
+  core::require_step_lengths(kWho, design_->n, y, u_applied, limited, u_next);
 
   if (settings_.anti_windup == AntiWindup::back_calculation && limited.any()) {
-    to_modal_input(u_applied, m_applied_);
+    basis_.to_modal_input(u_applied, m_applied_);
     x_i_ += track_ * (m_applied_ - m_cmd_).array();
   }
 
   e_.noalias() = setpoint_ - y;
-  to_modal_output(e_, e_m_);
+  basis_.to_modal_output(e_, e_m_);
   auto em = e_m_.array();
   auto s = sum_.array();
   s = em + e_prev_;
@@ -182,7 +127,7 @@ core::ControllerStepInfo SvdController::step(const Eigen::VectorXd& y,
   x_f_ = pole_ * x_f_ + b_f_ * s;
   m_cmd_.array() = x_i_ + x_f_ + direct_ * em;
   e_prev_ = em;
-  from_modal_input(m_cmd_, u_next);
+  basis_.from_modal_input(m_cmd_, u_next);
   return {};
 }
 

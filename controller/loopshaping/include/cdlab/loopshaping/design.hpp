@@ -55,8 +55,7 @@ struct LoopShapingDesign {
   double nominal_gain_margin = 0.0;  ///< GM_0: gain margin of the sampled loop at h = 1
   double spatial_bandwidth = 0.0;    ///< nu_b in force
   bool bandwidth_automatic = true;   ///< nu_b from bandwidth_gain_ratio
-  Eigen::MatrixXd u;                 ///< output directions; empty for a circulant (U = R)
-  Eigen::MatrixXd v;                 ///< input directions; empty for a circulant (V = R)
+  /// The modes; their directions are the model's (core::ModalBasis applies them).
   std::vector<ModeDesign> modes;
   Eigen::VectorXd kp_column;     ///< kp of each column's mode (length n)
   Eigen::VectorXd ki_ts_column;  ///< ki * Ts of each column's mode (length n)

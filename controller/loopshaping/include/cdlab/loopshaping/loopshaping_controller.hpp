@@ -47,8 +47,8 @@
 //   Controller: K(s) = V diag(h) diag(c_i(s)) U^T, the spatial filter V diag(h) U^T times
 //   the temporal PI c_i(s) = tau / (g_i (lambda_0 + theta)) (1 + 1 / (tau s)) of each mode.
 //
-// Runtime, sample k (velocity form, no allocation; O(n log n) for a circulant with
-// n >= fourier_min_n through core::RealFourierTransform, dense products otherwise):
+// Runtime, sample k (velocity form, no allocation; the transforms are core::ModalBasis's:
+// O(n log n) for a circulant with n >= fourier_min_n through FFTW, dense products otherwise):
 //     e_k   = U^T (-y_k)                         (modal error, flat setpoint)
 //     m_a   = V^T u_applied                      (the input the plant really applied)
 //     m_k   = m_a + kp o (e_k - e_{k-1}) + ki Ts o e_k
@@ -60,12 +60,11 @@
 // while running keeps running: the last error is re-expressed in the new directions.
 
 #include <Eigen/Dense>
-#include <memory>
 #include <optional>
 #include <string>
 
 #include "cdlab/core/controller.hpp"
-#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/modal_basis.hpp"
 #include "cdlab/loopshaping/design.hpp"
 #include "cdlab/loopshaping/settings.hpp"
 
@@ -79,9 +78,6 @@ class LoopShapingController final : public core::ControllerCore {
   explicit LoopShapingController(const core::ControllerContext& ctx);
   /// Validates the settings (core::SettingError) and Ts (std::invalid_argument).
   LoopShapingController(LoopShapingSettings settings, int n, double sample_time);
-  ~LoopShapingController() override;
-  LoopShapingController(LoopShapingController&&) noexcept;
-  LoopShapingController& operator=(LoopShapingController&&) noexcept;
 
   std::string name() const override { return "loopshaping"; }
   /// Throws std::invalid_argument (model.n != n, bad model); the old design stays.
@@ -111,20 +107,16 @@ class LoopShapingController final : public core::ControllerCore {
   const Eigen::VectorXd& modal_command() const { return m_cmd_; }
 
  private:
-  void install(LoopShapingDesign design);
-  void to_modal_input(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> m);
-  void to_modal_output(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> m);
-  void from_modal_input(const Eigen::Ref<const Eigen::VectorXd>& m, Eigen::Ref<Eigen::VectorXd> x);
+  void install(LoopShapingDesign design, core::ModalBasis basis);
 
   LoopShapingSettings settings_;
   int n_ = 0;
   double ts_ = 0.0;
   std::optional<LoopShapingDesign> design_;
-  std::unique_ptr<core::RealFourierTransform> fft_;  // circulant, n >= fourier_min_n
-  Eigen::MatrixXd ut_, v_, vt_;                      // dense U^T, V, V^T otherwise
-  Eigen::ArrayXd kp_, ki_ts_;                        // per column, zero when left alone
-  Eigen::ArrayXd e_prev_;                            // modal error of the last sample
-  Eigen::VectorXd e_, e_m_, m_applied_, m_cmd_;      // workspaces
+  core::ModalBasis basis_;                       // of the model design_ was made for
+  Eigen::ArrayXd kp_, ki_ts_;                    // per column, zero when left alone
+  Eigen::ArrayXd e_prev_;                        // modal error of the last sample
+  Eigen::VectorXd e_, e_m_, m_applied_, m_cmd_;  // workspaces
   bool running_ = false;
 };
 

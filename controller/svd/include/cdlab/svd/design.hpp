@@ -69,9 +69,9 @@ struct SvdDesign {
   double tau = 0.0;
   double theta = 0.0;
   double sample_time = 0.0;
-  Eigen::MatrixXd u;                        ///< output directions; empty for a circulant (U = R)
-  Eigen::MatrixXd v;                        ///< input directions; empty for a circulant (V = R)
-  std::vector<DirectionDesign> directions;  ///< one per column, length n
+  /// One per column of U and V (of R for a circulant), length n. The directions themselves
+  /// are the model's (core::ModalBasis applies them).
+  std::vector<DirectionDesign> directions;
   SvdDesignInfo info;
 };
 

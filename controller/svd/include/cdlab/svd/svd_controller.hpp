@@ -6,8 +6,9 @@
 //     e_m = U^T e                          (modal error; R^T through FFTW for a circulant)
 //     m_k = per-direction IMC-PID (imc_pid.hpp, Tustin) of e_m; held value if uncontrolled
 //     u_k = V m_k                          (position form: m_k is the whole modal input)
-// O(n log n) per sample for a circulant with n >= SvdSettings::fourier_min_n
-// (core::RealFourierTransform), O(n^2) dense products otherwise; no allocation in step().
+// The transforms are core::ModalBasis's (modal_basis.hpp): O(n log n) per sample for a
+// circulant with n >= SvdSettings::fourier_min_n (FFTW), O(n^2) dense products otherwise; no
+// allocation in step().
 //
 // Integral state: each direction's integrator x_I,i is its modal input level.
 // start(u_applied) sets x_I = V^T u_applied, filter states and past errors to zero, so with
@@ -25,12 +26,11 @@
 // taken over bumplessly from the last command.
 
 #include <Eigen/Dense>
-#include <memory>
 #include <optional>
 #include <string>
 
 #include "cdlab/core/controller.hpp"
-#include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/modal_basis.hpp"
 #include "cdlab/svd/design.hpp"
 #include "cdlab/svd/settings.hpp"
 
@@ -42,9 +42,6 @@ class SvdController final : public core::ControllerCore {
   explicit SvdController(SvdSettings settings = {});
   /// The plug-in constructor: settings_from(ctx.settings, ctx.sample_time).
   explicit SvdController(const core::ControllerContext& ctx);
-  ~SvdController() override;
-  SvdController(SvdController&&) noexcept;
-  SvdController& operator=(SvdController&&) noexcept;
 
   std::string name() const override { return "svd"; }
   void set_model(const core::ProcessModel& model) override;
@@ -69,17 +66,11 @@ class SvdController final : public core::ControllerCore {
   const Eigen::VectorXd& modal_command() const { return m_cmd_; }
 
  private:
-  void install(SvdDesign design);
-  void to_modal_input(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> m);
-  void to_modal_output(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> m);
-  void from_modal_input(const Eigen::Ref<const Eigen::VectorXd>& m, Eigen::Ref<Eigen::VectorXd> x);
+  void install(SvdDesign design, core::ModalBasis basis);
 
   SvdSettings settings_;
   std::optional<SvdDesign> design_;
-  std::unique_ptr<core::RealFourierTransform> fft_;  // circulant, n >= fourier_min_n
-  Eigen::MatrixXd ut_;                               // U^T (dense structures)
-  Eigen::MatrixXd v_;                                // V
-  Eigen::MatrixXd vt_;                               // V^T
+  core::ModalBasis basis_;  // of the model design_ was made for
   Eigen::VectorXd setpoint_;
   // Per-direction filter coefficients (length n; zero for directions left alone).
   Eigen::ArrayXd a_i_, pole_, b_f_, direct_, track_;

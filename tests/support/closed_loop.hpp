@@ -1,14 +1,17 @@
 #pragma once
-// Models and an exact closed-loop simulator for the loop-shaping tests.
+// Models, plants and an exact closed-loop simulator shared by the controller unit tests
+// (tests/svd, tests/loopshaping, tests/qpf; header only, target cdlab_test_support).
 //
-// Plant (paper Eq. 12 for the 5x5 case), simulated exactly for a delay of D whole samples:
-//     x_{k+1} = a x_k + (1 - a) G u_{k-D},  a = e^{-Ts/tau},   y_k = x_k + d,
+// Plant (paper Eq. 12 for the 5x5 case), simulated exactly for tau = 1, Ts = 0.1 and a delay
+// theta = 1 of D = 10 whole samples:
+//     x_{k+1} = a x_k + (1 - a) G u_{k-D},  a = e^{-Ts/tau},   y_k = x_k + d_k,
 // in lockstep with the controller: y_k -> step(y_k, u_{k-1} as applied, limited) -> u_k,
 // clipped to [-limit, limit] (the min-max rows of a constraint set; bending not modelled).
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <deque>
 
 #include "cdlab/core/controller.hpp"
@@ -16,14 +19,21 @@
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/structure.hpp"
 
-namespace cdlab::loopshaping::testing {
+namespace cdlab::test {
 
 /// The paper's true 5x5 plant, c = (1, 0.9, 0.7): gains 4.2, 0.4236, -0.0236.
 inline Eigen::Vector3d paper_c() { return {1.0, 0.9, 0.7}; }
 inline Eigen::MatrixXd paper_plant() { return core::CirculantStructure(5, 3).matrix(paper_c()); }
 
-/// A circulant model from parameters c with one radius for every distinct gain; a gain is
-/// confident when |gain| > radius.
+/// scenarios/blown-film-45.toml: n = 45, c_j = exp(-(j-1)^2 / 8), j = 1..7 (DESIGN §7).
+inline Eigen::VectorXd blown_film_c() {
+  Eigen::VectorXd c(7);
+  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
+  return c;
+}
+
+/// A circulant model from parameters c (tau = theta = 1) with one radius for every distinct
+/// gain; a gain is confident when |gain| > radius.
 inline core::ProcessModel circulant_model(int n, const Eigen::VectorXd& c, double radius) {
   core::ProcessModel m;
   m.structure = core::StructureKind::circulant;
@@ -40,8 +50,8 @@ inline core::ProcessModel circulant_model(int n, const Eigen::VectorXd& c, doubl
   return m;
 }
 
-/// The paper's Table 1 model (c = 1.0900, 0.9013, 0.6878) with the Figure 6 radii: the third
-/// gain, +0.0568, has the wrong sign (true -0.0236) and is not confident.
+/// The paper's Table 1 model (c = 1.0900, 0.9013, 0.6878) with the Figure 6 interval radii:
+/// the third gain, +0.0568, has the wrong sign (true -0.0236) and is not confident.
 inline core::ProcessModel table1_model() {
   core::ProcessModel m = circulant_model(5, Eigen::Vector3d(1.0900, 0.9013, 0.6878), 0.0);
   m.parameter_covariance = Eigen::Matrix3d::Identity() * 1e-3;
@@ -50,11 +60,19 @@ inline core::ProcessModel table1_model() {
   return m;
 }
 
-/// scenarios/blown-film-45.toml: n = 45, c_j = exp(-(j-1)^2 / 8), j = 1..7.
-inline Eigen::VectorXd blown_film_c() {
-  Eigen::VectorXd c(7);
-  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
-  return c;
+/// The same circulant model handed over as a general structure with U = V = R: one gain,
+/// radius and confidence per direction (columns of R), n^2 zero parameters.
+inline core::ProcessModel as_general(const core::ProcessModel& circulant) {
+  core::ProcessModel g = circulant;
+  g.structure = core::StructureKind::general;
+  g.parameters = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(circulant.n) * circulant.n);
+  g.parameter_covariance.resize(0, 0);
+  g.gains = circulant.direction_gains();
+  g.gain_radius = circulant.direction_radius();
+  g.confident = circulant.direction_confident();
+  g.u = core::real_fourier_matrix(circulant.n);
+  g.v = g.u;
+  return g;
 }
 
 struct Trace {
@@ -64,11 +82,14 @@ struct Trace {
   int first_limited = -1;  // first sample with a clipped actuator
 };
 
-/// Closed loop with the disturbance d_k = disturbance(k) (any callable int -> VectorXd).
-template <class Disturbance>
+/// Closed loop from rest under u0 with the disturbance d_k = disturbance(k) (any callable
+/// int -> VectorXd); after_step(k) is called after sample k's step() (to record controller
+/// state).
+template <class Disturbance, class AfterStep>
 Trace simulate_with(core::ControllerCore& c, const Eigen::MatrixXd& g, Disturbance disturbance,
-                    const Eigen::VectorXd& u0, int steps, double limit = 1e300, double tau = 1.0,
-                    double ts = 0.1, int delay = 10) {
+                    const Eigen::VectorXd& u0, int steps, double limit, AfterStep after_step) {
+  const double tau = 1.0, ts = 0.1;
+  const int delay = 10;
   const int n = static_cast<int>(g.rows());
   const double a = std::exp(-ts / tau);
   Trace t;
@@ -83,6 +104,7 @@ Trace simulate_with(core::ControllerCore& c, const Eigen::MatrixXd& g, Disturban
   for (int k = 0; k < steps; ++k) {
     y = x + disturbance(k);
     c.step(y, u_applied, limited, u_cmd);
+    after_step(k);
     for (int i = 0; i < n; ++i) {
       u_applied(i) = std::clamp(u_cmd(i), -limit, limit);
       limited(i) = u_applied(i) != u_cmd(i);
@@ -96,6 +118,12 @@ Trace simulate_with(core::ControllerCore& c, const Eigen::MatrixXd& g, Disturban
     pipe.pop_front();
   }
   return t;
+}
+
+template <class Disturbance>
+Trace simulate_with(core::ControllerCore& c, const Eigen::MatrixXd& g, Disturbance disturbance,
+                    const Eigen::VectorXd& u0, int steps, double limit = 1e300) {
+  return simulate_with(c, g, disturbance, u0, steps, limit, [](int) {});
 }
 
 /// Closed loop with a constant disturbance d.
@@ -114,4 +142,4 @@ inline double window_sigma(const Eigen::MatrixXd& y, int from, int to) {
                    static_cast<double>(y.rows() * (to - from)));
 }
 
-}  // namespace cdlab::loopshaping::testing
+}  // namespace cdlab::test
