@@ -16,7 +16,7 @@ packages=(
 )
 if [[ "${1:-}" == "--system" ]]; then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.
-  packages+=(docker.io docker-compose debootstrap apparmor cgroupfs-mount)
+  packages+=(docker.io docker-compose debootstrap apparmor cgroupfs-mount nftables)
 fi
 
 missing=()

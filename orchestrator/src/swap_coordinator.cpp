@@ -88,8 +88,9 @@ void SwapCoordinator::schedule() {
     const std::string outgoing = in_charge(k - 1);
     if (outgoing == to) {
       timeline_[k] = to;
-      loop_.event("swap-scheduled", "to " + to + " at k = " + std::to_string(k) +
-                                        ": in charge already, nothing to do");
+      loop_.record_event(a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
+                         "to " + to + " at k = " + std::to_string(k) +
+                             ": in charge already, nothing to do");
       continue;
     }
     const Reply r = activate(k, to);
@@ -97,8 +98,9 @@ void SwapCoordinator::schedule() {
       throw std::runtime_error("component " + to + " refused the scheduled swap at sample " +
                                std::to_string(k) + " of arm " + a.name + ": " + r.detail);
     hand_over(k, to);
-    loop_.event("swap-scheduled",
-                "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
+    // Recorded at the sample the swap takes effect, like the swap-applied event.
+    loop_.record_event(a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
+                       "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
   }
 }
 
@@ -212,8 +214,8 @@ SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsig
     }
     const std::string outgoing = hand_over(k, to);
     resume();
-    loop_.event("swap-requested",
-                "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
+    loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+                       "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
     return accepted(k, "");
   }
   return refuse("the plant kept passing the chosen sample of arm " + name + " (" + last_refusal +
