@@ -1,4 +1,4 @@
-# Shared numerics (DESIGN §3, §4, §7): structures, pseudo-SVD, constraints, disturbances,
+# Shared numerics (docs/DESIGN.md §3, §4, §7): structures, pseudo-SVD, constraints, disturbances,
 # statistics. Pure C++/Eigen; no DDS include.
 add_library(cdlab_core STATIC
   src/structure.cpp

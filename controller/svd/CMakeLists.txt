@@ -1,4 +1,4 @@
-# SVD controller (DESIGN §5, paper Eqs. 6-11, 17, 18): robust IMC-PID design per confident
+# SVD controller (docs/DESIGN.md §5, paper Eqs. 6-11, 17, 18): robust IMC-PID design per confident
 # direction and the sampled runtime. Pure library: Eigen + Boost.Math, no DDS include.
 add_library(cdlab_svd STATIC
   src/settings.cpp

@@ -1,4 +1,4 @@
-// Disturbances (DESIGN §7). Periodic AR(1): the covariance R diag(S) R^T must equal the
+// Disturbances (docs/DESIGN.md §7). Periodic AR(1): the covariance R diag(S) R^T must equal the
 // aliased AR(1) autocorrelation r_h = (rho^h + rho^(n-h)) / (1 + rho^n) (closed form), and
 // sampled draws must reproduce S per column. Tolerances are 5 standard errors: a column's
 // mean of N squared N(0, S) draws divided by S has standard error sqrt(2/N) (chi-square);

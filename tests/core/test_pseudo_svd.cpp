@@ -38,7 +38,7 @@ TEST(CorePseudoSvd, Paper5x5EigenvaluesAndConditionNumber) {
   const Eigen::VectorXd ev =
       sorted(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(g).eigenvalues());
   Eigen::VectorXd expected(5);
-  expected << -0.0236, -0.0236, 0.4236, 0.4236, 4.2;  // paper / DESIGN §7
+  expected << -0.0236, -0.0236, 0.4236, 0.4236, 4.2;  // paper / docs/DESIGN.md §7
   EXPECT_LT((ev - expected).cwiseAbs().maxCoeff(), 1e-4);
 
   // The same gains through R: diag(R^T G R), and through F c.

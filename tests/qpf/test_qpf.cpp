@@ -1,4 +1,4 @@
-// QPF controller (DESIGN §6) against closed forms, an exact discrete plant and exact solutions
+// QPF controller (docs/DESIGN.md §6) against closed forms, an exact discrete plant and exact solutions
 // of the same constrained least-squares problem.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The QPF scan must not allocate (DESIGN §6 workspaces). The shared counter (tests/support)
+// The QPF scan must not allocate (docs/DESIGN.md §6 workspaces). The shared counter (tests/support)
 // replaces the C allocation functions, so it sees Eigen's internal blocking buffers (from
 // std::malloc) and operator new alike, during steady-state scans.
 #include <gtest/gtest.h>

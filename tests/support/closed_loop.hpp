@@ -25,7 +25,7 @@ namespace cdlab::test {
 inline Eigen::Vector3d paper_c() { return {1.0, 0.9, 0.7}; }
 inline Eigen::MatrixXd paper_plant() { return core::CirculantStructure(5, 3).matrix(paper_c()); }
 
-/// scenarios/blown-film-45.toml: n = 45, c_j = exp(-(j-1)^2 / 8), j = 1..7 (DESIGN §7).
+/// scenarios/blown-film-45.toml: n = 45, c_j = exp(-(j-1)^2 / 8), j = 1..7 (docs/DESIGN.md §7).
 inline Eigen::VectorXd blown_film_c() {
   Eigen::VectorXd c(7);
   for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);

@@ -61,7 +61,7 @@ TEST(SvdSlicot, FullSystemMuEqualsMaxOfSisoMu) {
       lk(i) = imc_pid_response(dir.tuning, w);
       siso_max = std::max(siso_max, mu_at({dir.gain, dir.radius, 1.0, 1.0}, dir.tuning, s, w));
     }
-    // Eq. 17 with the gain path through g (DESIGN §5): inputs [w_I, w_Lambda, u], outputs
+    // Eq. 17 with the gain path through g (docs/DESIGN.md §5): inputs [w_I, w_Lambda, u], outputs
     // [z_I, z_Lambda, v]; K = R Lambda_K R^T; M = N11 + N12 K (I - N22 K)^-1 N21.
     const Eigen::MatrixXcd rc = r.cast<std::complex<double>>();
     const Eigen::MatrixXcd pm =

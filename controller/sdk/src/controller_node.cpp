@@ -317,16 +317,7 @@ int run_controller_node(int argc, char** argv, const core::ControllerRegistry& r
   app.add_option("--check-scenario", check_path,
                  "validate [controllers.ID] of this scenario file with this controller and exit");
   dds::add_dds_options(app, dds);
-  try {
-    app.parse(argc, argv);
-    dds.network.validate();
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "%s: %s\n", program.c_str(), e.what());
-    return 2;
-  }
+  if (const auto rc = dds::parse_command_line(app, argc, argv, program, &dds)) return *rc;
   if (id.empty()) id = kind;
   if (!check_path.empty()) return check_scenario(registry, kind, id, check_path, program);
   try {

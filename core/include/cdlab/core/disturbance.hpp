@@ -1,5 +1,5 @@
 #pragma once
-// Output disturbance profiles (DESIGN §7).
+// Output disturbance profiles (docs/DESIGN.md §7).
 //
 // Periodic AR(1): a stationary Gaussian profile on a circle whose covariance is circulant with
 // spectrum S_k = (1 - rho^2) / (1 - 2 rho cos(2 pi k / n) + rho^2), normalised so that the

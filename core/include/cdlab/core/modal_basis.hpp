@@ -1,6 +1,6 @@
 #pragma once
 // Modal coordinates of a CD process model, for controllers that act per direction (paper
-// Eqs. 1-6; DESIGN §5). The model (process_model.hpp) is G_m = U diag(Lambda_m) V^T with
+// Eqs. 1-6; docs/DESIGN.md §5). The model (process_model.hpp) is G_m = U diag(Lambda_m) V^T with
 // orthonormal U and V, so a controller K = V diag(k_i) U^T works on
 //     m   = V^T u      modal input of an actuator profile u           (to_modal_input)
 //     e_m = U^T e      modal output of a profile (error) e            (to_modal_output)

@@ -1,5 +1,5 @@
 #pragma once
-// The identified process model that flows from the identifier to the controllers (DESIGN §4;
+// The identified process model that flows from the identifier to the controllers (docs/DESIGN.md §4;
 // on the wire it is the ProcessModel topic, this is its library form).
 //
 //     P_m(s) = e^{-theta s} / (tau s + 1) * G_m,   G_m = U diag(Lambda_m) V^T

@@ -1,10 +1,10 @@
 #pragma once
-// Steady-state interaction structures of CD processes (DESIGN §3, paper Eq. 4).
+// Steady-state interaction structures of CD processes (docs/DESIGN.md §3, paper Eq. 4).
 //
 // A structure maps a parameter vector c (m entries, dimensionless gain per unit actuator move)
 // to the n x n interaction matrix G = P(0) and is linear in c: for any input u,
 //     G(c) u = Phi(u) c,
-// where Phi(u) is the n x m regressor least squares needs (DESIGN §4).
+// where Phi(u) is the n x m regressor least squares needs (docs/DESIGN.md §4).
 
 #include <Eigen/Dense>
 #include <memory>

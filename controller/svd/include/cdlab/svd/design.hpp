@@ -1,5 +1,5 @@
 #pragma once
-// SVD controller design (paper Eqs. 6, 9-11, 18; DESIGN §5):
+// SVD controller design (paper Eqs. 6, 9-11, 18; docs/DESIGN.md §5):
 //
 //     K(s) = V Lambda_K(s) U^T,
 //

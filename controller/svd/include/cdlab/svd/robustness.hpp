@@ -8,7 +8,7 @@
 //   gain         y = g(s) (Lambda_m(0) + W_Lambda delta_Lambda) u_a,  g = e^{-theta s}/(tau s+1)
 //                -> z_Lambda = W_Lambda u_a,  w_Lambda = delta_Lambda z_Lambda,
 //                   y = Lambda_m(s) u_a + h(s) w_Lambda,  Lambda_m(s) = g(s) Lambda_m(0),
-//                   h = g   (GainPathDynamics::process_dynamics, DESIGN §5)
+//                   h = g   (GainPathDynamics::process_dynamics, docs/DESIGN.md §5)
 //                   h = 1   (GainPathDynamics::static_gain, Eq. 18 read literally).
 // In Eq. 18 the controller is the lower block with input v = y and output u = -u_c (the sign
 // of negative feedback sits in N's third column); with inputs [w_I, w_Lambda, u] and outputs

@@ -1,5 +1,5 @@
 #pragma once
-// Settings of the SVD controller (DESIGN §5, paper Eqs. 10, 18). Plain struct with the
+// Settings of the SVD controller (docs/DESIGN.md §5, paper Eqs. 10, 18). Plain struct with the
 // defaults of the paper's study; validate() once before use.
 //
 // The settings of a scenario's [controllers.NAME] table (kind "svd") are read by
@@ -24,7 +24,7 @@ struct InputWeight {
   double c = 3.0;
 };
 
-/// Where the gain uncertainty of Eq. 18 sits. process_dynamics (DESIGN §5): the perturbed
+/// Where the gain uncertainty of Eq. 18 sits. process_dynamics (docs/DESIGN.md §5): the perturbed
 /// gain passes through the process dynamics, Lambda_t(s) = g(s) (Lambda_m(0) + W_Lambda
 /// delta). static_gain: Eq. 18 read literally (a 1 in N^i(3,2): the perturbation adds to y
 /// without dynamics). Both are kept so the two readings can be compared.

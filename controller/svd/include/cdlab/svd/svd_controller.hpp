@@ -1,5 +1,5 @@
 #pragma once
-// The sampled SVD controller (paper Eqs. 6, 11; DESIGN §5), a core::ControllerCore.
+// The sampled SVD controller (paper Eqs. 6, 11; docs/DESIGN.md §5), a core::ControllerCore.
 //
 // Per sample k (lockstep, controller.hpp):
 //     e   = r - y_k                        (r = SvdSettings::setpoint, zero by default)
