@@ -231,16 +231,8 @@ int main(int argc, char** argv) {
   std::string id = "identifier";
   cdlab::dds::add_dds_options(app, dds);
   app.add_option("--id", id, "component id on Status and ActuatorCommand")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-    dds.network.validate();
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "cdlab-identifier: %s\n", e.what());
-    return 2;
-  }
+  if (const auto rc = cdlab::dds::parse_command_line(app, argc, argv, "cdlab-identifier", &dds))
+    return *rc;
   try {
     IdentifierNode node(id, dds);
     return node.run();

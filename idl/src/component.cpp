@@ -1,22 +1,12 @@
 #include "cdlab/dds/component.hpp"
 
-#include <signal.h>
+#include "cdlab/dds/signals.hpp"
 
 #include <algorithm>
 #include <cstdio>
 
 namespace cdlab::dds {
 namespace {
-
-std::atomic<bool> g_stop{false};
-std::atomic<dds_entity_t> g_wake_guard{0};
-
-void on_signal(int) {
-  g_stop.store(true);
-  // dds_set_guardcondition only flips a flag and signals a condition variable.
-  const dds_entity_t guard = g_wake_guard.load();
-  if (guard > 0) (void)dds_set_guardcondition(guard, true);
-}
 
 constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
 constexpr auto kMaxWait = std::chrono::milliseconds(100);
@@ -53,12 +43,10 @@ Component::Component(std::string id, const DdsOptions& options)
   assign_string(status_sample_->component, id_);
 }
 
-Component::~Component() {
-  if (g_wake_guard.load() == waitset_.guard()) g_wake_guard.store(0);
-}
+Component::~Component() { StopSignals::clear_wake_guard(waitset_.guard()); }
 
-bool Component::stop_requested() { return g_stop.load(); }
-void Component::request_stop() { g_stop.store(true); }
+bool Component::stop_requested() { return StopSignals::requested(); }
+void Component::request_stop() { StopSignals::request(); }
 
 void Component::attach(dds_entity_t condition) { waitset_.attach(condition, next_token_++); }
 
@@ -168,12 +156,8 @@ void Component::handle_controls() {
 }
 
 int Component::run() {
-  g_wake_guard.store(waitset_.guard());
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  const StopSignals signals;
+  StopSignals::set_wake_guard(waitset_.guard());
   int dds_errors = 0;
   while (!stop_requested()) {
     try {

@@ -1,23 +1,13 @@
 #include "cdlab/dds/qos.hpp"
 
+#include <cstddef>
+#include <iterator>
 #include <new>
-#include <utility>
 
 namespace cdlab::dds {
 
 Qos::Qos() : qos_(dds_create_qos()) {
-  if (qos_ == nullptr) throw std::bad_alloc();
-}
-Qos::~Qos() {
-  if (qos_ != nullptr) dds_delete_qos(qos_);
-}
-Qos::Qos(Qos&& other) noexcept : qos_(std::exchange(other.qos_, nullptr)) {}
-Qos& Qos::operator=(Qos&& other) noexcept {
-  if (this != &other) {
-    if (qos_ != nullptr) dds_delete_qos(qos_);
-    qos_ = std::exchange(other.qos_, nullptr);
-  }
-  return *this;
+  if (!qos_) throw std::bad_alloc();
 }
 
 namespace {
@@ -26,39 +16,43 @@ namespace {
 // blocks up to max_blocking_time (reliability), which is flow control, not loss.
 constexpr int kKeepAllMaxSamples = 4096;
 
+/// History and durability of a topic (qos.hpp lists them with the reasons).
+struct TopicPolicy {
+  TopicKind kind;
+  dds_history_kind_t history;
+  std::int32_t depth;  ///< keep-last depth (0 with keep-all)
+  dds_durability_kind_t durability;
+};
+
+/// In TopicKind order. The design in force per (run, controller) is transient-local, like the
+/// model: late joiners get it.
+constexpr TopicPolicy kPolicies[] = {
+    {TopicKind::profile, DDS_HISTORY_KEEP_ALL, 0, DDS_DURABILITY_VOLATILE},
+    {TopicKind::command, DDS_HISTORY_KEEP_LAST, 4, DDS_DURABILITY_VOLATILE},
+    {TopicKind::applied, DDS_HISTORY_KEEP_ALL, 0, DDS_DURABILITY_VOLATILE},
+    {TopicKind::model, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
+    {TopicKind::control, DDS_HISTORY_KEEP_LAST, 64, DDS_DURABILITY_VOLATILE},
+    {TopicKind::status, DDS_HISTORY_KEEP_LAST, 16, DDS_DURABILITY_TRANSIENT_LOCAL},
+    {TopicKind::design, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
+};
+
+constexpr bool in_kind_order() {
+  for (std::size_t i = 0; i < std::size(kPolicies); ++i)
+    if (static_cast<std::size_t>(kPolicies[i].kind) != i) return false;
+  return true;
+}
+static_assert(std::size(kPolicies) == static_cast<std::size_t>(TopicKind::design) + 1 &&
+                  in_kind_order(),
+              "one TopicPolicy per TopicKind, in enum order");
+
 void common(dds_qos_t* q, TopicKind kind) {
+  const TopicPolicy& p = kPolicies[static_cast<std::size_t>(kind)];
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
-  switch (kind) {
-    case TopicKind::profile:
-    case TopicKind::applied:
-      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
-      dds_qset_resource_limits(q, kKeepAllMaxSamples, DDS_LENGTH_UNLIMITED,
-                               DDS_LENGTH_UNLIMITED);
-      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-      break;
-    case TopicKind::command:
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 4);
-      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-      dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
-      break;
-    case TopicKind::model:
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
-      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-      break;
-    case TopicKind::control:
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
-      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-      break;
-    case TopicKind::status:
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 16);
-      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-      break;
-    case TopicKind::design:
-      // The design in force per (run, controller): late joiners get it.
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
-      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-      break;
-  }
+  dds_qset_history(q, p.history, p.depth);
+  if (p.history == DDS_HISTORY_KEEP_ALL)
+    dds_qset_resource_limits(q, kKeepAllMaxSamples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_durability(q, p.durability);
+  if (kind == TopicKind::command) dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
 }
 
 }  // namespace

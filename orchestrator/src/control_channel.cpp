@@ -14,19 +14,17 @@ ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id
     : run_id_(std::move(run_id)),
       scenario_toml_(std::move(scenario_toml)),
       seed_(seed),
-      control_topic_(participant),
-      status_topic_(participant),
-      control_writer_(participant, control_topic_),
-      control_reader_(participant, control_topic_),
-      status_writer_(participant, status_topic_),
-      status_reader_(participant, status_topic_) {
+      control_writer_(participant),
+      controls_(participant),
+      status_writer_(participant),
+      statuses_(participant) {
   dds::assign_string(status_out_->component, kSelf);
   dds::assign_string(status_out_->run_id, run_id_);
 }
 
 void ControlChannel::attach(dds::WaitSet& ws, dds_attach_t first) {
-  ws.attach(status_reader_.condition(), first);
-  ws.attach(control_reader_.condition(), first + 1);
+  ws.attach(statuses_.condition(), first);
+  ws.attach(controls_.condition(), first + 1);
 }
 
 unsigned long long ControlChannel::send(const Command& c) {
@@ -50,8 +48,8 @@ unsigned long long ControlChannel::send(const Command& c) {
 }
 
 void ControlChannel::drain(const EventSink& events) {
-  while (status_reader_.take_valid(status_in_)) {
-    const cdlab_msg_Status& st = *status_in_;
+  while (statuses_.take()) {
+    const cdlab_msg_Status& st = statuses_.sample();
     const std::string component(dds::text(st.component));
     if (component == kSelf) continue;
     Peer& p = peers_[component];
@@ -82,8 +80,8 @@ void ControlChannel::drain(const EventSink& events) {
         break;
     }
   }
-  while (control_reader_.take_valid(control_in_)) {
-    const cdlab_msg_Control& c = *control_in_;
+  while (controls_.take()) {
+    const cdlab_msg_Control& c = controls_.sample();
     if (c.command != cdlab_msg_CONTROL_SWAP || dds::text(c.target) != kSelf) continue;
     // A request of another run belongs to another orchestrator on this partition.
     if (dds::text(c.run_id) != run_id_) continue;

@@ -108,15 +108,11 @@ class ControlChannel {
   std::string run_id_;
   std::string scenario_toml_;
   std::uint64_t seed_;
-  dds::Topic<cdlab_msg_Control> control_topic_;
-  dds::Topic<cdlab_msg_Status> status_topic_;
   dds::Writer<cdlab_msg_Control> control_writer_;
-  dds::Reader<cdlab_msg_Control> control_reader_;
+  dds::Subscription<cdlab_msg_Control> controls_;
   dds::Writer<cdlab_msg_Status> status_writer_;
-  dds::Reader<cdlab_msg_Status> status_reader_;
+  dds::Subscription<cdlab_msg_Status> statuses_;
   dds::Sample<cdlab_msg_Control> control_out_;
-  dds::Sample<cdlab_msg_Control> control_in_;
-  dds::Sample<cdlab_msg_Status> status_in_;
   dds::Sample<cdlab_msg_Status> status_out_;
 
   unsigned long long seq_ = 0;

@@ -45,7 +45,7 @@ std::string make_run_id(const config::Scenario& s, const RunOptions& o) {
 
 experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOptions& options) {
   options.validate();
-  InterruptScope interrupts;
+  const dds::StopSignals interrupts;
   fs::create_directories(options.out_dir);
   const std::string run_id = make_run_id(s, options);
   RunRecord record((fs::path(options.out_dir) / "run.sqlite").string());

@@ -12,10 +12,8 @@ DesignCollector::DesignCollector(dds::Participant& participant, std::string run_
                                  RunRecord& record)
     : run_id_(std::move(run_id)),
       record_(record),
-      model_topic_(participant),
-      design_topic_(participant),
-      models_(participant, model_topic_),
-      designs_(participant, design_topic_) {}
+      models_(participant),
+      designs_(participant) {}
 
 void DesignCollector::attach(dds::WaitSet& ws, dds_attach_t first) {
   ws.attach(models_.condition(), first);
@@ -23,26 +21,28 @@ void DesignCollector::attach(dds::WaitSet& ws, dds_attach_t first) {
 }
 
 void DesignCollector::drain() {
-  while (models_.take_valid(model_msg_)) {
-    if (dds::text(model_msg_->run_id) != run_id_) continue;
+  while (models_.take()) {
+    const cdlab_msg_ProcessModel& msg = models_.sample();
+    if (dds::text(msg.run_id) != run_id_) continue;
     try {
-      model_ = dds::from_message(*model_msg_);
-      true_gains_ = dds::view(model_msg_->true_gains);
+      model_ = dds::from_message(msg);
+      true_gains_ = dds::view(msg.true_gains);
     } catch (const std::exception& e) {
       throw std::runtime_error("component identifier published an unusable model (version " +
-                               std::to_string(model_msg_->version) + "): " + e.what());
+                               std::to_string(msg.version) + "): " + e.what());
     }
-    record_.model(model_msg_->version, model_json(*model_).dump());
+    record_.model(msg.version, model_json(*model_).dump());
   }
-  while (designs_.take_valid(design_msg_)) {
-    if (dds::text(design_msg_->run_id) != run_id_) continue;
-    const std::string instance(dds::text(design_msg_->component));
+  while (designs_.take()) {
+    const cdlab_msg_ControllerDesign& msg = designs_.sample();
+    if (dds::text(msg.run_id) != run_id_) continue;
+    const std::string instance(dds::text(msg.component));
     ReceivedDesign d;
-    d.kind = std::string(dds::text(design_msg_->kind));
-    d.model_version = design_msg_->model_version;
-    d.unchanged = design_msg_->unchanged;
+    d.kind = std::string(dds::text(msg.kind));
+    d.model_version = msg.model_version;
+    d.unchanged = msg.unchanged;
     try {
-      d.report = dds::from_message(*design_msg_);
+      d.report = dds::from_message(msg);
     } catch (const std::exception& e) {
       throw std::runtime_error("component " + instance +
                                " published an unusable design: " + e.what());

@@ -44,12 +44,8 @@ class DesignCollector {
  private:
   std::string run_id_;
   RunRecord& record_;
-  dds::Topic<cdlab_msg_ProcessModel> model_topic_;
-  dds::Topic<cdlab_msg_ControllerDesign> design_topic_;
-  dds::Reader<cdlab_msg_ProcessModel> models_;
-  dds::Reader<cdlab_msg_ControllerDesign> designs_;
-  dds::Sample<cdlab_msg_ProcessModel> model_msg_;
-  dds::Sample<cdlab_msg_ControllerDesign> design_msg_;
+  dds::Subscription<cdlab_msg_ProcessModel> models_;
+  dds::Subscription<cdlab_msg_ControllerDesign> designs_;
   std::optional<core::ProcessModel> model_;
   Eigen::VectorXd true_gains_;
   std::map<std::string, ReceivedDesign> designs_by_instance_;

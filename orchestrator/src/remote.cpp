@@ -20,17 +20,15 @@ constexpr auto kResend = std::chrono::milliseconds(1000);
 SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const std::string& arm,
                         unsigned long long at_sample, Timeout timeout) {
   dds::Participant p(o.domain, o.partition, o.network);
-  dds::Topic<cdlab_msg_Control> control_topic(p);
-  dds::Topic<cdlab_msg_Status> status_topic(p);
-  dds::Writer<cdlab_msg_Control> control(p, control_topic);
-  dds::Reader<cdlab_msg_Status> status(p, status_topic);
+  dds::Writer<cdlab_msg_Control> control(p);
+  dds::Subscription<cdlab_msg_Status> status(p);
+  const cdlab_msg_Status& st = status.sample();
   const auto deadline = Clock::now() + timeout;
-  dds::Sample<cdlab_msg_Status> st;
   std::string run_id;
   // The orchestrator's Status is transient-local: its latest sample names the run.
   while (run_id.empty()) {
-    while (status.take_valid(st))
-      if (dds::text(st->component) == "orchestrator") run_id = std::string(dds::text(st->run_id));
+    while (status.take())
+      if (dds::text(st.component) == "orchestrator") run_id = std::string(dds::text(st.run_id));
     if (!run_id.empty()) break;
     if (Clock::now() > deadline)
       throw std::runtime_error("no cdlab run found on domain " + std::to_string(o.domain) +
@@ -52,13 +50,12 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
   auto sent = Clock::now();
   control.write(c);
   while (Clock::now() < deadline) {
-    while (status.take_valid(st)) {
-      if (dds::text(st->component) != "orchestrator" || st->control_seq != c->seq ||
-          dds::text(st->run_id) != run_id)
+    while (status.take()) {
+      if (dds::text(st.component) != "orchestrator" || st.control_seq != c->seq ||
+          dds::text(st.run_id) != run_id)
         continue;
-      if (st->kind != cdlab_msg_STATUS_READY && st->kind != cdlab_msg_STATUS_FAULT) continue;
-      return {st->kind == cdlab_msg_STATUS_READY, st->k, run_id,
-              std::string(dds::text(st->detail))};
+      if (st.kind != cdlab_msg_STATUS_READY && st.kind != cdlab_msg_STATUS_FAULT) continue;
+      return {st.kind == cdlab_msg_STATUS_READY, st.k, run_id, std::string(dds::text(st.detail))};
     }
     if (Clock::now() - sent > kResend) {
       control.write(c);  // the first may have gone before the orchestrator's reader matched
@@ -72,36 +69,31 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
 
 BusSnapshot listen(const dds::DdsOptions& o, Timeout duration) {
   dds::Participant p(o.domain, o.partition, o.network);
-  dds::Topic<cdlab_msg_Status> status_topic(p);
-  dds::Topic<cdlab_msg_Profile> profile_topic(p);
-  dds::Topic<cdlab_msg_AppliedInput> applied_topic(p);
-  dds::Reader<cdlab_msg_Status> status(p, status_topic);
-  dds::Reader<cdlab_msg_Profile> profiles(p, profile_topic);
-  dds::Reader<cdlab_msg_AppliedInput> applied(p, applied_topic);
-  dds::Sample<cdlab_msg_Status> st;
-  dds::Sample<cdlab_msg_Profile> profile;
-  dds::Sample<cdlab_msg_AppliedInput> input;
+  dds::Subscription<cdlab_msg_Status> status(p);
+  dds::Subscription<cdlab_msg_Profile> profiles(p);
+  dds::Subscription<cdlab_msg_AppliedInput> applied(p);
   std::map<std::string, BusSnapshot::Seen> seen;
   BusSnapshot snap;
   auto drain_status = [&] {
-    while (status.take_valid(st)) {
-      const std::string id(dds::text(st->component));
-      seen[id] = {id, std::string(dds::text(st->run_id)), std::string(dds::text(st->state))};
+    while (status.take()) {
+      const cdlab_msg_Status& st = status.sample();
+      const std::string id(dds::text(st.component));
+      seen[id] = {id, std::string(dds::text(st.run_id)), std::string(dds::text(st.state))};
     }
   };
   // Discovery first (a plant's writer must have matched, or its Profiles could be missed),
   // then `duration` of listening; Profiles are volatile: only those published meanwhile come.
   const auto match_deadline = Clock::now() + std::chrono::seconds(2);
   while (Clock::now() < match_deadline &&
-         (profiles.matched_writers() == 0 || applied.matched_writers() == 0)) {
+         (profiles.reader().matched_writers() == 0 || applied.reader().matched_writers() == 0)) {
     drain_status();
     dds_sleepfor(DDS_MSECS(kPoll.count()));
   }
   const auto end = Clock::now() + duration;
   for (;;) {
     drain_status();
-    while (profiles.take_valid(profile)) ++snap.profiles;
-    while (applied.take_valid(input)) ++snap.applied;
+    while (profiles.take()) ++snap.profiles;
+    while (applied.take()) ++snap.applied;
     if (Clock::now() >= end) break;
     dds_sleepfor(DDS_MSECS(kPoll.count()));
   }

@@ -16,15 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::atomic<bool> g_interrupted{false};
-std::atomic<dds_entity_t> g_wake_guard{0};
-
-void on_signal(int) {
-  g_interrupted.store(true);
-  const dds_entity_t guard = g_wake_guard.load();
-  if (guard > 0) (void)dds_set_guardcondition(guard, true);
-}
-
 // Waitset tokens of the readers.
 constexpr dds_attach_t kControlTokens = 1;  // Status, Control
 constexpr dds_attach_t kSampleTokens = 3;   // Profile, AppliedInput
@@ -33,23 +24,6 @@ constexpr dds_attach_t kDesignTokens = 5;   // ProcessModel, ControllerDesign
 }  // namespace
 
 // ------------------------------------------------------------------------------ signals
-
-InterruptScope::InterruptScope() {
-  g_interrupted.store(false);
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old_int_);
-  sigaction(SIGTERM, &sa, &old_term_);
-}
-
-InterruptScope::~InterruptScope() {
-  sigaction(SIGINT, &old_int_, nullptr);
-  sigaction(SIGTERM, &old_term_, nullptr);
-}
-
-bool InterruptScope::interrupted() { return g_interrupted.load(); }
-void InterruptScope::set_wake_guard(dds_entity_t guard) { g_wake_guard.store(guard); }
 
 // ------------------------------------------------------------------------------ run loop
 
@@ -67,10 +41,10 @@ RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run
   control_.attach(ws_, kControlTokens);
   samples_.attach(ws_, kSampleTokens);
   designs_.attach(ws_, kDesignTokens);
-  InterruptScope::set_wake_guard(ws_.guard());
+  dds::StopSignals::set_wake_guard(ws_.guard());
 }
 
-RunLoop::~RunLoop() { InterruptScope::set_wake_guard(0); }
+RunLoop::~RunLoop() { dds::StopSignals::clear_wake_guard(ws_.guard()); }
 
 void RunLoop::start_children() {
   if (o_.attach) return;
@@ -85,7 +59,7 @@ void RunLoop::start_children() {
 }
 
 void RunLoop::pump(std::chrono::milliseconds wait) {
-  if (supervising_ && InterruptScope::interrupted()) throw std::runtime_error("interrupted");
+  if (supervising_ && dds::StopSignals::requested()) throw std::runtime_error("interrupted");
   ws_.wait(wait);
   ws_.clear_wake();
   control_.drain(
@@ -97,7 +71,7 @@ void RunLoop::pump(std::chrono::milliseconds wait) {
 }
 
 void RunLoop::supervise() {
-  if (InterruptScope::interrupted()) throw std::runtime_error("interrupted");
+  if (dds::StopSignals::requested()) throw std::runtime_error("interrupted");
   for (auto& c : children_)
     if (!c.running()) {
       const auto code = c.exit_code();

@@ -17,6 +17,7 @@
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/orchestrator/dds_run.hpp"
+#include "cdlab/dds/signals.hpp"
 #include "cdlab/orchestrator/run_record.hpp"
 #include "control_channel.hpp"
 #include "design_collector.hpp"
@@ -24,23 +25,8 @@
 
 namespace cdlab::orchestrator {
 
-/// SIGINT/SIGTERM end the run: while one exists, pump() throws "interrupted" after a signal.
-/// Restores the previous handlers on destruction.
-class InterruptScope {
- public:
-  InterruptScope();
-  ~InterruptScope();
-  InterruptScope(const InterruptScope&) = delete;
-  InterruptScope& operator=(const InterruptScope&) = delete;
-  static bool interrupted();
-  /// The guard condition a signal sets, so a blocked wait returns at once (0: none).
-  static void set_wake_guard(dds_entity_t guard);
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
-
+/// SIGINT/SIGTERM end the run: while a dds::StopSignals exists, pump() throws "interrupted"
+/// after a signal.
 class RunLoop {
  public:
   RunLoop(const config::Scenario& s, const RunOptions& o, std::string run_id, RunRecord& record);

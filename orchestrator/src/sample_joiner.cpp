@@ -7,10 +7,8 @@ namespace cdlab::orchestrator {
 SampleJoiner::SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record)
     : run_id_(std::move(run_id)),
       record_(record),
-      profile_topic_(participant),
-      applied_topic_(participant),
-      profiles_(participant, profile_topic_),
-      applied_(participant, applied_topic_) {}
+      profiles_(participant),
+      applied_(participant) {}
 
 void SampleJoiner::attach(dds::WaitSet& ws, dds_attach_t first) {
   ws.attach(profiles_.condition(), first);
@@ -46,10 +44,10 @@ void SampleJoiner::expect_swap(long long k, const std::string& controller) {
 void SampleJoiner::note_progress() { last_progress_ = last_applied_progress_ = Clock::now(); }
 
 void SampleJoiner::drain() {
-  while (profiles_.take_valid(profile_msg_))
-    if (dds::text(profile_msg_->run_id) == run_id_) on_profile(*profile_msg_);
-  while (applied_.take_valid(applied_msg_))
-    if (dds::text(applied_msg_->run_id) == run_id_) on_applied(*applied_msg_);
+  while (profiles_.take())
+    if (dds::text(profiles_.sample().run_id) == run_id_) on_profile(profiles_.sample());
+  while (applied_.take())
+    if (dds::text(applied_.sample().run_id) == run_id_) on_applied(applied_.sample());
 }
 
 void SampleJoiner::past_end(const char* what, long long k) {

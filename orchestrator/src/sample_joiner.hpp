@@ -72,12 +72,8 @@ class SampleJoiner {
 
   std::string run_id_;
   RunRecord& record_;
-  dds::Topic<cdlab_msg_Profile> profile_topic_;
-  dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
-  dds::Reader<cdlab_msg_Profile> profiles_;
-  dds::Reader<cdlab_msg_AppliedInput> applied_;
-  dds::Sample<cdlab_msg_Profile> profile_msg_;
-  dds::Sample<cdlab_msg_AppliedInput> applied_msg_;
+  dds::Subscription<cdlab_msg_Profile> profiles_;
+  dds::Subscription<cdlab_msg_AppliedInput> applied_;
 
   std::string label_ = "startup";
   experiment::ArmRecorder* recorder_ = nullptr;

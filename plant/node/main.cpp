@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "cdlab/dds/cli_options.hpp"
 #include "plant_node.hpp"
 
 namespace {
@@ -55,17 +56,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--run-id", run_id, "standalone: run id")->capture_default_str();
   app.add_flag("--start", start, "standalone: start the clock at once (needs --scenario)");
-  try {
-    app.parse(argc, argv);
+  app.callback([&] {
     if (start && scenario_name.empty()) throw CLI::ValidationError("--start", "needs --scenario");
-    options.dds.network.validate();
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "cdlab-plant: %s\n", e.what());
-    return 2;
-  }
+  });
+  if (const auto rc = cdlab::dds::parse_command_line(app, argc, argv, "cdlab-plant", &options.dds))
+    return *rc;
 
   std::optional<cdlab::config::Scenario> scenario;
   cdlab::plant::ArmSetup setup;

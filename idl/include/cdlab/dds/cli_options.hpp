@@ -2,7 +2,10 @@
 // The DDS options every cdlab executable shares, for CLI11: domain, partition, network.
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstdlib>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "cdlab/dds/participant.hpp"
@@ -31,6 +34,26 @@ inline void add_dds_options(CLI::App& app, DdsOptions& o) {
   app.add_option("--dds-config", o.network.config,
                  "complete Cyclone DDS XML configuration (file:// URI or XML), replaces the "
                  "interface/peer options");
+}
+
+/// Parses the command line of `program`, then validates the network settings of `dds` when
+/// given. Returns the exit code when that ends the program: 0 after --help, 2 on a bad option
+/// (CLI11's message) or a bad network setting ("<program>: <why>" on stderr); std::nullopt
+/// when the program goes on. Checks of option combinations belong in app.callback(): a
+/// CLI::ValidationError thrown there is a bad option too.
+inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv,
+                                             const std::string& program,
+                                             const DdsOptions* dds = nullptr) {
+  try {
+    app.parse(argc, argv);
+    if (dds != nullptr) dds->network.validate();
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s: %s\n", program.c_str(), e.what());
+    return 2;
+  }
+  return std::nullopt;
 }
 
 }  // namespace cdlab::dds

@@ -16,6 +16,17 @@
 
 namespace cdlab::dds {
 
+/// Polls `matched()` every 5 ms until it reaches `count`; false when `timeout` passes first.
+template <class Matched>
+bool wait_for_count(Matched matched, std::uint32_t count, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (matched() < count) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    dds_sleepfor(DDS_MSECS(5));
+  }
+  return true;
+}
+
 template <class T>
 class Topic {
  public:
@@ -58,12 +69,7 @@ class Writer {
   }
   /// Waits until at least `count` readers matched; false on timeout.
   bool wait_for_readers(std::uint32_t count, std::chrono::milliseconds timeout) const {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (matched_readers() < count) {
-      if (std::chrono::steady_clock::now() >= deadline) return false;
-      dds_sleepfor(DDS_MSECS(5));
-    }
-    return true;
+    return wait_for_count([this] { return matched_readers(); }, count, timeout);
   }
   dds_entity_t get() const { return writer_.get(); }
 
@@ -116,13 +122,9 @@ class Reader {
           "dds_get_subscription_matched_status");
     return st.current_count;
   }
+  /// Waits until at least `count` writers matched; false on timeout.
   bool wait_for_writers(std::uint32_t count, std::chrono::milliseconds timeout) const {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (matched_writers() < count) {
-      if (std::chrono::steady_clock::now() >= deadline) return false;
-      dds_sleepfor(DDS_MSECS(5));
-    }
-    return true;
+    return wait_for_count([this] { return matched_writers(); }, count, timeout);
   }
   dds_entity_t get() const { return reader_.get(); }
   /// Read condition (any sample state) for a WaitSet.
@@ -139,6 +141,28 @@ class Reader {
   std::optional<Topic<T>> own_topic_;  // declared first: deleted after the reader
   Entity reader_;
   Entity condition_;
+};
+
+/// A reader of T with its own topic handle and a reusable sample: what a drain loop needs.
+/// take() reuses the sample's buffers (no allocation when the shape fits).
+template <class T>
+class Subscription {
+ public:
+  explicit Subscription(const Participant& participant) : reader_(participant) {}
+  /// Takes the next sample with valid data into sample(); false when none is left.
+  bool take() { return reader_.take_valid(sample_); }
+  /// Takes the next sample, valid or an instance-state change (info tells which); false when
+  /// none is left.
+  bool take(dds_sample_info_t& info) { return reader_.take(sample_, info); }
+  const T& sample() const { return *sample_; }
+  T& sample() { return *sample_; }
+  Reader<T>& reader() { return reader_; }
+  const Reader<T>& reader() const { return reader_; }
+  dds_entity_t condition() const { return reader_.condition(); }
+
+ private:
+  Reader<T> reader_;
+  Sample<T> sample_;
 };
 
 }  // namespace cdlab::dds

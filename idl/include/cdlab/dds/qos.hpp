@@ -14,6 +14,7 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace cdlab::dds {
@@ -23,19 +24,17 @@ enum class TopicKind { profile, command, applied, model, control, status, design
 /// Liveliness lease of command writers, milliseconds.
 inline constexpr int kCommandLeaseMs = 300;
 
-/// Owning wrapper of a dds_qos_t.
+/// Owning wrapper of a dds_qos_t (movable, not copyable; nullptr once moved from).
 class Qos {
  public:
   Qos();
-  ~Qos();
-  Qos(const Qos&) = delete;
-  Qos& operator=(const Qos&) = delete;
-  Qos(Qos&& other) noexcept;
-  Qos& operator=(Qos&& other) noexcept;
-  dds_qos_t* get() const { return qos_; }
+  dds_qos_t* get() const { return qos_.get(); }
 
  private:
-  dds_qos_t* qos_;
+  struct Delete {
+    void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
+  };
+  std::unique_ptr<dds_qos_t, Delete> qos_;
 };
 
 Qos topic_qos(TopicKind kind);

@@ -1,6 +1,6 @@
 #pragma once
 // Settings of the quadratic-penalty-function (QPF) controller (docs/DESIGN.md §6; Chen and Wilhelm
-// 1986 as we read it). Every number of the method is here with DESIGN's default.
+// 1986 as we read it). Every number of the method is here with its default (docs/DESIGN.md §6).
 //
 // Per scan, with measured profile y_k, applied input u_k and model gain G_m:
 //     u* = argmin ||y_k + G_m (u - u_k)||^2 + beta ||u - u_k||^2
