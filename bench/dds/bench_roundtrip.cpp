@@ -23,39 +23,35 @@ constexpr int kTypedDomain = 201;
 constexpr int kRawDomain = 202;
 
 // ---------------------------------------------------------------- typed layer
-struct TypedSide {
+/// One end of the typed round trip: writes Out, takes In (which wakes `ws`).
+template <class Out, class In>
+struct TypedEnd {
   Participant p;
-  Topic<cdlab_msg_Profile> profile_topic{p};
-  Topic<cdlab_msg_ActuatorCommand> command_topic{p};
-  Writer<cdlab_msg_Profile> profiles{p, profile_topic};
-  Reader<cdlab_msg_ActuatorCommand> commands{p, command_topic};
-  WaitSet ws{p};
-  Sample<cdlab_msg_Profile> y;
-  Sample<cdlab_msg_ActuatorCommand> u;
-  explicit TypedSide(int domain) : p(domain, "bench") {
-    ws.attach(commands.condition(), 1);
-    assign_string(y->run_id, "bench");
+  Writer<Out> writer;
+  Subscription<In> reader;
+  WaitSet ws;
+  Sample<Out> out;
+  TypedEnd(int domain, std::int32_t strength)
+      : p(domain, "bench"), writer(p, strength), reader(p), ws(p) {
+    ws.attach(reader.condition(), 1);
+    assign_string(out->run_id, "bench");
   }
 };
 
+/// The measuring side: Profile out, ActuatorCommand back.
+using TypedSide = TypedEnd<cdlab_msg_Profile, cdlab_msg_ActuatorCommand>;
+
 int typed_echo(int domain) {
-  Participant p(domain, "bench");
-  Topic<cdlab_msg_Profile> profile_topic(p);
-  Topic<cdlab_msg_ActuatorCommand> command_topic(p);
-  Reader<cdlab_msg_Profile> profiles(p, profile_topic);
-  Writer<cdlab_msg_ActuatorCommand> commands(p, command_topic, 1);
-  WaitSet ws(p);
-  ws.attach(profiles.condition(), 1);
-  Sample<cdlab_msg_Profile> y;
-  Sample<cdlab_msg_ActuatorCommand> u;
-  assign_string(u->run_id, "bench");
-  assign_string(u->controller_id, "echo");
+  TypedEnd<cdlab_msg_ActuatorCommand, cdlab_msg_Profile> echo(domain, 1);
+  const cdlab_msg_Profile& y = echo.reader.sample();
+  cdlab_msg_ActuatorCommand& u = *echo.out;
+  assign_string(u.controller_id, "echo");
   for (;;) {
-    if (ws.wait(std::chrono::seconds(30)) == 0) return 0;
-    while (profiles.take_valid(y)) {
-      u->k = y->k;
-      assign(u->u, view(y->y));
-      commands.write(u);
+    if (echo.ws.wait(std::chrono::seconds(30)) == 0) return 0;
+    while (echo.reader.take()) {
+      u.k = y.k;
+      assign(u.u, view(y.y));
+      echo.writer.write(u);
     }
   }
 }
@@ -74,14 +70,16 @@ struct RawSide {
     pub = check(dds_create_publisher(participant, part.get(), nullptr), "publisher");
     sub = check(dds_create_subscriber(participant, part.get(), nullptr), "subscriber");
     tp = check(dds_create_topic(participant, &cdlab_msg_Profile_desc, "cdlab_Profile",
-                                topic_qos(TopicKind::profile).get(), nullptr), "topic");
-    tc = check(dds_create_topic(participant, &cdlab_msg_ActuatorCommand_desc,
-                                "cdlab_ActuatorCommand", topic_qos(TopicKind::command).get(),
-                                nullptr), "topic");
-    writer = check(dds_create_writer(pub, tp, writer_qos(TopicKind::profile).get(), nullptr),
-                   "writer");
-    reader = check(dds_create_reader(sub, tc, reader_qos(TopicKind::command).get(), nullptr),
-                   "reader");
+                                topic_qos(TopicKind::profile).get(), nullptr),
+               "topic");
+    tc = check(
+        dds_create_topic(participant, &cdlab_msg_ActuatorCommand_desc, "cdlab_ActuatorCommand",
+                         topic_qos(TopicKind::command).get(), nullptr),
+        "topic");
+    writer =
+        check(dds_create_writer(pub, tp, writer_qos(TopicKind::profile).get(), nullptr), "writer");
+    reader =
+        check(dds_create_reader(sub, tc, reader_qos(TopicKind::command).get(), nullptr), "reader");
     rc = check(dds_create_readcondition(reader, DDS_ANY_STATE), "readcondition");
     ws = check(dds_create_waitset(participant), "waitset");
     check(dds_waitset_attach(ws, rc, 1), "attach");
@@ -150,15 +148,15 @@ void BM_TypedRoundTrip(benchmark::State& state) {
   auto& s = *g_typed;
   unsigned long long k = 1000000ull * static_cast<unsigned long long>(n);
   for (auto _ : state) {
-    s.y->k = ++k;
-    assign(s.y->y, profile);
-    s.profiles.write(s.y);
+    s.out->k = ++k;
+    assign(s.out->y, profile);
+    s.writer.write(s.out);
     for (bool got = false; !got;) {
       s.ws.wait(std::chrono::seconds(5));
-      while (s.commands.take_valid(s.u))
-        if (s.u->k == k) got = true;
+      while (s.reader.take())
+        if (s.reader.sample().k == k) got = true;
     }
-    copy_to(s.u->u, command);
+    copy_to(s.reader.sample().u, command);
     benchmark::DoNotOptimize(command.data());
   }
 }
@@ -192,10 +190,12 @@ void BM_RawRoundTrip(benchmark::State& state) {
 
 // Repetitions alternate raw and typed runs in time; the ratio uses the medians, which are
 // robust to other load on a 2-core machine.
-BENCHMARK(BM_RawRoundTrip)->Arg(45)->Arg(1000)->Unit(benchmark::kMicrosecond)->MinTime(0.3)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_TypedRoundTrip)->Arg(45)->Arg(1000)->Unit(benchmark::kMicrosecond)->MinTime(0.3)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
+void round_trip_runs(benchmark::internal::Benchmark* b) {
+  b->Arg(45)->Arg(1000)->Unit(benchmark::kMicrosecond)->MinTime(0.3)->Repetitions(5);
+  b->ReportAggregatesOnly(true);
+}
+BENCHMARK(BM_RawRoundTrip)->Apply(round_trip_runs);
+BENCHMARK(BM_TypedRoundTrip)->Apply(round_trip_runs);
 
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
@@ -212,8 +212,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const double raw = times_[std::string("BM_RawRoundTrip/") + n];
       const double typed = times_[std::string("BM_TypedRoundTrip/") + n];
       if (raw > 0)
-        std::printf("round trip n=%-5s raw %8.1f us  typed %8.1f us  typed/raw %.3f (median)\n", n, raw,
-                    typed, typed / raw);
+        std::printf("round trip n=%-5s raw %8.1f us  typed %8.1f us  typed/raw %.3f (median)\n", n,
+                    raw, typed, typed / raw);
       const double loop = times_[std::string("BM_ClosedLoopSampleOverDds/") + n];
       if (raw > 0 && loop > 0)
         std::printf("closed-loop sample n=%-5s %8.1f us over DDS = %.1f raw round trips\n", n, loop,
@@ -252,13 +252,13 @@ int main(int argc, char** argv) {
   const std::string exe = cdlab::orchestrator::executable_dir() + "/bench_dds_roundtrip";
   cdlab::orchestrator::ChildProcess typed_echo_proc("typed echo", {exe, "--echo", "typed"});
   cdlab::orchestrator::ChildProcess raw_echo_proc("raw echo", {exe, "--echo", "raw"});
-  TypedSide typed(kTypedDomain);
+  TypedSide typed(kTypedDomain, 0);
   if (dds_create_domain(kRawDomain, loopback.cyclone_xml().c_str()) < 0) return 2;
   RawSide raw(kRawDomain);
   g_typed = &typed;
   g_raw = &raw;
   // Wait for discovery in both directions before timing anything.
-  while (typed.profiles.matched_readers() < 1 || typed.commands.matched_writers() < 1)
+  while (typed.writer.matched_readers() < 1 || typed.reader.reader().matched_writers() < 1)
     dds_sleepfor(DDS_MSECS(10));
   dds_publication_matched_status_t pm;
   dds_subscription_matched_status_t sm;

@@ -1,7 +1,7 @@
 // Issue 8's benchmark, in the same run as the raw and typed round trips: the wall time of one
-// closed-loop sample over DDS with the real cdlab-plant and cdlab-controller (svd) processes (lockstep:
-// Profile k -> SVD step -> ActuatorCommand k -> limits, CVODE to t_{k+1} -> AppliedInput k),
-// n = 45 (blown film) and n = 1000, and the wall time of a whole `cdlab run paper-5x5`.
+// closed-loop sample over DDS with the real cdlab-plant and cdlab-controller (svd) processes
+// (lockstep: Profile k -> SVD step -> ActuatorCommand k -> limits, CVODE to t_{k+1} -> AppliedInput
+// k), n = 45 (blown film) and n = 1000, and the wall time of a whole `cdlab run paper-5x5`.
 
 #include <benchmark/benchmark.h>
 
@@ -44,14 +44,10 @@ std::string scenario_text(int n) {
 struct Loop {
   std::vector<ChildProcess> children;
   std::unique_ptr<Participant> p;
-  std::unique_ptr<Topic<cdlab_msg_Control>> control_topic;
-  std::unique_ptr<Topic<cdlab_msg_Status>> status_topic;
-  std::unique_ptr<Topic<cdlab_msg_AppliedInput>> applied_topic;
   std::unique_ptr<Writer<cdlab_msg_Control>> control;
-  std::unique_ptr<Reader<cdlab_msg_Status>> status;
-  std::unique_ptr<Reader<cdlab_msg_AppliedInput>> applied;
+  std::unique_ptr<Subscription<cdlab_msg_Status>> status;
+  std::unique_ptr<Subscription<cdlab_msg_AppliedInput>> applied;
   std::unique_ptr<WaitSet> ws;
-  Sample<cdlab_msg_AppliedInput> sample;
   unsigned long long seq = 0;
 
   void send(cdlab_msg_ControlCommand cmd, const std::string& target, const std::string& toml) {
@@ -70,11 +66,11 @@ struct Loop {
   // Waits for a Status of `component` matching `pred`; false on timeout.
   template <class Pred>
   bool wait_status(const std::string& component, Pred pred, std::chrono::seconds timeout) {
-    Sample<cdlab_msg_Status> st;
+    const cdlab_msg_Status& st = status->sample();
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
-      while (status->take_valid(st))
-        if (std::string(st->component ? st->component : "") == component && pred(*st)) return true;
+      while (status->take())
+        if (std::string(st.component ? st.component : "") == component && pred(st)) return true;
       dds_sleepfor(DDS_MSECS(5));
     }
     return false;
@@ -88,31 +84,29 @@ struct Loop {
       children.emplace_back(exe, argv, "/dev/null");
     }
     p = std::make_unique<Participant>(kLoopDomain, "bench-loop");
-    control_topic = std::make_unique<Topic<cdlab_msg_Control>>(*p);
-    status_topic = std::make_unique<Topic<cdlab_msg_Status>>(*p);
-    applied_topic = std::make_unique<Topic<cdlab_msg_AppliedInput>>(*p);
-    control = std::make_unique<Writer<cdlab_msg_Control>>(*p, *control_topic);
-    status = std::make_unique<Reader<cdlab_msg_Status>>(*p, *status_topic);
-    applied = std::make_unique<Reader<cdlab_msg_AppliedInput>>(*p, *applied_topic);
+    control = std::make_unique<Writer<cdlab_msg_Control>>(*p);
+    status = std::make_unique<Subscription<cdlab_msg_Status>>(*p);
+    applied = std::make_unique<Subscription<cdlab_msg_AppliedInput>>(*p);
     ws = std::make_unique<WaitSet>(*p);
     ws->attach(applied->condition(), 1);
     if (!control->wait_for_readers(3, std::chrono::seconds(20))) return false;
     send(cdlab_msg_CONTROL_RESET, "*", scenario_text(n));
     {
       // The design of the given model arrives on ControllerDesign.
-      Topic<cdlab_msg_ControllerDesign> design_topic(*p);
-      Reader<cdlab_msg_ControllerDesign> designs(*p, design_topic);
-      Sample<cdlab_msg_ControllerDesign> d;
+      Subscription<cdlab_msg_ControllerDesign> designs(*p);
       const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-      while (!designs.take_valid(d)) {
+      while (!designs.take()) {
         if (std::chrono::steady_clock::now() > deadline) return false;
         dds_sleepfor(DDS_MSECS(5));
       }
     }
     send(cdlab_msg_CONTROL_ACTIVATE, "svd", "");
-    if (!wait_status("svd", [&](const cdlab_msg_Status& s) {
-          return s.kind == cdlab_msg_STATUS_READY && s.control_seq == seq;
-        }, std::chrono::seconds(20)))
+    if (!wait_status(
+            "svd",
+            [&](const cdlab_msg_Status& s) {
+              return s.kind == cdlab_msg_STATUS_READY && s.control_seq == seq;
+            },
+            std::chrono::seconds(20)))
       return false;
     send(cdlab_msg_CONTROL_START, "plant", "");
     return true;
@@ -120,7 +114,7 @@ struct Loop {
   // Blocks until the next AppliedInput (one closed-loop sample) arrives.
   void next() {
     for (;;) {
-      if (applied->take_valid(sample)) return;
+      if (applied->take()) return;
       ws->wait(std::chrono::seconds(10));
     }
   }
@@ -141,8 +135,9 @@ void BM_WholeRunPaper5x5(benchmark::State& state) {
   const std::string bin = cdlab::orchestrator::executable_dir();
   const auto out = std::filesystem::temp_directory_path() / "cdlab-bench-run";
   for (auto _ : state) {
-    ChildProcess run("cdlab", {bin + "/cdlab", "run", "paper-5x5", "--out", out.string(),
-                               "--domain", std::to_string(kRunDomain)},
+    ChildProcess run("cdlab",
+                     {bin + "/cdlab", "run", "paper-5x5", "--out", out.string(), "--domain",
+                      std::to_string(kRunDomain)},
                      "/dev/null");
     const auto rc = run.wait(std::chrono::seconds(300));
     if (!rc || *rc != 0) {
@@ -155,6 +150,10 @@ void BM_WholeRunPaper5x5(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_ClosedLoopSampleOverDds)->Arg(45)->Arg(1000)->Unit(benchmark::kMicrosecond)
-    ->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_ClosedLoopSampleOverDds)
+    ->Arg(45)
+    ->Arg(1000)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 BENCHMARK(BM_WholeRunPaper5x5)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);

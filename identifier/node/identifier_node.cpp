@@ -52,8 +52,8 @@ class IdentifierNode : public dds::Component {
   IdentifierNode(const std::string& id, const dds::DdsOptions& options)
       : Component(id, options),
         profiles_(participant()),
-        models_(participant()),
-        commands_(participant(), id, kOwnershipStrength) {
+        commands_(participant(), id, kOwnershipStrength),
+        models_(participant()) {
     attach(profiles_.condition());
   }
 
@@ -85,8 +85,8 @@ class IdentifierNode : public dds::Component {
       est.radius = m.gain_radius;
       est.confident = m.confident;
       const ident::IdentificationReport rep = ident::make_report(
-          est, truth_.size() == m.gains.size() ? std::optional<Eigen::VectorXd>(truth_)
-                                               : std::nullopt);
+          est,
+          truth_.size() == m.gains.size() ? std::optional<Eigen::VectorXd>(truth_) : std::nullopt);
       publish(m);
       status(cdlab_msg_STATUS_DONE, state(), summary(m, rep, "given"));
       return Answer::ready("given model published");
@@ -124,8 +124,8 @@ class IdentifierNode : public dds::Component {
   void on_shutdown() override { commands_.release(); }
 
   void on_wake() override {
-    while (profiles_.take_valid(profile_)) {
-      if (!guarded("Profile", [&] { on_profile(*profile_); })) {
+    while (profiles_.take()) {
+      if (!guarded("Profile", [&] { on_profile(profiles_.sample()); })) {
         identifying_ = false;
         commands_.stop();
       }
@@ -172,7 +172,8 @@ class IdentifierNode : public dds::Component {
     const ident::IdentificationResult r = ident::identify(
         runner_->data(), s.plant.n, ident::scenario_identifier_settings(s), c_true, version);
     if (r.status != ident::IdentifyStatus::ok) {
-      fault(std::string("identification failed (") + ident::to_string(r.status) + "): " + r.message);
+      fault(std::string("identification failed (") + ident::to_string(r.status) +
+            "): " + r.message);
       return;
     }
     version_ = version;
@@ -205,22 +206,24 @@ class IdentifierNode : public dds::Component {
     info("identification stopped without a model: " + why);
   }
 
-  dds::Reader<cdlab_msg_Profile> profiles_;
-  dds::Writer<cdlab_msg_ProcessModel> models_;
-  dds::CommandWriter commands_;
-  dds::Sample<cdlab_msg_Profile> profile_;
-  dds::Sample<cdlab_msg_ProcessModel> model_msg_;
-
   std::optional<config::Scenario> scenario_;
-  std::optional<ident::BumpTestRunner> runner_;
   Eigen::VectorXd truth_;
   Eigen::VectorXd y_;
+
+  // In: the plant's Profiles.
+  dds::Subscription<cdlab_msg_Profile> profiles_;
+  bool synced_ = false;  // a Profile of the current arm has been seen (see on_reset)
+  Clock::time_point last_profile_{};
+  // Out: the bump tests' commands.
+  dds::CommandWriter commands_;
+  std::optional<ident::BumpTestRunner> runner_;
+  bool identifying_ = false;
+  std::optional<unsigned long long> pending_abort_;
+  // Out: the models.
+  dds::Writer<cdlab_msg_ProcessModel> models_;
+  dds::Sample<cdlab_msg_ProcessModel> model_msg_;
   std::string model_run_;
   std::uint32_t version_ = 0;  // last model version published in this run
-  bool identifying_ = false;
-  bool synced_ = false;  // a Profile of the current arm has been seen (see on_reset)
-  std::optional<unsigned long long> pending_abort_;
-  Clock::time_point last_profile_{};
 };
 
 }  // namespace

@@ -16,6 +16,8 @@ constexpr dds_attach_t kControlToken = 1;
 }  // namespace
 
 const char* verb_name(cdlab_msg_ControlCommand verb) {
+  // One line a verb.
+  // clang-format off
   switch (verb) {
     case cdlab_msg_CONTROL_RESET: return "RESET";
     case cdlab_msg_CONTROL_IDENTIFY: return "IDENTIFY";
@@ -30,16 +32,17 @@ const char* verb_name(cdlab_msg_ControlCommand verb) {
     case cdlab_msg_CONTROL_STOP: return "STOP";
     case cdlab_msg_CONTROL_SWAP: return "SWAP";
   }
+  // clang-format on
   return "UNKNOWN";
 }
 
 Component::Component(std::string id, const DdsOptions& options)
     : id_(std::move(id)),
       participant_(options.domain, options.partition, options.network),
-      control_reader_(participant_),
+      controls_(participant_),
       status_writer_(participant_),
       waitset_(participant_) {
-  waitset_.attach(control_reader_.condition(), kControlToken);
+  waitset_.attach(controls_.condition(), kControlToken);
   assign_string(status_sample_->component, id_);
 }
 
@@ -83,6 +86,8 @@ void Component::answer(const Answer& a, const cdlab_msg_Control& c) {
 }
 
 Answer Component::dispatch(const cdlab_msg_Control& c) {
+  // One line a verb.
+  // clang-format off
   switch (c.command) {
     case cdlab_msg_CONTROL_RESET: return on_reset(c);
     case cdlab_msg_CONTROL_IDENTIFY: return on_identify(c);
@@ -97,6 +102,7 @@ Answer Component::dispatch(const cdlab_msg_Control& c) {
     case cdlab_msg_CONTROL_SHUTDOWN:
     case cdlab_msg_CONTROL_SWAP: break;
   }
+  // clang-format on
   return Answer::unsupported();
 }
 
@@ -121,8 +127,8 @@ void Component::handle_control(const cdlab_msg_Control& c) {
   if (c.command != cdlab_msg_CONTROL_RESET && run != run_id_) {
     // Another run's command: refused when addressed to this component alone.
     if (exactly_me)
-      answer(Answer::refuse(std::string(verb_name(c.command)) + " is for run " +
-                            std::string(run) + "; " + id_ + " is in run " +
+      answer(Answer::refuse(std::string(verb_name(c.command)) + " is for run " + std::string(run) +
+                            "; " + id_ + " is in run " +
                             (run_id_.empty() ? "none (RESET first)" : run_id_)),
              c);
     return;
@@ -143,16 +149,15 @@ void Component::handle_control(const cdlab_msg_Control& c) {
     a = Answer::refuse(std::string(verb_name(c.command)) + ": " + e.what());
   }
   if (a.kind == Answer::Kind::unsupported)
-    a = exactly_me ? Answer::refuse(std::string(verb_name(c.command)) + " is not a command of " +
-                                    id_)
-                   : Answer::ready(std::string(verb_name(c.command)) + ": nothing to do");
+    a = exactly_me
+            ? Answer::refuse(std::string(verb_name(c.command)) + " is not a command of " + id_)
+            : Answer::ready(std::string(verb_name(c.command)) + ": nothing to do");
   last_answer_ = a;
   answer(a, c);
 }
 
 void Component::handle_controls() {
-  while (!stop_requested() && control_reader_.take_valid(control_sample_))
-    handle_control(*control_sample_);
+  while (!stop_requested() && controls_.take()) handle_control(controls_.sample());
 }
 
 int Component::run() {
@@ -161,7 +166,8 @@ int Component::run() {
   int dds_errors = 0;
   while (!stop_requested()) {
     try {
-      const auto budget = std::clamp<std::chrono::nanoseconds>(wait_budget(), std::chrono::nanoseconds(0), kMaxWait);
+      const auto budget = std::clamp<std::chrono::nanoseconds>(
+          wait_budget(), std::chrono::nanoseconds(0), kMaxWait);
       waitset_.wait(budget);
       handle_controls();
       if (stop_requested()) break;

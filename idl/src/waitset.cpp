@@ -16,13 +16,19 @@ void WaitSet::attach(dds_entity_t condition, dds_attach_t token) {
   check(dds_waitset_attach(waitset_.get(), condition, token), "dds_waitset_attach");
 }
 
+void WaitSet::attach_each(dds_attach_t first, std::initializer_list<dds_entity_t> conditions) {
+  for (const dds_entity_t condition : conditions) attach(condition, first++);
+}
+
 int WaitSet::wait(std::chrono::nanoseconds timeout, dds_attach_t* tokens, int capacity) {
   const dds_return_t n = dds_waitset_wait(waitset_.get(), tokens, static_cast<size_t>(capacity),
                                           static_cast<dds_duration_t>(timeout.count()));
   return check(n, "dds_waitset_wait");
 }
 
-void WaitSet::wake() { check(dds_set_guardcondition(guard_.get(), true), "dds_set_guardcondition"); }
+void WaitSet::wake() {
+  check(dds_set_guardcondition(guard_.get(), true), "dds_set_guardcondition");
+}
 
 void WaitSet::clear_wake() {
   check(dds_set_guardcondition(guard_.get(), false), "dds_set_guardcondition");

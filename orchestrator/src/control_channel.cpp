@@ -16,15 +16,10 @@ ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id
       seed_(seed),
       control_writer_(participant),
       controls_(participant),
-      status_writer_(participant),
-      statuses_(participant) {
+      statuses_(participant),
+      status_writer_(participant) {
   dds::assign_string(status_out_->component, kSelf);
   dds::assign_string(status_out_->run_id, run_id_);
-}
-
-void ControlChannel::attach(dds::WaitSet& ws, dds_attach_t first) {
-  ws.attach(statuses_.condition(), first);
-  ws.attach(controls_.condition(), first + 1);
 }
 
 unsigned long long ControlChannel::send(const Command& c) {

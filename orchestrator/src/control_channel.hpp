@@ -70,7 +70,9 @@ class ControlChannel {
                  std::uint64_t seed);
 
   /// Wakes `ws` on Status and Control (tokens `first`, `first` + 1).
-  void attach(dds::WaitSet& ws, dds_attach_t first);
+  void attach(dds::WaitSet& ws, dds_attach_t first) {
+    ws.attach_each(first, {statuses_.condition(), controls_.condition()});
+  }
 
   /// Publishes the command; returns its seq.
   unsigned long long send(const Command& c);
@@ -108,22 +110,27 @@ class ControlChannel {
   std::string run_id_;
   std::string scenario_toml_;
   std::uint64_t seed_;
-  dds::Writer<cdlab_msg_Control> control_writer_;
-  dds::Subscription<cdlab_msg_Control> controls_;
-  dds::Writer<cdlab_msg_Status> status_writer_;
-  dds::Subscription<cdlab_msg_Status> statuses_;
-  dds::Sample<cdlab_msg_Control> control_out_;
-  dds::Sample<cdlab_msg_Status> status_out_;
 
+  // Control out: the commands (seq increasing).
+  dds::Writer<cdlab_msg_Control> control_writer_;
+  dds::Sample<cdlab_msg_Control> control_out_;
   unsigned long long seq_ = 0;
-  std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
-  std::map<std::string, Peer> peers_;
-  std::map<std::string, std::string> faults_;
-  std::set<std::string> done_;
+  // Control in: the swap requests.
+  dds::Subscription<cdlab_msg_Control> controls_;
   std::deque<SwapRequest> requests_;
   // Requests seen, by seq: a repeat is answered again with the first answer (or dropped while
   // the first is still queued).
   std::map<unsigned long long, std::optional<std::pair<Reply, unsigned long long>>> requested_;
+
+  // Status in: what the components say.
+  dds::Subscription<cdlab_msg_Status> statuses_;
+  std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
+  std::map<std::string, Peer> peers_;
+  std::map<std::string, std::string> faults_;
+  std::set<std::string> done_;
+  // Status out: the orchestrator's state word.
+  dds::Writer<cdlab_msg_Status> status_writer_;
+  dds::Sample<cdlab_msg_Status> status_out_;
   std::string state_ = "starting";
   std::string state_detail_;
   Clock::time_point last_heartbeat_{};

@@ -10,15 +10,7 @@ namespace cdlab::orchestrator {
 
 DesignCollector::DesignCollector(dds::Participant& participant, std::string run_id,
                                  RunRecord& record)
-    : run_id_(std::move(run_id)),
-      record_(record),
-      models_(participant),
-      designs_(participant) {}
-
-void DesignCollector::attach(dds::WaitSet& ws, dds_attach_t first) {
-  ws.attach(models_.condition(), first);
-  ws.attach(designs_.condition(), first + 1);
-}
+    : run_id_(std::move(run_id)), record_(record), models_(participant), designs_(participant) {}
 
 void DesignCollector::drain() {
   while (models_.take()) {

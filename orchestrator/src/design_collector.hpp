@@ -28,7 +28,9 @@ class DesignCollector {
   DesignCollector(dds::Participant& participant, std::string run_id, RunRecord& record);
 
   /// Wakes `ws` on ProcessModel and ControllerDesign (tokens `first`, `first` + 1).
-  void attach(dds::WaitSet& ws, dds_attach_t first);
+  void attach(dds::WaitSet& ws, dds_attach_t first) {
+    ws.attach_each(first, {models_.condition(), designs_.condition()});
+  }
 
   /// Takes what arrived. Throws std::runtime_error naming the component when a model or a
   /// design of the run cannot be read.

@@ -17,6 +17,16 @@ namespace {
 /// How long the best-effort STOP after an error waits for answers (at most answer_timeout).
 constexpr Timeout kAbortStopTimeout{2000};
 
+/// RESET of every component for the phase `setup` describes.
+Command reset_command(const plant::ArmSetup& setup) {
+  return {.verb = cdlab_msg_CONTROL_RESET,
+          .target = "*",
+          .arm = setup.arm,
+          .constraint_set = setup.constraint_set,
+          .disturbance_on = setup.disturbance_on,
+          .noise_on = setup.noise_on};
+}
+
 }  // namespace
 
 PhaseRunner::PhaseRunner(const config::Scenario& s, RunLoop& loop, SwapCoordinator& swaps)
@@ -53,13 +63,7 @@ void PhaseRunner::identify(experiment::ExperimentResult& res) {
   loop_.samples().begin_phase(setup.arm);
   loop_.control().clear_notices();
   loop_.event("phase", "identification (" + s_.identification.mode + ")");
-  loop_.call({.verb = cdlab_msg_CONTROL_RESET,
-              .target = "*",
-              .arm = setup.arm,
-              .constraint_set = setup.constraint_set,
-              .disturbance_on = setup.disturbance_on,
-              .noise_on = setup.noise_on},
-             loop_.components(), "RESET for identification");
+  loop_.call(reset_command(setup), loop_.components(), "RESET for identification");
   if (bump) {
     loop_.call({.verb = cdlab_msg_CONTROL_IDENTIFY, .target = "identifier", .at_sample = 0},
                {"identifier"}, "IDENTIFY at sample 0");
@@ -131,13 +135,7 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   loop_.control().clear_notices();
   loop_.record_event(arm.name, 0, 0.0, "phase",
                      "arm " + arm.name + ": " + arm.controller + " at " + arm.constraint_set);
-  loop_.call({.verb = cdlab_msg_CONTROL_RESET,
-              .target = "*",
-              .arm = setup.arm,
-              .constraint_set = setup.constraint_set,
-              .disturbance_on = setup.disturbance_on,
-              .noise_on = setup.noise_on},
-             loop_.components(), "RESET for arm " + arm.name);
+  loop_.call(reset_command(setup), loop_.components(), "RESET for arm " + arm.name);
   experiment::ArmRecorder recorder(arm.name, arm.controller, s_.constraint_set(arm.constraint_set),
                                    plant::scenario_disturbance(s_, o.seed), s_.run.duration,
                                    s_.run.settle_window, true);

@@ -73,66 +73,50 @@ namespace {
 double now_unix() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
-void bind_text(sqlite3_stmt* st, int i, const std::string& s) {
+// One parameter, by the value's type: TEXT, INTEGER (64 or 32 bit) or REAL.
+void bind(sqlite3_stmt* st, int i, const std::string& s) {
   sqlite3_bind_text(st, i, s.c_str(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
 }
+void bind(sqlite3_stmt* st, int i, sqlite3_int64 v) { sqlite3_bind_int64(st, i, v); }
+void bind(sqlite3_stmt* st, int i, int v) { sqlite3_bind_int(st, i, v); }
+void bind(sqlite3_stmt* st, int i, double v) { sqlite3_bind_double(st, i, v); }
 }  // namespace
+
+template <class... Values>
+void RunRecord::insert(sqlite3_stmt* st, const Values&... values) {
+  int i = 0;
+  (bind(st, ++i, values), ...);
+  step(st);
+}
 
 void RunRecord::run(const std::string& run_id, const std::string& scenario, unsigned long long seed,
                     int domain, const std::string& partition, const std::string& toml) {
   sqlite3_stmt* st = prepare("INSERT INTO run VALUES(?,?,?,?,?,?,?)");
-  bind_text(st, 1, run_id);
-  bind_text(st, 2, scenario);
-  sqlite3_bind_int64(st, 3, static_cast<sqlite3_int64>(seed));
-  sqlite3_bind_int(st, 4, domain);
-  bind_text(st, 5, partition);
-  bind_text(st, 6, toml);
-  sqlite3_bind_double(st, 7, now_unix());
-  step(st);
+  insert(st, run_id, scenario, static_cast<sqlite3_int64>(seed), domain, partition, toml,
+         now_unix());
   sqlite3_finalize(st);
 }
 
 void RunRecord::profile(const std::string& arm, long long k, double t, const Eigen::VectorXd& y,
                         const Eigen::VectorXd& y_clean) {
-  bind_text(profile_, 1, arm);
-  sqlite3_bind_int64(profile_, 2, k);
-  sqlite3_bind_double(profile_, 3, t);
-  bind_text(profile_, 4, json_array(y));
-  bind_text(profile_, 5, json_array(y_clean));
-  step(profile_);
+  insert(profile_, arm, sqlite3_int64{k}, t, json_array(y), json_array(y_clean));
 }
 
 void RunRecord::applied(const std::string& arm, long long k, double t,
                         const std::string& controller, const Eigen::VectorXd& command,
                         const Eigen::VectorXd& u, const Eigen::VectorX<bool>& limited,
                         unsigned flags, const std::string& reason) {
-  bind_text(applied_, 1, arm);
-  sqlite3_bind_int64(applied_, 2, k);
-  sqlite3_bind_double(applied_, 3, t);
-  bind_text(applied_, 4, controller);
-  bind_text(applied_, 5, json_array(command));
-  bind_text(applied_, 6, json_array(u));
-  bind_text(applied_, 7, json_array(limited.cast<double>()));
-  sqlite3_bind_int(applied_, 8, static_cast<int>(flags));
-  bind_text(applied_, 9, reason);
-  step(applied_);
+  insert(applied_, arm, sqlite3_int64{k}, t, controller, json_array(command), json_array(u),
+         json_array(limited.cast<double>()), static_cast<int>(flags), reason);
 }
 
 void RunRecord::model(unsigned version, const std::string& json) {
-  sqlite3_bind_int(model_, 1, static_cast<int>(version));
-  bind_text(model_, 2, json);
-  step(model_);
+  insert(model_, static_cast<int>(version), json);
 }
 
 void RunRecord::event(const std::string& arm, long long k, double t, const std::string& kind,
                       const std::string& detail) {
-  bind_text(event_, 1, arm);
-  sqlite3_bind_int64(event_, 2, k);
-  sqlite3_bind_double(event_, 3, t);
-  bind_text(event_, 4, kind);
-  bind_text(event_, 5, detail);
-  sqlite3_bind_double(event_, 6, now_unix());
-  step(event_);
+  insert(event_, arm, sqlite3_int64{k}, t, kind, detail, now_unix());
 }
 
 }  // namespace cdlab::orchestrator

@@ -5,15 +5,7 @@
 namespace cdlab::orchestrator {
 
 SampleJoiner::SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record)
-    : run_id_(std::move(run_id)),
-      record_(record),
-      profiles_(participant),
-      applied_(participant) {}
-
-void SampleJoiner::attach(dds::WaitSet& ws, dds_attach_t first) {
-  ws.attach(profiles_.condition(), first);
-  ws.attach(applied_.condition(), first + 1);
-}
+    : run_id_(std::move(run_id)), record_(record), profiles_(participant), applied_(participant) {}
 
 void SampleJoiner::begin_phase(const std::string& label) {
   label_ = label;

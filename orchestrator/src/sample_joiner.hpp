@@ -27,7 +27,9 @@ class SampleJoiner {
   SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record);
 
   /// Wakes `ws` on Profile and AppliedInput (tokens `first`, `first` + 1).
-  void attach(dds::WaitSet& ws, dds_attach_t first);
+  void attach(dds::WaitSet& ws, dds_attach_t first) {
+    ws.attach_each(first, {profiles_.condition(), applied_.condition()});
+  }
 
   /// Samples from now on belong to phase `label`; nothing is joined (identification).
   void begin_phase(const std::string& label);

@@ -17,8 +17,7 @@ namespace {
 using cdlab::plant_node::PlantNode;
 using cdlab::plant_node::PlantNodeOptions;
 
-cdlab::plant::ArmSetup standalone_setup(const cdlab::config::Scenario& s,
-                                             const std::string& arm) {
+cdlab::plant::ArmSetup standalone_setup(const cdlab::config::Scenario& s, const std::string& arm) {
   if (arm == "identification") return cdlab::plant::identification_setup(s);
   for (const auto& spec : s.run.arms)
     if (spec.name == arm) return cdlab::plant::arm_setup(s, spec);

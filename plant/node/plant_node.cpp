@@ -23,11 +23,11 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
     : dds::Component(options.id, options.dds),
       options_(options),
       profile_writer_(participant()),
-      command_reader_(participant()),
+      commands_(participant()),
       applied_writer_(participant()) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
-  attach(command_reader_.condition());
+  attach(commands_.condition());
 }
 
 std::string PlantNode::state() const {
@@ -80,7 +80,7 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::
   dds::reserve(applied_->limited, un);
   dds::reserve(applied_->command, un);
   dds::assign_string(applied_->reason, "");
-  dds::reserve(command_->u, un);
+  dds::reserve(commands_.sample().u, un);
   pending_u_ = Eigen::VectorXd::Zero(n);
   no_limits_ = Eigen::Array<bool, Eigen::Dynamic, 1>::Constant(n, false);
   pending_who_.reserve(64);
@@ -140,7 +140,8 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   if (mode_ == Mode::lockstep && pause_at_ > 0 &&
       static_cast<unsigned long long>(p.sample()) >= pause_at_) {
     paused_ = true;  // Profile k is published on resume
-    status(cdlab_msg_STATUS_HEARTBEAT, "paused", "paused before sample " + std::to_string(p.sample()));
+    status(cdlab_msg_STATUS_HEARTBEAT, "paused",
+           "paused before sample " + std::to_string(p.sample()));
     return;
   }
   publish_profile(false);
@@ -184,8 +185,8 @@ void PlantNode::step_held(std::uint32_t flags, const char* reason) {
 
 bool PlantNode::take_command() {
   dds_sample_info_t info;
-  while (command_reader_.take(command_, info)) {
-    if (run_id() != text_or_empty(command_->run_id)) continue;  // another run's data
+  while (commands_.take(info)) {
+    if (run_id() != text_or_empty(last_command().run_id)) continue;  // another run's data
     owned_ = info.instance_state == DDS_IST_ALIVE;
     if (info.valid_data) return true;
   }
@@ -193,7 +194,7 @@ bool PlantNode::take_command() {
 }
 
 void PlantNode::update_holding() {
-  const bool none = !owned_ || command_reader_.alive_writers() == 0;
+  const bool none = !owned_ || commands_.reader().alive_writers() == 0;
   if (none && !holding_) {
     holding_ = true;
     status(cdlab_msg_STATUS_HEARTBEAT, "holding", kHoldingDetail);
@@ -212,19 +213,19 @@ void PlantNode::drop_commands() {
 void PlantNode::lockstep_commands() {
   while (mode_ == Mode::lockstep && take_command()) {
     const auto k = static_cast<unsigned long long>(plant_->sample());
-    const auto kc = command_->k;
-    const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
+    const auto kc = last_command().k;
+    const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
     if (kc == k) {
       holding_ = false;
-      step_with(dds::view(command_->u), who, kc);
+      step_with(dds::view(last_command().u), who, kc);
       continue;
     }
     // A controller that answered k re-sends it when Profile k is repeated; if the first copy
     // already moved the plant on, the second is a harmless duplicate, not a fault.
     if (kc + 1 == k && repeated_k_ == static_cast<long long>(kc)) continue;
-    fault(std::string(kc < k ? "stale" : "future") + " command for sample " +
-               std::to_string(kc) + " while at " + std::to_string(k) + " from " + who +
-               "; ignored, waiting for " + std::to_string(k));
+    fault(std::string(kc < k ? "stale" : "future") + " command for sample " + std::to_string(kc) +
+          " while at " + std::to_string(k) + " from " + who + "; ignored, waiting for " +
+          std::to_string(k));
   }
 }
 
@@ -238,23 +239,25 @@ void PlantNode::lockstep_timeout() {
 void PlantNode::realtime_commands() {
   const Eigen::Index n = pending_u_.size();
   while (take_command()) {
-    const auto u = dds::view(command_->u);
-    const char* who = command_->controller_id != nullptr ? command_->controller_id : "";
+    const auto u = dds::view(last_command().u);
+    const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
     int bad = -1;
-    const plant::RejectReason why = plant::ActuatorLimiter::check_command(u, static_cast<int>(n), bad);
+    const plant::RejectReason why =
+        plant::ActuatorLimiter::check_command(u, static_cast<int>(n), bad);
     if (why != plant::RejectReason::none) {
       // Only valid commands may become "the latest"; the bad one is reported and dropped.
       std::string detail = plant::to_string(why);
       if (why == plant::RejectReason::wrong_length)
-        detail += " (" + std::to_string(u.size()) + " values for " + std::to_string(n) + " actuators)";
+        detail +=
+            " (" + std::to_string(u.size()) + " values for " + std::to_string(n) + " actuators)";
       else
         detail += " at actuator " + std::to_string(bad);
-      fault("rejected command for sample " + std::to_string(command_->k) + " from " + who + ": " +
-            detail + "; keeping the latest valid command");
+      fault("rejected command for sample " + std::to_string(last_command().k) + " from " + who +
+            ": " + detail + "; keeping the latest valid command");
       continue;
     }
     pending_u_ = u;
-    pending_k_ = command_->k;
+    pending_k_ = last_command().k;
     pending_who_ = who;
     pending_ = true;
   }
@@ -287,7 +290,8 @@ void PlantNode::paced_ticks() {
 // ------------------------------------------------------------------------------ control
 
 std::string PlantNode::not_armed(const char* verb) const {
-  if (mode_ == Mode::idle || !plant_) return std::string(verb) + " refused: plant is not armed (RESET first)";
+  if (mode_ == Mode::idle || !plant_)
+    return std::string(verb) + " refused: plant is not armed (RESET first)";
   return {};
 }
 
@@ -302,8 +306,8 @@ Answer PlantNode::on_reset(const cdlab_msg_Control& c) {
   setup.disturbance_on = c.disturbance_on;
   setup.noise_on = c.noise_on;
   arm(std::move(s), c.seed, setup, run_id());
-  return Answer::ready("armed: run " + run_id() + ", arm " + setup.arm + ", " + setup.constraint_set +
-                       ", seed " + std::to_string(c.seed) +
+  return Answer::ready("armed: run " + run_id() + ", arm " + setup.arm + ", " +
+                       setup.constraint_set + ", seed " + std::to_string(c.seed) +
                        (setup.disturbance_on ? ", disturbance on" : "") +
                        (setup.noise_on ? ", noise on" : ""));
 }
@@ -312,8 +316,9 @@ Answer PlantNode::on_start(const cdlab_msg_Control& c) {
   if (auto why = not_armed("START"); !why.empty()) return Answer::refuse(why);
   if (mode_ != Mode::armed) return Answer::refuse("START refused: the clock is already running");
   start(c.until_sample);
-  return Answer::ready(std::string(options_.realtime ? "clock started (real time)" : "clock started (lockstep)") +
-                       (c.until_sample > 0 ? ", until sample " + std::to_string(c.until_sample) : std::string()));
+  return Answer::ready(
+      std::string(options_.realtime ? "clock started (real time)" : "clock started (lockstep)") +
+      (c.until_sample > 0 ? ", until sample " + std::to_string(c.until_sample) : std::string()));
 }
 
 Answer PlantNode::on_pause(const cdlab_msg_Control& c) {
@@ -323,8 +328,8 @@ Answer PlantNode::on_pause(const cdlab_msg_Control& c) {
   const auto k = static_cast<unsigned long long>(plant_->sample());
   const bool published = mode_ == Mode::lockstep && !paused_;
   if (c.at_sample < k || (c.at_sample == k && published))
-    return Answer::refuse("PAUSE refused: sample " + std::to_string(c.at_sample) + " has passed (at " +
-                          std::to_string(k) + ")");
+    return Answer::refuse("PAUSE refused: sample " + std::to_string(c.at_sample) +
+                          " has passed (at " + std::to_string(k) + ")");
   pause_at_ = c.at_sample;
   return Answer::ready("will pause before sample " + std::to_string(c.at_sample));
 }
@@ -373,7 +378,8 @@ Answer PlantNode::on_stop(const cdlab_msg_Control&) {
   paused_ = false;
   pause_at_ = 0;
   holding_ = false;
-  return Answer::ready(was ? "stopped at sample " + std::to_string(plant_ ? plant_->sample() : 0) : "idle");
+  return Answer::ready(was ? "stopped at sample " + std::to_string(plant_ ? plant_->sample() : 0)
+                           : "idle");
 }
 
 // ------------------------------------------------------------------------------ loop

@@ -81,6 +81,7 @@ class PlantNode : public dds::Component {
 
   /// Takes the next valid command of the run; tracks whether its instance has an owner.
   bool take_command();
+  const cdlab_msg_ActuatorCommand& last_command() const { return commands_.sample(); }
   void drop_commands();
   void lockstep_commands();
   void lockstep_timeout();
@@ -99,10 +100,8 @@ class PlantNode : public dds::Component {
 
   PlantNodeOptions options_;
   dds::Writer<cdlab_msg_Profile> profile_writer_;
-  dds::Reader<cdlab_msg_ActuatorCommand> command_reader_;
+  dds::Subscription<cdlab_msg_ActuatorCommand> commands_;  // the last one taken: last_command()
   dds::Writer<cdlab_msg_AppliedInput> applied_writer_;
-
-  dds::Sample<cdlab_msg_ActuatorCommand> command_;
   dds::Sample<cdlab_msg_Profile> profile_;
   dds::Sample<cdlab_msg_AppliedInput> applied_;
 
@@ -118,7 +117,7 @@ class PlantNode : public dds::Component {
   // orchestrator can hand the loop over at exactly that sample whatever the timing.
   unsigned long long pause_at_ = 0;  ///< 0: no pause requested
   bool paused_ = false;
-  long long repeated_k_ = -1;  // last sample re-published with repeat = true
+  long long repeated_k_ = -1;     // last sample re-published with repeat = true
   unsigned long long until_ = 0;  ///< START's until_sample (0: no end)
 
   // Real time: the latest valid command received since the last sample.

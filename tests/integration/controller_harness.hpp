@@ -110,26 +110,30 @@ inline std::unique_ptr<orchestrator::ChildProcess> start_controller(const config
 /// ownership stays EXCLUSIVE (RxO: a shared reader would not match the command writers).
 class CommandTap {
  public:
-  CommandTap(const dds::Participant& p, const dds::Topic<cdlab_msg_ActuatorCommand>& topic) {
+  explicit CommandTap(const dds::Participant& p) : topic_(p) {
     const dds::Qos q = dds::reader_qos(dds::TopicKind::command);
     dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
-    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic.get(), q.get(), nullptr),
+    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), q.get(), nullptr),
                           "dds_create_reader");
     condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
                              "dds_create_readcondition");
   }
-  /// Takes one sample (valid or an instance state change); false when none is there.
-  bool take(dds::Sample<cdlab_msg_ActuatorCommand>& out, dds_sample_info_t& info) {
-    void* buffer = out.get();
+  /// Takes one sample into sample() (valid or an instance state change); false when none is
+  /// there.
+  bool take(dds_sample_info_t& info) {
+    void* buffer = sample_.get();
     const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
     dds::check(n, "dds_take");
     return n > 0;
   }
+  const cdlab_msg_ActuatorCommand& sample() const { return *sample_; }
   dds_entity_t condition() const { return condition_.get(); }
 
  private:
+  dds::Topic<cdlab_msg_ActuatorCommand> topic_;  // declared first: deleted after the reader
   dds::Entity reader_;
   dds::Entity condition_;
+  dds::Sample<cdlab_msg_ActuatorCommand> sample_;
 };
 
 class Harness {
@@ -139,22 +143,15 @@ class Harness {
   explicit Harness(std::string run_id)
       : run_id_(std::move(run_id)),
         p_(CDLAB_TEST_DOMAIN, "cdlab"),
-        control_topic_(p_),
-        status_topic_(p_),
-        model_topic_(p_),
-        applied_topic_(p_),
-        profile_topic_(p_),
-        command_topic_(p_),
-        design_topic_(p_),
-        control_(p_, control_topic_),
-        status_(p_, status_topic_),
-        models_(p_, model_topic_),
-        model_writer_(p_, model_topic_),
-        applied_(p_, applied_topic_),
-        profile_writer_(p_, profile_topic_),
-        profiles_(p_, profile_topic_),
-        commands_(p_, command_topic_),
-        designs_(p_, design_topic_),
+        control_(p_),
+        status_(p_),
+        models_(p_),
+        model_writer_(p_),
+        applied_(p_),
+        profile_writer_(p_),
+        profiles_(p_),
+        commands_(p_),
+        designs_(p_),
         command_ws_(p_) {
     command_ws_.attach(commands_.condition(), 1);
   }
@@ -320,50 +317,55 @@ class Harness {
   /// Takes whatever arrived on Status, AppliedInput, ActuatorCommand, Profile and
   /// ControllerDesign into the logs (data of other runs is left out).
   void pump() {
-    while (status_.take_valid(status_sample_)) {
+    while (status_.take()) {
+      const cdlab_msg_Status& st = status_.sample();
       StatusRecord r;
-      r.component = str(status_sample_->component);
-      r.run_id = str(status_sample_->run_id);
-      r.state = str(status_sample_->state);
-      r.detail = str(status_sample_->detail);
-      r.kind = status_sample_->kind;
-      r.control_seq = status_sample_->control_seq;
-      r.k = status_sample_->k;
+      r.component = str(st.component);
+      r.run_id = str(st.run_id);
+      r.state = str(st.state);
+      r.detail = str(st.detail);
+      r.kind = st.kind;
+      r.control_seq = st.control_seq;
+      r.k = st.k;
       log_.push_back(std::move(r));
     }
-    while (applied_.take_valid(applied_sample_)) {
-      if (str(applied_sample_->run_id) != run_id_) continue;
+    while (applied_.take()) {
+      const cdlab_msg_AppliedInput& in = applied_.sample();
+      if (str(in.run_id) != run_id_) continue;
       AppliedRecord a;
-      a.k = applied_sample_->k;
-      a.controller_id = str(applied_sample_->controller_id);
-      a.u = dds::view(applied_sample_->u);
-      a.flags = applied_sample_->flags;
+      a.k = in.k;
+      a.controller_id = str(in.controller_id);
+      a.u = dds::view(in.u);
+      a.flags = in.flags;
       applied_log_.push_back(std::move(a));
     }
     dds_sample_info_t info;
-    while (commands_.take(command_sample_, info)) {
+    while (commands_.take(info)) {
+      const cdlab_msg_ActuatorCommand& cmd = commands_.sample();
       // An invalid sample carries the key only: an instance state change (unregister).
-      if (str(command_sample_->run_id) != run_id_) continue;
+      if (str(cmd.run_id) != run_id_) continue;
       command_instance_state_ = info.instance_state;
       if (!info.valid_data) continue;
       CommandRecord c;
-      c.k = command_sample_->k;
-      c.controller_id = str(command_sample_->controller_id);
-      c.u = dds::view(command_sample_->u);
+      c.k = cmd.k;
+      c.controller_id = str(cmd.controller_id);
+      c.u = dds::view(cmd.u);
       command_log_.push_back(std::move(c));
     }
-    while (profiles_.take_valid(profile_sample_)) {
-      if (str(profile_sample_->run_id) != run_id_) continue;
-      profile_log_.push_back({profile_sample_->k, profile_sample_->repeat});
+    while (profiles_.take()) {
+      const cdlab_msg_Profile& y = profiles_.sample();
+      if (str(y.run_id) != run_id_) continue;
+      profile_log_.push_back({y.k, y.repeat});
     }
-    while (designs_.take_valid(design_sample_)) {
-      if (str(design_sample_->run_id) != run_id_) continue;
+    while (designs_.take()) {
+      const cdlab_msg_ControllerDesign& msg = designs_.sample();
+      if (str(msg.run_id) != run_id_) continue;
       DesignRecord d;
-      d.component = str(design_sample_->component);
-      d.kind = str(design_sample_->kind);
-      d.model_version = design_sample_->model_version;
-      d.unchanged = design_sample_->unchanged;
-      d.report = dds::from_message(*design_sample_);
+      d.component = str(msg.component);
+      d.kind = str(msg.kind);
+      d.model_version = msg.model_version;
+      d.unchanged = msg.unchanged;
+      d.report = dds::from_message(msg);
       design_log_.push_back(std::move(d));
     }
   }
@@ -394,10 +396,11 @@ class Harness {
                                                Eigen::VectorXd* true_gains = nullptr) {
     const auto deadline = Clock::now() + timeout;
     while (Clock::now() < deadline) {
-      while (models_.take_valid(model_sample_)) {
-        if (str(model_sample_->run_id) != run_id_) continue;
-        if (true_gains) *true_gains = dds::view(model_sample_->true_gains);
-        return dds::from_message(*model_sample_);
+      while (models_.take()) {
+        const cdlab_msg_ProcessModel& m = models_.sample();
+        if (str(m.run_id) != run_id_) continue;
+        if (true_gains) *true_gains = dds::view(m.true_gains);
+        return dds::from_message(m);
       }
       pump();
       std::this_thread::sleep_for(2ms);
@@ -533,30 +536,17 @@ class Harness {
  private:
   std::string run_id_;
   dds::Participant p_;
-  dds::Topic<cdlab_msg_Control> control_topic_;
-  dds::Topic<cdlab_msg_Status> status_topic_;
-  dds::Topic<cdlab_msg_ProcessModel> model_topic_;
-  dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
-  dds::Topic<cdlab_msg_Profile> profile_topic_;
-  dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
-  dds::Topic<cdlab_msg_ControllerDesign> design_topic_;
   dds::Writer<cdlab_msg_Control> control_;
-  dds::Reader<cdlab_msg_Status> status_;
-  dds::Reader<cdlab_msg_ProcessModel> models_;
+  dds::Subscription<cdlab_msg_Status> status_;
+  dds::Subscription<cdlab_msg_ProcessModel> models_;
   dds::Writer<cdlab_msg_ProcessModel> model_writer_;
-  dds::Reader<cdlab_msg_AppliedInput> applied_;
+  dds::Subscription<cdlab_msg_AppliedInput> applied_;
   dds::Writer<cdlab_msg_Profile> profile_writer_;
-  dds::Reader<cdlab_msg_Profile> profiles_;
+  dds::Subscription<cdlab_msg_Profile> profiles_;
   CommandTap commands_;
-  dds::Reader<cdlab_msg_ControllerDesign> designs_;
+  dds::Subscription<cdlab_msg_ControllerDesign> designs_;
   dds::WaitSet command_ws_;
   dds::Sample<cdlab_msg_Control> last_control_;
-  dds::Sample<cdlab_msg_Status> status_sample_;
-  dds::Sample<cdlab_msg_ProcessModel> model_sample_;
-  dds::Sample<cdlab_msg_AppliedInput> applied_sample_;
-  dds::Sample<cdlab_msg_ActuatorCommand> command_sample_;
-  dds::Sample<cdlab_msg_Profile> profile_sample_;
-  dds::Sample<cdlab_msg_ControllerDesign> design_sample_;
   std::vector<StatusRecord> log_;
   std::vector<AppliedRecord> applied_log_;
   std::vector<CommandRecord> command_log_;

@@ -86,34 +86,28 @@ class PlantHarness {
   explicit PlantHarness(const std::vector<std::string>& extra = {})
       : partition_("plant-test-" + std::to_string(::getpid())),
         p_(CDLAB_TEST_DOMAIN, partition_),
-        control_topic_(p_),
-        status_topic_(p_),
-        profile_topic_(p_),
-        command_topic_(p_),
-        applied_topic_(p_),
-        control_writer_(p_, control_topic_),
-        status_reader_(p_, status_topic_),
-        profile_reader_(p_, profile_topic_),
-        applied_reader_(p_, applied_topic_),
+        control_writer_(p_),
+        status_(p_),
+        profile_(p_),
+        applied_(p_),
         ws_status_(p_),
         ws_profile_(p_),
         ws_applied_(p_) {
-    commands_.emplace(p_, command_topic_, 20);
-    ws_status_.attach(status_reader_.condition(), 1);
-    ws_profile_.attach(profile_reader_.condition(), 1);
-    ws_applied_.attach(applied_reader_.condition(), 1);
+    commands_.emplace(p_, 20);
+    ws_status_.attach(status_.condition(), 1);
+    ws_profile_.attach(profile_.condition(), 1);
+    ws_applied_.attach(applied_.condition(), 1);
     std::vector<std::string> argv = {plant_exe(), "--domain", domain_arg(), "--partition",
                                      partition_};
     argv.insert(argv.end(), extra.begin(), extra.end());
     plant_.emplace("cdlab-plant", argv);
     if (!control_writer_.wait_for_readers(1, 20s) || !commands_->wait_for_readers(1, 20s) ||
-        !profile_reader_.wait_for_writers(1, 20s) || !applied_reader_.wait_for_writers(1, 20s) ||
-        !status_reader_.wait_for_writers(1, 20s))
+        !profile_.reader().wait_for_writers(1, 20s) ||
+        !applied_.reader().wait_for_writers(1, 20s) || !status_.reader().wait_for_writers(1, 20s))
       throw std::runtime_error("cdlab-plant endpoints never matched");
   }
 
   cdlab::dds::Participant& participant() { return p_; }
-  cdlab::dds::Topic<cdlab_msg_ActuatorCommand>& command_topic() { return command_topic_; }
   cdlab::dds::Writer<cdlab_msg_ActuatorCommand>& commands() { return *commands_; }
   void drop_command_writer() { commands_.reset(); }
   cdlab::orchestrator::ChildProcess& process() { return *plant_; }
@@ -202,15 +196,16 @@ class PlantHarness {
 
   /// Collects every Status received so far.
   const std::vector<StatusRecord>& poll_status() {
-    while (status_reader_.take_valid(status_)) {
+    const cdlab_msg_Status& msg = status_.sample();
+    while (status_.take()) {
       StatusRecord r;
-      r.kind = status_->kind;
-      r.component = status_->component ? status_->component : "";
-      r.run_id = status_->run_id ? status_->run_id : "";
-      r.state = status_->state ? status_->state : "";
-      r.detail = status_->detail ? status_->detail : "";
-      r.control_seq = status_->control_seq;
-      r.k = status_->k;
+      r.kind = msg.kind;
+      r.component = msg.component ? msg.component : "";
+      r.run_id = msg.run_id ? msg.run_id : "";
+      r.state = msg.state ? msg.state : "";
+      r.detail = msg.detail ? msg.detail : "";
+      r.control_seq = msg.control_seq;
+      r.k = msg.k;
       statuses_.push_back(r);
     }
     return statuses_;
@@ -242,18 +237,19 @@ class PlantHarness {
 
   std::optional<ProfileRecord> next_profile(std::chrono::milliseconds timeout = 10s) {
     const auto deadline = Clock::now() + timeout;
-    while (!profile_reader_.take_valid(profile_)) {
+    while (!profile_.take()) {
       if (Clock::now() >= deadline) return std::nullopt;
       ws_profile_.wait(20ms);
     }
+    const cdlab_msg_Profile& msg = profile_.sample();
     ProfileRecord r;
-    r.k = profile_->k;
-    r.t = profile_->t;
-    r.y = to_vector(profile_->y);
-    r.y_clean = to_vector(profile_->y_clean);
-    r.u_applied = to_vector(profile_->u_applied);
-    r.limited = to_bools(profile_->limited);
-    r.repeat = profile_->repeat;
+    r.k = msg.k;
+    r.t = msg.t;
+    r.y = to_vector(msg.y);
+    r.y_clean = to_vector(msg.y_clean);
+    r.u_applied = to_vector(msg.u_applied);
+    r.limited = to_bools(msg.limited);
+    r.repeat = msg.repeat;
     return r;
   }
 
@@ -280,19 +276,20 @@ class PlantHarness {
 
   std::optional<AppliedRecord> next_applied(std::chrono::milliseconds timeout = 10s) {
     const auto deadline = Clock::now() + timeout;
-    while (!applied_reader_.take_valid(applied_)) {
+    while (!applied_.take()) {
       if (Clock::now() >= deadline) return std::nullopt;
       ws_applied_.wait(20ms);
     }
+    const cdlab_msg_AppliedInput& msg = applied_.sample();
     AppliedRecord r;
-    r.k = applied_->k;
-    r.t = applied_->t;
-    r.controller_id = applied_->controller_id ? applied_->controller_id : "";
-    r.reason = applied_->reason ? applied_->reason : "";
-    r.u = to_vector(applied_->u);
-    r.command = to_vector(applied_->command);
-    r.limited = to_bools(applied_->limited);
-    r.flags = applied_->flags;
+    r.k = msg.k;
+    r.t = msg.t;
+    r.controller_id = msg.controller_id ? msg.controller_id : "";
+    r.reason = msg.reason ? msg.reason : "";
+    r.u = to_vector(msg.u);
+    r.command = to_vector(msg.command);
+    r.limited = to_bools(msg.limited);
+    r.flags = msg.flags;
     return r;
   }
 
@@ -342,11 +339,11 @@ class PlantHarness {
   ::testing::AssertionResult stays_quiet(std::chrono::milliseconds quiet) {
     const auto deadline = Clock::now() + quiet;
     while (Clock::now() < deadline) {
-      if (profile_reader_.take_valid(profile_))
-        return ::testing::AssertionFailure()
-               << "Profile " << profile_->k << (profile_->repeat ? " (repeat)" : "");
-      if (applied_reader_.take_valid(applied_))
-        return ::testing::AssertionFailure() << "AppliedInput " << applied_->k;
+      if (profile_.take())
+        return ::testing::AssertionFailure() << "Profile " << profile_.sample().k
+                                             << (profile_.sample().repeat ? " (repeat)" : "");
+      if (applied_.take())
+        return ::testing::AssertionFailure() << "AppliedInput " << applied_.sample().k;
       ws_profile_.wait(10ms);
     }
     return ::testing::AssertionSuccess();
@@ -360,20 +357,12 @@ class PlantHarness {
  private:
   std::string partition_;
   cdlab::dds::Participant p_;
-  cdlab::dds::Topic<cdlab_msg_Control> control_topic_;
-  cdlab::dds::Topic<cdlab_msg_Status> status_topic_;
-  cdlab::dds::Topic<cdlab_msg_Profile> profile_topic_;
-  cdlab::dds::Topic<cdlab_msg_ActuatorCommand> command_topic_;
-  cdlab::dds::Topic<cdlab_msg_AppliedInput> applied_topic_;
   cdlab::dds::Writer<cdlab_msg_Control> control_writer_;
-  cdlab::dds::Reader<cdlab_msg_Status> status_reader_;
-  cdlab::dds::Reader<cdlab_msg_Profile> profile_reader_;
-  cdlab::dds::Reader<cdlab_msg_AppliedInput> applied_reader_;
+  cdlab::dds::Subscription<cdlab_msg_Status> status_;
+  cdlab::dds::Subscription<cdlab_msg_Profile> profile_;
+  cdlab::dds::Subscription<cdlab_msg_AppliedInput> applied_;
   std::optional<cdlab::dds::Writer<cdlab_msg_ActuatorCommand>> commands_;
   cdlab::dds::WaitSet ws_status_, ws_profile_, ws_applied_;
-  cdlab::dds::Sample<cdlab_msg_Status> status_;
-  cdlab::dds::Sample<cdlab_msg_Profile> profile_;
-  cdlab::dds::Sample<cdlab_msg_AppliedInput> applied_;
   cdlab::dds::Sample<cdlab_msg_Control> last_control_;
   std::optional<cdlab::dds::Sample<cdlab_msg_ActuatorCommand>> last_command_;
   std::vector<StatusRecord> statuses_;

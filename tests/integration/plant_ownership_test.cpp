@@ -12,7 +12,7 @@ using namespace plant_test;
 
 TEST(PlantNode, CommandsOfAWriterWithoutOwnershipAreNeverApplied) {
   PlantHarness h;
-  cdlab::dds::Writer<cdlab_msg_ActuatorCommand> weak(h.participant(), h.command_topic(), 10);
+  cdlab::dds::Writer<cdlab_msg_ActuatorCommand> weak(h.participant(), 10);
   ASSERT_TRUE(weak.wait_for_readers(1, 20s));
 
   const auto ready = h.reset("ownership", 3, {"svd", "CS-1", true, false});

@@ -18,13 +18,11 @@ int main(int argc, char** argv) {
   try {
     using namespace cdlab::dds;
     Participant p(dds.domain, dds.partition, dds.network);
-    Topic<cdlab_msg_Profile> profile_topic(p);
-    Topic<cdlab_msg_ActuatorCommand> command_topic(p);
-    Reader<cdlab_msg_Profile> profiles(p, profile_topic);
-    Writer<cdlab_msg_ActuatorCommand> commands(p, command_topic, 10);
+    Subscription<cdlab_msg_Profile> profiles(p);
+    Writer<cdlab_msg_ActuatorCommand> commands(p, 10);
     WaitSet ws(p);
     ws.attach(profiles.condition(), 1);
-    Sample<cdlab_msg_Profile> y;
+    const cdlab_msg_Profile& y = profiles.sample();
     Sample<cdlab_msg_ActuatorCommand> u;
     assign_string(u->run_id, "skeleton");
     assign_string(u->controller_id, "skeleton-controller");
@@ -36,15 +34,15 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "skeleton_controller: no profile after %lld\n", expected);
         return 3;
       }
-      while (profiles.take_valid(y)) {
-        if (static_cast<long long>(y->k) != expected) {
-          std::fprintf(stderr, "skeleton_controller: got profile %llu, expected %lld\n", static_cast<unsigned long long>(y->k),
-                       expected);
+      while (profiles.take()) {
+        if (static_cast<long long>(y.k) != expected) {
+          std::fprintf(stderr, "skeleton_controller: got profile %llu, expected %lld\n",
+                       static_cast<unsigned long long>(y.k), expected);
           ++errors;
         }
-        expected = static_cast<long long>(y->k) + 1;
-        command = -view(y->y);
-        u->k = y->k;
+        expected = static_cast<long long>(y.k) + 1;
+        command = -view(y.y);
+        u->k = y.k;
         assign(u->u, command);
         commands.write(u);
       }

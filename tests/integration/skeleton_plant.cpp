@@ -21,21 +21,19 @@ int main(int argc, char** argv) {
   try {
     using namespace cdlab::dds;
     Participant p(dds.domain, dds.partition, dds.network);
-    Topic<cdlab_msg_Profile> profile_topic(p);
-    Topic<cdlab_msg_ActuatorCommand> command_topic(p);
-    Writer<cdlab_msg_Profile> profiles(p, profile_topic);
-    Reader<cdlab_msg_ActuatorCommand> commands(p, command_topic);
+    Writer<cdlab_msg_Profile> profiles(p);
+    Subscription<cdlab_msg_ActuatorCommand> commands(p);
     WaitSet ws(p);
     ws.attach(commands.condition(), 1);
     if (!profiles.wait_for_readers(1, std::chrono::seconds(20)) ||
-        !commands.wait_for_writers(1, std::chrono::seconds(20))) {
+        !commands.reader().wait_for_writers(1, std::chrono::seconds(20))) {
       std::fprintf(stderr, "skeleton_plant: controller double never appeared\n");
       return 2;
     }
     Sample<cdlab_msg_Profile> y;
     assign_string(y->run_id, "skeleton");
     Eigen::VectorXd profile(n);
-    Sample<cdlab_msg_ActuatorCommand> u;
+    const cdlab_msg_ActuatorCommand& u = commands.sample();
     int errors = 0;
     for (int k = 0; k < samples; ++k) {
       profile.setConstant(static_cast<double>(k));
@@ -49,10 +47,12 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "skeleton_plant: no command for sample %d\n", k);
           return 3;
         }
-        while (commands.take_valid(u)) {
-          if (u->k != static_cast<unsigned long long>(k) || u->u._length != static_cast<unsigned>(n) ||
-              u->u._buffer[0] != -static_cast<double>(k)) {
-            std::fprintf(stderr, "skeleton_plant: sample %d answered by command %llu\n", k, static_cast<unsigned long long>(u->k));
+        while (commands.take()) {
+          if (u.k != static_cast<unsigned long long>(k) ||
+              u.u._length != static_cast<unsigned>(n) ||
+              u.u._buffer[0] != -static_cast<double>(k)) {
+            std::fprintf(stderr, "skeleton_plant: sample %d answered by command %llu\n", k,
+                         static_cast<unsigned long long>(u.k));
             ++errors;
           } else if (answered) {
             ++errors;  // a duplicate

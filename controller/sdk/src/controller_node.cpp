@@ -61,9 +61,9 @@ class ControllerNode : public dds::Component {
       : Component(id, options),
         registry_(registry),
         kind_(std::move(kind)),
-        profiles_(participant()),
         models_(participant()),
         designs_(participant()),
+        profiles_(participant()),
         commands_(participant(), id, strength) {
     attach(profiles_.condition());
     attach(models_.condition());
@@ -86,7 +86,8 @@ class ControllerNode : public dds::Component {
     // See the header: after a RESET of everyone the plant restarts at k = 0.
     synced_ = dds::text(c.target) == id();
     commands_.reset(run_id(), 0);
-    config::Scenario s = config::parse_scenario(std::string(dds::text(c.scenario_toml)), "<control>");
+    config::Scenario s =
+        config::parse_scenario(std::string(dds::text(c.scenario_toml)), "<control>");
     const config::ControllerSpec& spec = s.controller(id());
     if (spec.kind != kind_)
       return Answer::refuse("controllers." + id() + ".kind is \"" + spec.kind +
@@ -134,8 +135,8 @@ class ControllerNode : public dds::Component {
   void on_shutdown() override { commands_.release(); }
 
   void on_wake() override {
-    while (models_.take_valid(model_msg_)) guarded("ProcessModel", [&] { on_model(*model_msg_); });
-    while (profiles_.take_valid(profile_msg_)) on_profile(*profile_msg_);
+    while (models_.take()) guarded("ProcessModel", [&] { on_model(models_.sample()); });
+    while (profiles_.take()) on_profile(profiles_.sample());
   }
 
  private:
@@ -238,27 +239,28 @@ class ControllerNode : public dds::Component {
 
   const core::ControllerRegistry& registry_;
   std::string kind_;
-  dds::Reader<cdlab_msg_Profile> profiles_;
-  dds::Reader<cdlab_msg_ProcessModel> models_;
-  dds::Writer<cdlab_msg_ControllerDesign> designs_;
-  dds::CommandWriter commands_;
-  dds::Sample<cdlab_msg_Profile> profile_msg_;
-  dds::Sample<cdlab_msg_ProcessModel> model_msg_;
-  dds::Sample<cdlab_msg_ControllerDesign> design_;
-
   std::optional<config::Scenario> scenario_;
   std::unique_ptr<core::ControllerCore> core_;
+
+  // In: the models.
+  dds::Subscription<cdlab_msg_ProcessModel> models_;
   std::optional<core::ProcessModel> latest_;  // latest usable model received, any run
   std::string latest_run_;
   std::optional<core::ProcessModel> in_force_;  // the model the core is designed for
-
-  bool need_start_ = true;
+  // Out: the designs.
+  dds::Writer<cdlab_msg_ControllerDesign> designs_;
+  dds::Sample<cdlab_msg_ControllerDesign> design_;
+  // In: the plant's Profiles; the last one is remembered (hot standby).
+  dds::Subscription<cdlab_msg_Profile> profiles_;
   bool seen_ = false;
   bool synced_ = false;
-  bool warned_ = false;
   unsigned long long seen_k_ = 0;
   Eigen::VectorXd y_, u_applied_, u_next_;
   Eigen::VectorX<bool> limited_;
+  // Out: the commands.
+  dds::CommandWriter commands_;
+  bool need_start_ = true;
+  bool warned_ = false;
 };
 
 /// --check-scenario: builds [controllers.ID] of the file with this kind, as RESET would.

@@ -44,7 +44,9 @@ struct Answer {
 const char* verb_name(cdlab_msg_ControlCommand verb);
 
 /// A null-safe view of an IDL string.
-inline std::string_view text(const char* s) { return s != nullptr ? std::string_view(s) : std::string_view(); }
+inline std::string_view text(const char* s) {
+  return s != nullptr ? std::string_view(s) : std::string_view();
+}
 
 class Component {
  public:
@@ -127,10 +129,9 @@ class Component {
 
   std::string id_;
   Participant participant_;
-  Reader<cdlab_msg_Control> control_reader_;
+  Subscription<cdlab_msg_Control> controls_;
   Writer<cdlab_msg_Status> status_writer_;
   WaitSet waitset_;
-  Sample<cdlab_msg_Control> control_sample_;
   Sample<cdlab_msg_Status> status_sample_;
   std::string run_id_;
   unsigned long long k_ = 0;

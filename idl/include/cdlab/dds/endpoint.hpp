@@ -16,16 +16,34 @@
 
 namespace cdlab::dds {
 
-/// Polls `matched()` every 5 ms until it reaches `count`; false when `timeout` passes first.
-template <class Matched>
-bool wait_for_count(Matched matched, std::uint32_t count, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (matched() < count) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    dds_sleepfor(DDS_MSECS(5));
+/// A dds_get_*_matched_status call (publication: a writer's readers, subscription: a
+/// reader's writers) and its name for errors.
+template <class Status>
+struct MatchedStatus {
+  dds_return_t (*get)(dds_entity_t, Status*);
+  const char* name;
+
+  /// Endpoints matched with `entity` now.
+  std::uint32_t count(dds_entity_t entity) const {
+    Status st;
+    check(get(entity, &st), name);
+    return st.current_count;
   }
-  return true;
-}
+  /// Polls every 5 ms until at least `wanted` matched; false when `timeout` passes first.
+  bool wait(dds_entity_t entity, std::uint32_t wanted, std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (count(entity) < wanted) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      dds_sleepfor(DDS_MSECS(5));
+    }
+    return true;
+  }
+};
+
+inline constexpr MatchedStatus<dds_publication_matched_status_t> kPublicationMatched{
+    dds_get_publication_matched_status, "dds_get_publication_matched_status"};
+inline constexpr MatchedStatus<dds_subscription_matched_status_t> kSubscriptionMatched{
+    dds_get_subscription_matched_status, "dds_get_subscription_matched_status"};
 
 template <class T>
 class Topic {
@@ -61,15 +79,10 @@ class Writer {
     check(dds_unregister_instance(writer_.get(), &key_holder), "dds_unregister_instance");
   }
   /// Number of matched readers now.
-  std::uint32_t matched_readers() const {
-    dds_publication_matched_status_t st;
-    check(dds_get_publication_matched_status(writer_.get(), &st),
-          "dds_get_publication_matched_status");
-    return st.current_count;
-  }
+  std::uint32_t matched_readers() const { return kPublicationMatched.count(writer_.get()); }
   /// Waits until at least `count` readers matched; false on timeout.
   bool wait_for_readers(std::uint32_t count, std::chrono::milliseconds timeout) const {
-    return wait_for_count([this] { return matched_readers(); }, count, timeout);
+    return kPublicationMatched.wait(writer_.get(), count, timeout);
   }
   dds_entity_t get() const { return writer_.get(); }
 
@@ -116,15 +129,11 @@ class Reader {
           "dds_get_liveliness_changed_status");
     return static_cast<std::int32_t>(st.alive_count);
   }
-  std::uint32_t matched_writers() const {
-    dds_subscription_matched_status_t st;
-    check(dds_get_subscription_matched_status(reader_.get(), &st),
-          "dds_get_subscription_matched_status");
-    return st.current_count;
-  }
+  /// Number of matched writers now.
+  std::uint32_t matched_writers() const { return kSubscriptionMatched.count(reader_.get()); }
   /// Waits until at least `count` writers matched; false on timeout.
   bool wait_for_writers(std::uint32_t count, std::chrono::milliseconds timeout) const {
-    return wait_for_count([this] { return matched_writers(); }, count, timeout);
+    return kSubscriptionMatched.wait(reader_.get(), count, timeout);
   }
   dds_entity_t get() const { return reader_.get(); }
   /// Read condition (any sample state) for a WaitSet.
@@ -135,8 +144,8 @@ class Reader {
     const Qos q = reader_qos(TopicTraits<T>::kind);
     reader_ = Entity(dds_create_reader(participant.subscriber(), topic.get(), q.get(), nullptr),
                      "dds_create_reader");
-    condition_ = Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                        "dds_create_readcondition");
+    condition_ =
+        Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE), "dds_create_readcondition");
   }
   std::optional<Topic<T>> own_topic_;  // declared first: deleted after the reader
   Entity reader_;

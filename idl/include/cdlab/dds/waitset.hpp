@@ -4,6 +4,7 @@
 #include <dds/dds.h>
 
 #include <chrono>
+#include <initializer_list>
 
 #include "cdlab/dds/entity.hpp"
 #include "cdlab/dds/participant.hpp"
@@ -15,6 +16,8 @@ class WaitSet {
   explicit WaitSet(const Participant& participant);
   /// Attaches a condition (e.g. Reader::condition()); `token` comes back from wait().
   void attach(dds_entity_t condition, dds_attach_t token);
+  /// Attaches `conditions` with the tokens first, first + 1, ... in order.
+  void attach_each(dds_attach_t first, std::initializer_list<dds_entity_t> conditions);
   /// Blocks until a condition triggers or the timeout passes; returns the number of
   /// triggered conditions (0 on timeout). `tokens` receives up to `capacity` tokens.
   int wait(std::chrono::nanoseconds timeout, dds_attach_t* tokens = nullptr, int capacity = 0);

@@ -34,6 +34,9 @@ class RunRecord {
   void exec(const char* sql);
   sqlite3_stmt* prepare(const char* sql);
   void step(sqlite3_stmt* st);
+  /// Binds `values` to parameters 1, 2, ... of `st` in order and steps it (one row).
+  template <class... Values>
+  void insert(sqlite3_stmt* st, const Values&... values);
   sqlite3* db_ = nullptr;
   std::string path_;
   sqlite3_stmt* profile_ = nullptr;
