@@ -1,8 +1,8 @@
-// Time per QPF scan (docs/DESIGN.md §6) in closed loop under CS-1, after a warm-up so the weights and
-// the warm start are in their steady state. Plant: exact discrete FOPDT (tau = theta = 1,
-// Ts = 0.1) with the model's own G, outside the timed region (manual timing of step() only).
-// n = 5: the paper's 5x5 (c = 1, 0.9, 0.7; disturbance rho 0.8, sigma 0.12);
-// n = 45, 1000: blown-film-like circulant c_j = exp(-(j-1)^2/8), j = 1..7 (rho 0.95, 0.38).
+// Time per QPF scan (docs/DESIGN.md §6) in closed loop under CS-1, after a warm-up so the weights
+// and the warm start are in their steady state. Plant: exact discrete FOPDT (tau = theta = 1, Ts =
+// 0.1) with the model's own G, outside the timed region (manual timing of step() only). n = 5: the
+// paper's 5x5 (c = 1, 0.9, 0.7; disturbance rho 0.8, sigma 0.12); n = 45, 1000: blown-film-like
+// circulant c_j = exp(-(j-1)^2/8), j = 1..7 (rho 0.95, 0.38).
 #include <benchmark/benchmark.h>
 
 #include <chrono>

@@ -21,14 +21,17 @@ std::unique_ptr<core::ControllerCore> build_controller(const core::ControllerReg
     if (spec.external())
       throw ScenarioError(where, "is an external controller (command = \"" + spec.command +
                                      "\"); only `cdlab run` can start it");
-    throw ScenarioError(where + ".kind",
-                        registry.kinds().empty()
-                            ? "no controller kind \"" + spec.kind + "\" here"
-                            : "no built-in controller kind \"" + spec.kind + "\" (built in: " + [&] {
-                                std::string k;
-                                for (const auto& x : registry.kinds()) k += (k.empty() ? "" : ", ") + x;
-                                return k;
-                              }() + "); an external one needs command = \"...\"");
+    throw ScenarioError(
+        where + ".kind", registry.kinds().empty()
+                             ? "no controller kind \"" + spec.kind + "\" here"
+                             : "no built-in controller kind \"" + spec.kind + "\" (built in: " +
+                                   [&] {
+                                     std::string k;
+                                     for (const auto& x : registry.kinds())
+                                       k += (k.empty() ? "" : ", ") + x;
+                                     return k;
+                                   }() +
+                                   "); an external one needs command = \"...\"");
   }
   const core::ConstraintSet& cs = s.constraint_set(constraint_set);
   try {

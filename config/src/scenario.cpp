@@ -1,12 +1,12 @@
 #include "cdlab/config/scenario.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "cdlab/core/pseudo_svd.hpp"
 
@@ -119,7 +119,8 @@ void require_component_name(const std::string& name, const std::string& key) {
   require(ok, key,
           "must be a controller name of 1-32 characters a-z, 0-9, '-', '_' starting with a "
           "letter");
-  require(!reserved.count(name), key, "\"" + name + "\" is a component of its own, not a controller");
+  require(!reserved.count(name), key,
+          "\"" + name + "\" is a component of its own, not a controller");
 }
 
 core::SettingsTable::Value setting_value(const toml::node& v, const std::string& key) {
@@ -153,13 +154,15 @@ std::string fmt(double x) {
 
 Eigen::MatrixXd PlantSection::true_matrix() const {
   if (structure == core::StructureKind::general) return matrix;
-  return core::make_structure(structure, n, static_cast<int>(parameters.size()))->matrix(parameters);
+  return core::make_structure(structure, n, static_cast<int>(parameters.size()))
+      ->matrix(parameters);
 }
 
 const ControllerSpec& Scenario::controller(const std::string& cname) const {
   const auto it = controllers.find(cname);
   if (it == controllers.end())
-    throw ScenarioError("controllers." + cname, "no controller \"" + cname + "\" in scenario " + name);
+    throw ScenarioError("controllers." + cname,
+                        "no controller \"" + cname + "\" in scenario " + name);
   return it->second;
 }
 
@@ -199,8 +202,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   s.origin = origin;
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    static const std::set<std::string> top = {"scenario", "plant", "constraint_sets", "disturbance",
-                                              "identification", "controllers", "run", "arms", "paper"};
+    static const std::set<std::string> top = {"scenario",    "plant",          "constraint_sets",
+                                              "disturbance", "identification", "controllers",
+                                              "run",         "arms",           "paper"};
     if (top.count(key)) continue;
     if (v.is_table())
       throw ScenarioError(key, "unknown table; a controller's settings go in [controllers." + key +
@@ -217,17 +221,20 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
 
   // ---- plant
   const auto& pt = *table_at(root, "plant", "", true);
-  only_keys(pt, "plant", {"n", "structure", "parameters", "matrix_file", "tau", "theta",
-                          "sample_time", "noise_variance"});
+  only_keys(pt, "plant",
+            {"n", "structure", "parameters", "matrix_file", "tau", "theta", "sample_time",
+             "noise_variance"});
   auto& p = s.plant;
   const long long n = get_int(pt, "n", "plant", 0, true);
-  require(n >= 2 && n <= 100000, "plant.n", "must be an integer in 2..100000, got " + std::to_string(n));
+  require(n >= 2 && n <= 100000, "plant.n",
+          "must be an integer in 2..100000, got " + std::to_string(n));
   p.n = static_cast<int>(n);
   const std::string kind = get_string(pt, "structure", "plant", "circulant");
   try {
     p.structure = core::structure_kind_from_string(kind);
   } catch (const std::exception&) {
-    throw ScenarioError("plant.structure", "must be circulant, toeplitz or general, got \"" + kind + "\"");
+    throw ScenarioError("plant.structure",
+                        "must be circulant, toeplitz or general, got \"" + kind + "\"");
   }
   if (p.structure == core::StructureKind::general) {
     p.matrix_file = get_string(pt, "matrix_file", "plant", "", true);
@@ -240,8 +247,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       throw ScenarioError("plant.matrix_file", e.what());
     }
     require(p.matrix.rows() == p.n, "plant.matrix_file",
-            "matrix is " + std::to_string(p.matrix.rows()) + " x " + std::to_string(p.matrix.cols()) +
-                " but plant.n = " + std::to_string(p.n));
+            "matrix is " + std::to_string(p.matrix.rows()) + " x " +
+                std::to_string(p.matrix.cols()) + " but plant.n = " + std::to_string(p.n));
   } else {
     p.parameters = get_vector(pt, "parameters", "plant", true);
     const int m = static_cast<int>(p.parameters.size());
@@ -257,7 +264,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   p.sample_time = get_double(pt, "sample_time", "plant", 0.1);
   require(p.sample_time > 0, "plant.sample_time", "must be > 0, got " + fmt(p.sample_time));
   p.noise_variance = get_double(pt, "noise_variance", "plant", 0.04);
-  require(p.noise_variance >= 0, "plant.noise_variance", "must be >= 0, got " + fmt(p.noise_variance));
+  require(p.noise_variance >= 0, "plant.noise_variance",
+          "must be >= 0, got " + fmt(p.noise_variance));
 
   // ---- constraint sets
   const bool periodic = p.structure == core::StructureKind::circulant;
@@ -302,8 +310,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   // ---- identification
   if (const auto* it = table_at(root, "identification", "", false)) {
     only_keys(*it, "identification",
-              {"mode", "tests", "actuators", "alpha", "wait", "scans_per_test",
-               "estimate_variance", "fit_dynamics", "constraint_set", "parameters", "gain_radius"});
+              {"mode", "tests", "actuators", "alpha", "wait", "scans_per_test", "estimate_variance",
+               "fit_dynamics", "constraint_set", "parameters", "gain_radius"});
     auto& id = s.identification;
     const std::string w = "identification";
     id.mode = get_string(*it, "mode", w, "bump");
@@ -322,13 +330,14 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     }
     if (id.actuators.empty()) id.actuators.push_back(p.n / 2);
     id.alpha = get_double(*it, "alpha", w, 1.0);
-    require(id.alpha >= 0, "identification.alpha", "must be >= 0 (0: largest allowed), got " + fmt(id.alpha));
+    require(id.alpha >= 0, "identification.alpha",
+            "must be >= 0 (0: largest allowed), got " + fmt(id.alpha));
     id.wait = get_double(*it, "wait", w, 0.0);
     require(id.wait >= 0, "identification.wait", "must be >= 0, got " + fmt(id.wait));
     if (id.wait > 0)
       require(id.wait > p.theta + 5 * p.tau, "identification.wait",
-              "must exceed theta + 5 tau = " + fmt(p.theta + 5 * p.tau) + " for steady state, got " +
-                  fmt(id.wait));
+              "must exceed theta + 5 tau = " + fmt(p.theta + 5 * p.tau) +
+                  " for steady state, got " + fmt(id.wait));
     id.scans_per_test = static_cast<int>(get_int(*it, "scans_per_test", w, 1));
     require(id.scans_per_test >= 1, "identification.scans_per_test", "must be >= 1");
     id.estimate_variance = get_bool(*it, "estimate_variance", w, false);
@@ -385,8 +394,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
           }
         } else if (key == "strength") {
           const long long st = get_int(*v.as_table(), "strength", where, 10);
-          require(st >= 1 && st <= 29, w, "must be in 1..29 (the identifier writes with 30), got " +
-                                              std::to_string(st));
+          require(st >= 1 && st <= 29, w,
+                  "must be in 1..29 (the identifier writes with 30), got " + std::to_string(st));
           spec.strength = static_cast<int>(st);
         } else {
           spec.settings.set(key, setting_value(vv, w));
@@ -536,7 +545,8 @@ Scenario load_scenario(const std::string& name_or_path) {
       std::string known;
       for (const auto& s : shipped_scenarios()) known += (known.empty() ? "" : ", ") + s;
       throw ScenarioError(name_or_path, "no such scenario file or shipped scenario (shipped: " +
-                                            (known.empty() ? std::string("none found") : known) + ")");
+                                            (known.empty() ? std::string("none found") : known) +
+                                            ")");
     }
   }
   std::ifstream in(path);

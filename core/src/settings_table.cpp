@@ -51,12 +51,13 @@ double SettingsTable::number(const std::string& key, double fallback) const {
   return x;
 }
 
-std::int64_t SettingsTable::integer(const std::string& key, std::int64_t fallback,
-                                    std::int64_t lo, std::int64_t hi) const {
+std::int64_t SettingsTable::integer(const std::string& key, std::int64_t fallback, std::int64_t lo,
+                                    std::int64_t hi) const {
   const Value* v = find(key);
   if (v == nullptr) return fallback;
   const auto* i = std::get_if<std::int64_t>(v);
-  if (i == nullptr) throw SettingError(key, std::string("must be an integer, got ") + type_name(*v));
+  if (i == nullptr)
+    throw SettingError(key, std::string("must be an integer, got ") + type_name(*v));
   if (*i < lo || *i > hi)
     throw SettingError(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
                                 "], got " + std::to_string(*i));
@@ -67,7 +68,8 @@ bool SettingsTable::flag(const std::string& key, bool fallback) const {
   const Value* v = find(key);
   if (v == nullptr) return fallback;
   const auto* b = std::get_if<bool>(v);
-  if (b == nullptr) throw SettingError(key, std::string("must be true or false, got ") + type_name(*v));
+  if (b == nullptr)
+    throw SettingError(key, std::string("must be true or false, got ") + type_name(*v));
   return *b;
 }
 
@@ -104,9 +106,10 @@ void SettingsTable::reject_unknown() const {
   if (left.empty()) return;
   std::string known;
   for (const auto& k : read_) known += (known.empty() ? "" : ", ") + k;
-  throw SettingError(left.front(), "unknown setting" +
-                                       (known.empty() ? std::string(" (this controller reads none given here)")
-                                                      : " (known and given: " + known + ")"));
+  throw SettingError(
+      left.front(),
+      "unknown setting" + (known.empty() ? std::string(" (this controller reads none given here)")
+                                         : " (known and given: " + known + ")"));
 }
 
 void require_finite(const char* key, double value) {
@@ -127,8 +130,8 @@ void require_in(const char* key, double value, double lo, double hi) {
 }
 void require_greater(const char* key, double value, double bound) {
   if (!std::isfinite(value) || value <= bound)
-    throw SettingError(key, "must be finite and > " + format_number(bound) + ", got " +
-                                format_number(value));
+    throw SettingError(
+        key, "must be finite and > " + format_number(bound) + ", got " + format_number(value));
 }
 void require_at_least(const char* key, long long value, long long lo) {
   if (value < lo)

@@ -16,7 +16,8 @@ class PiController : public cdlab::core::ControllerCore {
   static constexpr const char* kKind = "pi";
 
   explicit PiController(const cdlab::core::ControllerContext& ctx)
-      : n_(ctx.n), ts_(ctx.sample_time),
+      : n_(ctx.n),
+        ts_(ctx.sample_time),
         lambda_factor_(ctx.settings.number("lambda_factor", 3.0)),
         detune_(ctx.settings.number("detune", 1.0)) {
     cdlab::core::require_positive("lambda_factor", lambda_factor_);
@@ -65,4 +66,6 @@ class PiController : public cdlab::core::ControllerCore {
   Eigen::VectorXd e_prev_;
 };
 
-int main(int argc, char** argv) { return cdlab::sdk::run_controller_node<PiController>(argc, argv); }
+int main(int argc, char** argv) {
+  return cdlab::sdk::run_controller_node<PiController>(argc, argv);
+}

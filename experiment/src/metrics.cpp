@@ -12,8 +12,10 @@ double profile_sigma(const Eigen::VectorXd& y) {
 ArmRecorder::ArmRecorder(std::string name, std::string controller, core::ConstraintSet cs,
                          Eigen::VectorXd disturbance, double duration, double settle_window,
                          bool keep_series)
-    : cs_(std::move(cs)), d_(std::move(disturbance)),
-      window_start_(duration - settle_window), keep_(keep_series) {
+    : cs_(std::move(cs)),
+      d_(std::move(disturbance)),
+      window_start_(duration - settle_window),
+      keep_(keep_series) {
   m_.name = std::move(name);
   m_.controller = std::move(controller);
   m_.constraint_set = cs_.name;

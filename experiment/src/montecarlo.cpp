@@ -42,7 +42,8 @@ nlohmann::json run_montecarlo(const config::Scenario& s, const MonteCarloOptions
     for (int i = next++; i < o.runs; i = next++) {
       Outcome& r = out[static_cast<std::size_t>(i)];
       try {
-        const auto res = experiment::run_in_process(s, o.first_seed + static_cast<std::uint64_t>(i), false);
+        const auto res =
+            experiment::run_in_process(s, o.first_seed + static_cast<std::uint64_t>(i), false);
         r.gains = res.model.gains;
         r.radius = res.model.gain_radius;
         r.truth = res.true_gains;
@@ -74,7 +75,8 @@ nlohmann::json run_montecarlo(const config::Scenario& s, const MonteCarloOptions
   j["scenario"] = s.name;
   j["runs"] = o.runs;
   j["first_seed"] = o.first_seed;
-  j["seeds"] = std::to_string(o.first_seed) + ".." + std::to_string(o.first_seed + static_cast<std::uint64_t>(o.runs) - 1);
+  j["seeds"] = std::to_string(o.first_seed) + ".." +
+               std::to_string(o.first_seed + static_cast<std::uint64_t>(o.runs) - 1);
   const Eigen::Index g = out.front().gains.size();
   nlohmann::json gains = nlohmann::json::array();
   for (Eigen::Index i = 0; i < g; ++i) {

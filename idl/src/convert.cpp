@@ -10,8 +10,8 @@ Eigen::MatrixXd square_from(const dds_sequence_double& seq, int n, const char* f
   if (seq._length == 0) return {};
   if (seq._length != static_cast<std::uint32_t>(n) * static_cast<std::uint32_t>(n))
     throw std::invalid_argument(std::string("ProcessModel.") + field + ": length " +
-                                std::to_string(seq._length) + ", expected n*n = " +
-                                std::to_string(n * n));
+                                std::to_string(seq._length) +
+                                ", expected n*n = " + std::to_string(n * n));
   Eigen::MatrixXd m(n, n);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) m(i, j) = seq._buffer[i * n + j];
@@ -32,9 +32,15 @@ void row_major(dds_sequence_double& seq, const M& m) {
 void to_message(const core::ProcessModel& model, cdlab_msg_ProcessModel& msg) {
   msg.version = model.version;
   switch (model.structure) {
-    case core::StructureKind::circulant: msg.structure = cdlab_msg_STRUCTURE_CIRCULANT; break;
-    case core::StructureKind::toeplitz: msg.structure = cdlab_msg_STRUCTURE_TOEPLITZ; break;
-    case core::StructureKind::general: msg.structure = cdlab_msg_STRUCTURE_GENERAL; break;
+    case core::StructureKind::circulant:
+      msg.structure = cdlab_msg_STRUCTURE_CIRCULANT;
+      break;
+    case core::StructureKind::toeplitz:
+      msg.structure = cdlab_msg_STRUCTURE_TOEPLITZ;
+      break;
+    case core::StructureKind::general:
+      msg.structure = cdlab_msg_STRUCTURE_GENERAL;
+      break;
   }
   msg.n = static_cast<std::uint32_t>(model.n);
   assign(msg.parameters, model.parameters);
@@ -56,11 +62,18 @@ core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg) {
   core::ProcessModel m;
   m.version = msg.version;
   switch (msg.structure) {
-    case cdlab_msg_STRUCTURE_CIRCULANT: m.structure = core::StructureKind::circulant; break;
-    case cdlab_msg_STRUCTURE_TOEPLITZ: m.structure = core::StructureKind::toeplitz; break;
-    case cdlab_msg_STRUCTURE_GENERAL: m.structure = core::StructureKind::general; break;
-    default: throw std::invalid_argument("ProcessModel.structure: unknown value " +
-                                         std::to_string(static_cast<int>(msg.structure)));
+    case cdlab_msg_STRUCTURE_CIRCULANT:
+      m.structure = core::StructureKind::circulant;
+      break;
+    case cdlab_msg_STRUCTURE_TOEPLITZ:
+      m.structure = core::StructureKind::toeplitz;
+      break;
+    case cdlab_msg_STRUCTURE_GENERAL:
+      m.structure = core::StructureKind::general;
+      break;
+    default:
+      throw std::invalid_argument("ProcessModel.structure: unknown value " +
+                                  std::to_string(static_cast<int>(msg.structure)));
   }
   if (msg.n < 1 || msg.n > 100000)
     throw std::invalid_argument("ProcessModel.n: " + std::to_string(msg.n) + " out of range");
@@ -74,7 +87,8 @@ core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg) {
                                   ", expected m*m = " + std::to_string(np * np));
     m.parameter_covariance.resize(np, np);
     for (int i = 0; i < np; ++i)
-      for (int j = 0; j < np; ++j) m.parameter_covariance(i, j) = msg.parameter_covariance._buffer[i * np + j];
+      for (int j = 0; j < np; ++j)
+        m.parameter_covariance(i, j) = msg.parameter_covariance._buffer[i * np + j];
   }
   m.gains = view(msg.gains);
   m.gain_radius = view(msg.gain_radius);
@@ -120,8 +134,9 @@ core::DesignReport from_message(const cdlab_msg_ControllerDesign& msg) {
   for (std::uint32_t i = 0; i < msg.facts._length; ++i) {
     const cdlab_msg_DesignFact& m = msg.facts._buffer[i];
     if (m.values._length > kMaxDesignValues)
-      throw std::invalid_argument("ControllerDesign: fact with " + std::to_string(m.values._length) +
-                                  " values (at most " + std::to_string(kMaxDesignValues) + ")");
+      throw std::invalid_argument("ControllerDesign: fact with " +
+                                  std::to_string(m.values._length) + " values (at most " +
+                                  std::to_string(kMaxDesignValues) + ")");
     core::DesignFact f;
     f.name = m.name ? m.name : "";
     f.text = m.text ? m.text : "";

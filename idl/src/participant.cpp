@@ -25,8 +25,8 @@ std::string NetworkSettings::cyclone_xml() const {
   xml += "</Interfaces>";
   xml += std::string("<AllowMulticast>") + (multicast ? "spdp" : "false") + "</AllowMulticast>";
   xml += "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>";
-  xml += "<MaxAutoParticipantIndex>" + std::to_string(max_participants) +
-         "</MaxAutoParticipantIndex>";
+  xml +=
+      "<MaxAutoParticipantIndex>" + std::to_string(max_participants) + "</MaxAutoParticipantIndex>";
   std::vector<std::string> all_peers = peers;
   if (all_peers.empty() && !multicast) all_peers.push_back("127.0.0.1");
   if (!all_peers.empty()) {
@@ -42,24 +42,23 @@ Participant::Participant(int domain_id, const std::string& partition,
                          const NetworkSettings& network)
     : domain_id_(domain_id), partition_(partition) {
   if (domain_id < 0 || domain_id > 230)
-    throw std::invalid_argument("domain id " + std::to_string(domain_id) +
-                                " is outside 0..230");
+    throw std::invalid_argument("domain id " + std::to_string(domain_id) + " is outside 0..230");
   network.validate();
   const std::string xml = network.cyclone_xml();
-  const dds_entity_t domain = dds_create_domain(static_cast<dds_domainid_t>(domain_id),
-                                                xml.c_str());
+  const dds_entity_t domain =
+      dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
   // A second participant in the same process joins the existing domain (whose configuration
   // was fixed by the first).
   if (domain >= 0)
     domain_ = Entity(domain, "dds_create_domain");
   else if (domain != DDS_RETCODE_PRECONDITION_NOT_MET)
     check(domain, "dds_create_domain");
-  participant_ = Entity(
-      dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr),
-      "dds_create_participant");
+  participant_ =
+      Entity(dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr),
+             "dds_create_participant");
   const Qos part = partition_qos(partition);
-  publisher_ = Entity(dds_create_publisher(participant_.get(), part.get(), nullptr),
-                      "dds_create_publisher");
+  publisher_ =
+      Entity(dds_create_publisher(participant_.get(), part.get(), nullptr), "dds_create_publisher");
   subscriber_ = Entity(dds_create_subscriber(participant_.get(), part.get(), nullptr),
                        "dds_create_subscriber");
 }

@@ -14,10 +14,10 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/participant.hpp"
+#include "cdlab/dds/signals.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/orchestrator/dds_run.hpp"
-#include "cdlab/dds/signals.hpp"
 #include "cdlab/orchestrator/run_record.hpp"
 #include "control_channel.hpp"
 #include "design_collector.hpp"

@@ -88,9 +88,9 @@ void SwapCoordinator::schedule() {
     const std::string outgoing = in_charge(k - 1);
     if (outgoing == to) {
       timeline_[k] = to;
-      loop_.record_event(a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
-                         "to " + to + " at k = " + std::to_string(k) +
-                             ": in charge already, nothing to do");
+      loop_.record_event(
+          a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
+          "to " + to + " at k = " + std::to_string(k) + ": in charge already, nothing to do");
       continue;
     }
     const Reply r = activate(k, to);

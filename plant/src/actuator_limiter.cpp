@@ -181,8 +181,8 @@ void ActuatorLimiter::fallback_toward_anchor(
   x_ = anchor_ + s * (x_ - anchor_);
 }
 
-RejectReason ActuatorLimiter::check_command(const Eigen::Ref<const Eigen::VectorXd>& command,
-                                            int n, int& bad_index) {
+RejectReason ActuatorLimiter::check_command(const Eigen::Ref<const Eigen::VectorXd>& command, int n,
+                                            int& bad_index) {
   bad_index = -1;
   if (command.size() != n) return RejectReason::wrong_length;
   for (int i = 0; i < n; ++i) {

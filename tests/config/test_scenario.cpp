@@ -20,8 +20,7 @@ TEST(ConfigScenario, ShippedScenariosLoadWithDesignNumbers) {
   const Scenario b = load_scenario("blown-film-45");
   EXPECT_EQ(b.plant.n, 45);
   ASSERT_EQ(b.plant.parameters.size(), 7);
-  for (int j = 0; j < 7; ++j)
-    EXPECT_NEAR(b.plant.parameters(j), std::exp(-(j * j) / 8.0), 1e-15);
+  for (int j = 0; j < 7; ++j) EXPECT_NEAR(b.plant.parameters(j), std::exp(-(j * j) / 8.0), 1e-15);
   EXPECT_EQ(b.identification.actuators, (std::vector<int>{0, 15, 30}));
   const Scenario c = load_scenario("paper-5x5-table1");
   EXPECT_EQ(c.identification.mode, "given");
@@ -59,7 +58,8 @@ name = "t"
 [plant]
 n = -3
 parameters = [1.0]
-)", "plant.n");
+)",
+               "plant.n");
   expect_error(base() + "tau = -1.0\n", "plant.tau");
   expect_error(base() + "tau = \"one\"\n", "plant.tau");
   expect_error(base() + "[disturbance]\nrho = 1.5\n", "disturbance.rho");

@@ -26,8 +26,8 @@ TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
 
 // blown-film-45 over 50 seeds: QPF at CS-2 is worse than at CS-1 in most seeds (paper Table 3:
 // 3.5069 vs 0.3642). The share of seeds in which SVD beats QPF at CS-1 is printed: with our
-// QPF reading (docs/DESIGN.md §6) it is NOT a majority (see the issue notes), so it is reported, not
-// asserted.
+// QPF reading (docs/DESIGN.md §6) it is NOT a majority (see the issue notes), so it is reported,
+// not asserted.
 TEST(ExperimentMonteCarlo, BlownFilmQpfWorseUnderWeakerConstraints) {
   const auto s = config::load_scenario("blown-film-45");
   experiment::MonteCarloOptions o;
@@ -36,7 +36,9 @@ TEST(ExperimentMonteCarlo, BlownFilmQpfWorseUnderWeakerConstraints) {
   o.progress = false;
   const auto j = experiment::run_montecarlo(s, o);
   const double cs1_beats_cs2 = j["beats"]["qpf-cs1"]["qpf-cs2"].get<double>();
-  std::printf("blown-film-45, 50 seeds: QPF CS-1 beats QPF CS-2 in %.0f%%, SVD beats QPF CS-1 in "
-              "%.0f%%\n", 100 * cs1_beats_cs2, 100 * j["beats"]["svd"]["qpf-cs1"].get<double>());
+  std::printf(
+      "blown-film-45, 50 seeds: QPF CS-1 beats QPF CS-2 in %.0f%%, SVD beats QPF CS-1 in "
+      "%.0f%%\n",
+      100 * cs1_beats_cs2, 100 * j["beats"]["svd"]["qpf-cs1"].get<double>());
   EXPECT_GT(cs1_beats_cs2, 0.5);
 }

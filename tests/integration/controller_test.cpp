@@ -176,7 +176,8 @@ TEST(ControllerNode, SvdTable1DesignAndMalformedModelFault) {
   ASSERT_EQ(in_process.count("svd"), 1u);
   EXPECT_TRUE(same_design(d->report, in_process.at("svd")));
 
-  // QPF: constraint set and move filter alpha = 1 - exp(-Ts / (1.7 theta + tau)) (docs/DESIGN.md §6).
+  // QPF: constraint set and move filter alpha = 1 - exp(-Ts / (1.7 theta + tau)) (docs/DESIGN.md
+  // §6).
   const auto q = h.wait_design("qpf", 1s);
   ASSERT_TRUE(q);
   EXPECT_EQ(q->kind, "qpf");

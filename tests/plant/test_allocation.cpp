@@ -1,7 +1,7 @@
 // The per-sample path (apply + advance + measure) must not allocate once warmed up
-// (docs/DESIGN.md §3). The shared counter (tests/support) replaces the C allocation functions, so it
-// also sees allocations made inside SUNDIALS, which is C and calls malloc directly, and
-// C++'s operator new, which goes through malloc.
+// (docs/DESIGN.md §3). The shared counter (tests/support) replaces the C allocation functions, so
+// it also sees allocations made inside SUNDIALS, which is C and calls malloc directly, and C++'s
+// operator new, which goes through malloc.
 
 #include <gtest/gtest.h>
 
@@ -52,7 +52,8 @@ PlantSettings settings45(CvodeMethod method, CvodeIteration iteration) {
 class PlantAllocation : public ::testing::TestWithParam<std::pair<CvodeMethod, CvodeIteration>> {};
 
 TEST_P(PlantAllocation, CvodeStepDoesNotAllocate) {
-  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "counter off under AddressSanitizer";
+  if (!cdlab::test::allocation_counting_available())
+    GTEST_SKIP() << "counter off under AddressSanitizer";
   PlantSimulator plant(settings45(GetParam().first, GetParam().second));
   Eigen::VectorXd u(45);
   int k = 0;
@@ -76,9 +77,8 @@ TEST_P(PlantAllocation, CvodeStepDoesNotAllocate) {
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_GE(plant.integrator_stats().reinits, 100);
   std::cout << "[ info ] " << to_string(GetParam().first) << "/" << to_string(GetParam().second)
-            << ": allocations " << allocs
-            << ", CVodeReInit calls " << plant.integrator_stats().reinits
-            << ", bending projections " << projected << "\n";
+            << ": allocations " << allocs << ", CVodeReInit calls "
+            << plant.integrator_stats().reinits << ", bending projections " << projected << "\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -87,7 +87,8 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_pair(CvodeMethod::bdf, CvodeIteration::newton_diag)));
 
 TEST(PlantAllocationExact, ExactStepDoesNotAllocate) {
-  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "counter off under AddressSanitizer";
+  if (!cdlab::test::allocation_counting_available())
+    GTEST_SKIP() << "counter off under AddressSanitizer";
   const PlantSettings s = settings45(CvodeMethod::adams, CvodeIteration::fixed_point);
   ExactDiscretePlant exact(s.g, 1.0, 0.1, 10);
   Eigen::VectorXd u(45);
@@ -105,7 +106,8 @@ TEST(PlantAllocationExact, ExactStepDoesNotAllocate) {
 }
 
 TEST(PlantAllocationExact, CounterSeesAnAllocation) {
-  if (!cdlab::test::allocation_counting_available()) GTEST_SKIP() << "counter off under AddressSanitizer";
+  if (!cdlab::test::allocation_counting_available())
+    GTEST_SKIP() << "counter off under AddressSanitizer";
   // The counter must be live, or the zero expectations above could not fail: it sees C++
   // allocations and C ones (as SUNDIALS makes them).
   const long cxx = count_during([] {

@@ -1,5 +1,5 @@
-// Actuator limit enforcement (docs/DESIGN.md §3, paper Eq. 15): validation, min-max clipping and the
-// Euclidean projection onto box ∩ bending slabs, against hand-computed vectors.
+// Actuator limit enforcement (docs/DESIGN.md §3, paper Eq. 15): validation, min-max clipping and
+// the Euclidean projection onto box ∩ bending slabs, against hand-computed vectors.
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-// QPF controller (docs/DESIGN.md §6) against closed forms, an exact discrete plant and exact solutions
-// of the same constrained least-squares problem.
+// QPF controller (docs/DESIGN.md §6) against closed forms, an exact discrete plant and exact
+// solutions of the same constrained least-squares problem.
 #include <gtest/gtest.h>
 
 #include <algorithm>

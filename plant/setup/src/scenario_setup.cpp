@@ -23,7 +23,8 @@ ArmSetup arm_setup(const config::Scenario& s, const config::ArmSpec& arm) {
   return {arm.name, arm.constraint_set, true, s.run.closed_loop_noise};
 }
 
-PlantSettings scenario_plant_settings(const config::Scenario& s, const std::string& constraint_set) {
+PlantSettings scenario_plant_settings(const config::Scenario& s,
+                                      const std::string& constraint_set) {
   PlantSettings p;
   p.n = s.plant.n;
   p.g = s.plant.true_matrix();

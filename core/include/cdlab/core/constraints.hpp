@@ -37,7 +37,7 @@ struct ConstraintCheck {
   double worst_bending = 0.0;  ///< largest amount by which any |bending| exceeds l_b, >= 0
   double max_abs_u = 0.0;
   double max_abs_bending = 0.0;
-  int minmax_violations = 0;   ///< rows violated by more than the tolerance
+  int minmax_violations = 0;  ///< rows violated by more than the tolerance
   int bending_violations = 0;
   bool satisfied() const { return minmax_violations == 0 && bending_violations == 0; }
 };

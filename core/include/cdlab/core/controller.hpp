@@ -31,19 +31,19 @@
 namespace cdlab::core {
 
 struct ControllerStepInfo {
-  int iterations = 0;          ///< solver iterations (0 for explicit laws)
-  double residual = 0.0;       ///< largest constraint violation of the command, >= 0
-  double largest_weight = 0.0; ///< QPF: largest penalty weight in use
-  int active_rows = 0;         ///< QPF: active penalty rows
+  int iterations = 0;           ///< solver iterations (0 for explicit laws)
+  double residual = 0.0;        ///< largest constraint violation of the command, >= 0
+  double largest_weight = 0.0;  ///< QPF: largest penalty weight in use
+  int active_rows = 0;          ///< QPF: active penalty rows
 };
 
 /// What a controller is built from: its instance name, the plant's size and sample time, and
 /// the settings of its [controllers.NAME] table.
 struct ControllerContext {
-  std::string name;            ///< instance name (component id, [controllers.NAME])
-  int n = 0;                   ///< actuators = measurement points
-  double sample_time = 0.0;    ///< Ts, time units
-  SettingsTable settings;      ///< the table's settings (command/args/kind removed)
+  std::string name;          ///< instance name (component id, [controllers.NAME])
+  int n = 0;                 ///< actuators = measurement points
+  double sample_time = 0.0;  ///< Ts, time units
+  SettingsTable settings;    ///< the table's settings (command/args/kind removed)
 };
 
 class ControllerCore {

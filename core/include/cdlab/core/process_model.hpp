@@ -1,6 +1,6 @@
 #pragma once
-// The identified process model that flows from the identifier to the controllers (docs/DESIGN.md §4;
-// on the wire it is the ProcessModel topic, this is its library form).
+// The identified process model that flows from the identifier to the controllers (docs/DESIGN.md
+// §4; on the wire it is the ProcessModel topic, this is its library form).
 //
 //     P_m(s) = e^{-theta s} / (tau s + 1) * G_m,   G_m = U diag(Lambda_m) V^T
 //
@@ -19,18 +19,18 @@ namespace cdlab::core {
 
 struct ProcessModel {
   StructureKind structure = StructureKind::circulant;
-  int n = 0;                          ///< actuators = measurement points
-  std::uint32_t version = 0;          ///< increases with every new model of a run
-  Eigen::VectorXd parameters;         ///< c (structure parameters)
+  int n = 0;                   ///< actuators = measurement points
+  std::uint32_t version = 0;   ///< increases with every new model of a run
+  Eigen::VectorXd parameters;  ///< c (structure parameters)
   Eigen::MatrixXd parameter_covariance;
-  Eigen::VectorXd gains;              ///< Lambda_m,ii(0), signed
-  Eigen::VectorXd gain_radius;        ///< 95% confidence-interval radius of each gain
-  std::vector<bool> confident;        ///< interval excludes zero
-  Eigen::MatrixXd u;                  ///< output directions (empty for circulant: U = R)
-  Eigen::MatrixXd v;                  ///< input directions (empty for circulant: V = R)
-  double tau = 1.0;                   ///< time constant (time units)
-  double theta = 1.0;                 ///< transport delay (time units)
-  double noise_variance = 0.04;       ///< sigma_v^2 used for the intervals
+  Eigen::VectorXd gains;         ///< Lambda_m,ii(0), signed
+  Eigen::VectorXd gain_radius;   ///< 95% confidence-interval radius of each gain
+  std::vector<bool> confident;   ///< interval excludes zero
+  Eigen::MatrixXd u;             ///< output directions (empty for circulant: U = R)
+  Eigen::MatrixXd v;             ///< input directions (empty for circulant: V = R)
+  double tau = 1.0;              ///< time constant (time units)
+  double theta = 1.0;            ///< transport delay (time units)
+  double noise_variance = 0.04;  ///< sigma_v^2 used for the intervals
 
   /// Throws std::invalid_argument naming the field when sizes disagree or a value is not
   /// finite (tau <= 0, theta < 0, gains/radius/confident of different lengths, ...).

@@ -44,8 +44,8 @@ class SettingsTable {
   /// A finite number (an integer is accepted). Throws SettingError on another type or NaN.
   double number(const std::string& key, double fallback) const;
   /// An integer within [lo, hi]. Throws SettingError on another type or out of range.
-  std::int64_t integer(const std::string& key, std::int64_t fallback,
-                       std::int64_t lo = INT64_MIN, std::int64_t hi = INT64_MAX) const;
+  std::int64_t integer(const std::string& key, std::int64_t fallback, std::int64_t lo = INT64_MIN,
+                       std::int64_t hi = INT64_MAX) const;
   bool flag(const std::string& key, bool fallback) const;
   std::string text(const std::string& key, const std::string& fallback) const;
   /// An array of finite numbers.
@@ -65,9 +65,9 @@ class SettingsTable {
 /// Check helpers for settings validate() functions: each throws SettingError(key, ...) with
 /// the offending value. One copy for every controller's settings.
 void require_finite(const char* key, double value);
-void require_positive(const char* key, double value);           ///< finite and > 0
-void require_non_negative(const char* key, double value);       ///< finite and >= 0
-void require_in(const char* key, double value, double lo, double hi);  ///< finite, lo <= v <= hi
+void require_positive(const char* key, double value);                   ///< finite and > 0
+void require_non_negative(const char* key, double value);               ///< finite and >= 0
+void require_in(const char* key, double value, double lo, double hi);   ///< finite, lo <= v <= hi
 void require_greater(const char* key, double value, double bound);      ///< finite and > bound
 void require_at_least(const char* key, long long value, long long lo);  ///< integer >= lo
 

@@ -29,8 +29,9 @@ struct ExperimentResult {
 };
 
 /// Identification of the scenario (bump tests on an in-process plant, or the given model).
-core::ProcessModel identify_in_process(const config::Scenario& s, std::uint64_t seed,
-                                       std::optional<ident::IdentificationResult>* details = nullptr);
+core::ProcessModel identify_in_process(
+    const config::Scenario& s, std::uint64_t seed,
+    std::optional<ident::IdentificationResult>* details = nullptr);
 
 /// The design reports of every built-in controller instance of the scenario for `model`
 /// (external instances are not in-process and are left out).

@@ -32,7 +32,7 @@ struct ArmMetrics {
 struct Event {
   long k = 0;
   double t = 0.0;
-  std::string kind;    ///< "swap", "fault", ...
+  std::string kind;  ///< "swap", "fault", ...
   std::string detail;
 };
 
@@ -40,8 +40,7 @@ struct Event {
 class ArmRecorder {
  public:
   ArmRecorder(std::string name, std::string controller, core::ConstraintSet cs,
-              Eigen::VectorXd disturbance, double duration, double settle_window,
-              bool keep_series);
+              Eigen::VectorXd disturbance, double duration, double settle_window, bool keep_series);
   /// Sample k: noise-free output at t_k, the command answering k and the input applied on
   /// [t_k, t_{k+1}).
   void add(long k, double t, const Eigen::VectorXd& y_clean, const Eigen::VectorXd& command,

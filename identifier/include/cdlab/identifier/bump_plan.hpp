@@ -4,8 +4,8 @@
 // Test i steps the actuators of the plan by alpha (u = alpha sum_{a in A_i} e_a, actuator
 // units), holds the step for the wait time, takes the measured profile as steady-state scan(s)
 // (paper Eq. 13: y_ss = G u + v), then returns the input to zero for the same wait so the next
-// test starts from steady state. The wait must exceed theta + 5 tau (docs/DESIGN.md §4); the default
-// theta + 8 tau leaves a relative transient of e^-8 = 3.4e-4, well under the noise.
+// test starts from steady state. The wait must exceed theta + 5 tau (docs/DESIGN.md §4); the
+// default theta + 8 tau leaves a relative transient of e^-8 = 3.4e-4, well under the noise.
 
 #include <Eigen/Dense>
 #include <string>
@@ -51,8 +51,8 @@ struct BumpPlan {
   /// Paper 5x5 example: n = 5, centre actuator 2 (0-based, the paper's e_1 of Eq. 14),
   /// 5 tests, alpha = 1.
   static BumpPlan paper_5x5();
-  /// Blown film (docs/DESIGN.md §7): n = 45, actuators {0, 15, 30} (15 apart, so the 13-point responses
-  /// of a 7-parameter circulant do not overlap on the circular die; as in
+  /// Blown film (docs/DESIGN.md §7): n = 45, actuators {0, 15, 30} (15 apart, so the 13-point
+  /// responses of a 7-parameter circulant do not overlap on the circular die; as in
   /// scenarios/blown-film-45.toml), 5 tests, alpha = 1.
   static BumpPlan blown_film_45();
 };

@@ -38,8 +38,7 @@ class Participant {
  public:
   /// Creates (or joins, within this process) domain `domain_id` with the given network
   /// settings, and a publisher/subscriber in `partition`.
-  Participant(int domain_id, const std::string& partition,
-              const NetworkSettings& network = {});
+  Participant(int domain_id, const std::string& partition, const NetworkSettings& network = {});
   dds_entity_t get() const { return participant_.get(); }
   dds_entity_t publisher() const { return publisher_.get(); }
   dds_entity_t subscriber() const { return subscriber_.get(); }

@@ -70,8 +70,8 @@ inline Eigen::Map<const Eigen::VectorXd> view(const dds_sequence_double& seq) {
 template <class Seq, class Derived>
 void copy_to(const Seq& seq, Eigen::DenseBase<Derived>& out) {
   if (static_cast<Eigen::Index>(seq._length) != out.size())
-    throw std::length_error("sequence of length " + std::to_string(seq._length) +
-                            " where " + std::to_string(out.size()) + " were expected");
+    throw std::length_error("sequence of length " + std::to_string(seq._length) + " where " +
+                            std::to_string(out.size()) + " were expected");
   for (std::uint32_t i = 0; i < seq._length; ++i)
     out.derived().coeffRef(static_cast<Eigen::Index>(i)) = seq._buffer[i];
 }

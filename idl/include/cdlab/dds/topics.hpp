@@ -10,12 +10,12 @@ namespace cdlab::dds {
 template <class T>
 struct TopicTraits;
 
-#define CDLAB_TOPIC(Type, Name, Kind)                                                  \
-  template <>                                                                          \
-  struct TopicTraits<Type> {                                                           \
-    static constexpr const char* name = Name;                                          \
-    static constexpr TopicKind kind = Kind;                                            \
-    static const dds_topic_descriptor_t* descriptor() { return &Type##_desc; }         \
+#define CDLAB_TOPIC(Type, Name, Kind)                                          \
+  template <>                                                                  \
+  struct TopicTraits<Type> {                                                   \
+    static constexpr const char* name = Name;                                  \
+    static constexpr TopicKind kind = Kind;                                    \
+    static const dds_topic_descriptor_t* descriptor() { return &Type##_desc; } \
   }
 
 CDLAB_TOPIC(cdlab_msg_Profile, "cdlab_Profile", TopicKind::profile);
