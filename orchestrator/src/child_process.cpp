@@ -60,7 +60,7 @@ std::string executable_dir() {
 }
 
 ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& argv,
-                           const std::string& log_path)
+                           const std::string& log_path, const std::string& working_dir)
     : name_(std::move(name)) {
   if (argv.empty()) throw std::invalid_argument("ChildProcess " + name_ + ": empty argv");
   std::vector<char*> args;
@@ -76,6 +76,8 @@ ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& arg
     posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   }
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  // glibc >= 2.29: the child changes directory before exec; no shell is involved.
+  if (!working_dir.empty()) posix_spawn_file_actions_addchdir_np(&actions, working_dir.c_str());
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
   posix_spawnattr_setflags(&attr,

@@ -1,6 +1,9 @@
 #include "cdlab/orchestrator/report.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,6 +12,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "cdlab/orchestrator/child_process.hpp"
 #include "text_format.hpp"
 
 namespace cdlab::orchestrator {
@@ -46,7 +50,18 @@ void write_file(const fs::path& p, const std::string& text) {
   out << text;
 }
 
-bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+/// gnuplot's path on PATH, or empty (looked up here: no shell runs anywhere in cdlab).
+std::string find_gnuplot() {
+  const char* path = std::getenv("PATH");
+  const std::string dirs = path != nullptr ? path : "/usr/bin:/bin";
+  for (std::size_t start = 0; start <= dirs.size();) {
+    const std::size_t end = std::min(dirs.find(':', start), dirs.size());
+    const fs::path p = fs::path(start == end ? "." : dirs.substr(start, end - start)) / "gnuplot";
+    if (::access(p.c_str(), X_OK) == 0 && fs::is_regular_file(p)) return p.string();
+    start = end + 1;
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -331,7 +346,8 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     write_file(dir / "report.md", md.str());
   }
 
-  if (!have_gnuplot()) {
+  const std::string gnuplot = find_gnuplot();
+  if (gnuplot.empty()) {
     std::fprintf(stderr, "cdlab: gnuplot not found; figure data and .gp scripts are in %s\n",
                  figs.c_str());
     return false;
@@ -339,9 +355,12 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
   bool ok = true;
   for (const auto& e : fs::directory_iterator(figs))
     if (e.path().extension() == ".gp") {
-      const std::string cmd = "cd '" + figs.string() + "' && gnuplot '" +
-                              e.path().filename().string() + "' 2>>gnuplot.log";
-      if (std::system(cmd.c_str()) != 0) ok = false;
+      // An argument vector, run in the figures folder (the scripts name their files
+      // relative to it); its output goes to gnuplot.log there.
+      ChildProcess plot("gnuplot", {gnuplot, e.path().filename().string()},
+                        (figs / "gnuplot.log").string(), figs.string());
+      const auto rc = plot.wait(std::chrono::seconds(60));
+      if (!rc || *rc != 0) ok = false;
     }
   if (!ok)
     std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", figs.c_str());

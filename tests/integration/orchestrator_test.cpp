@@ -11,7 +11,9 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
@@ -53,10 +55,20 @@ int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int tim
   return rc.value_or(-1);
 }
 
-// No process of this test's domain may survive it.
+// No process of this test's domain may survive it: any process whose command line holds
+// "--domain D" (read from /proc; no shell).
 bool any_process_on_domain(int domain) {
-  const std::string cmd = "pgrep -f -- '--domai[n] " + std::to_string(domain) + " ' >/dev/null";
-  return std::system(cmd.c_str()) == 0;
+  const std::string want = std::to_string(domain);
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline", std::ios::binary);
+    std::vector<std::string> args;
+    for (std::string a; std::getline(in, a, '\0');) args.push_back(a);
+    for (std::size_t i = 0; i + 1 < args.size(); ++i)
+      if (args[i] == "--domain" && args[i + 1] == want) return true;
+  }
+  return false;
 }
 
 /// The pid `cdlab run` reported for a component it started ("cdlab: started svd (pid N)").

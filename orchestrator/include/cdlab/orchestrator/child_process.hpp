@@ -20,8 +20,9 @@ class ChildProcess {
   /// Starts `argv[0]` (a path, or a name looked up in PATH) with the given arguments.
   /// `name` is how errors refer to it ("cdlab-plant"). stdout/stderr go to `log_path` when
   /// non-empty, else they are inherited. Throws std::runtime_error when it cannot start.
+  /// `working_dir`, when non-empty, is the child's current directory.
   ChildProcess(std::string name, const std::vector<std::string>& argv,
-               const std::string& log_path = {});
+               const std::string& log_path = {}, const std::string& working_dir = {});
   ~ChildProcess();
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
