@@ -1,6 +1,6 @@
 #pragma once
 // The controller SDK's entry point (docs/SDK.md): a controller becomes a full DDS
-// participant of a cdlab run, with the same flags, Control handling, swaps and failover as
+// participant of a cdlab run, with the same flags, Control handling and swaps as
 // the shipped ones, by implementing core::ControllerCore and calling one function:
 //
 //   #include <cdlab/sdk/controller_node.hpp>
