@@ -34,7 +34,12 @@ std::string NetworkSettings::cyclone_xml() const {
     for (const auto& p : all_peers) xml += "<Peer address=\"" + p + "\"/>";
     xml += "</Peers>";
   }
-  xml += "</Discovery></Domain></CycloneDDS>";
+  xml += "</Discovery>";
+  // A deleted writer waits at most this long for readers to acknowledge its last samples
+  // (Cyclone's default is 1 s): a component told to exit (SHUTDOWN, SIGTERM, its parent gone)
+  // is gone within half a second even when its peers have vanished.
+  xml += "<Internal><WriterLingerDuration>200 ms</WriterLingerDuration></Internal>";
+  xml += "</Domain></CycloneDDS>";
   return xml;
 }
 

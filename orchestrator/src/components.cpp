@@ -79,8 +79,11 @@ std::string resolve_executable(const std::string& command, const std::string& ke
 std::vector<LaunchSpec> launch_plan(const config::Scenario& s, const std::string& bin_dir,
                                     const dds::DdsOptions& dds) {
   const std::vector<std::string> net = dds_arguments(dds);
+  // Every component this orchestrator starts ends when it dies, even by kill -9.
+  const std::vector<std::string> parent{"--parent-pid", std::to_string(::getpid())};
   std::vector<LaunchSpec> plan;
   auto add = [&](const std::string& id, std::vector<std::string> argv) {
+    argv.insert(argv.end(), parent.begin(), parent.end());
     argv.insert(argv.end(), net.begin(), net.end());
     plan.push_back({id, std::move(argv)});
   };

@@ -265,6 +265,29 @@ TEST(IntegrationOrchestrator, KilledComponentEndsRunWithItsName) {
   fs::remove_all(dir);
 }
 
+// kill -9 of the orchestrator: its children get the parent-death signal (--parent-pid) and
+// none of the run's processes is left 2 s later (no orphan stepping at full speed).
+TEST(IntegrationOrchestrator, KilledOrchestratorLeavesNoComponentBehind) {
+  const fs::path dir = fresh_dir("orphans");
+  const int domain = kDomain + 7;
+  ChildProcess run("cdlab",
+                   {kBin + "/cdlab", "run", "blown-film-45", "--out", (dir / "run").string(),
+                    "--domain", std::to_string(domain)},
+                   (dir / "cdlab.log").string());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
+    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(any_process_on_domain(domain));  // the components are there (the check can fail)
+  ::kill(run.pid(), SIGKILL);                  // the orchestrator alone, not its process group
+  (void)run.wait(std::chrono::seconds(5));
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  EXPECT_FALSE(any_process_on_domain(domain)) << slurp(dir / "cdlab.log");
+  fs::remove_all(dir);
+}
+
 // A scheduled swap QPF -> SVD at t = 30: at the scheduled sample, recorded, and bumpless (the
 // applied input does not jump by more than the controllers' normal move size).
 TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {

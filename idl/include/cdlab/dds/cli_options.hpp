@@ -1,6 +1,10 @@
 #pragma once
 // The DDS options every cdlab executable shares, for CLI11: domain, partition, network.
 
+#include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -36,17 +40,33 @@ inline void add_dds_options(CLI::App& app, DdsOptions& o) {
                  "interface/peer options");
 }
 
-/// Parses the command line of `program`, then validates the network settings of `dds` when
-/// given. Returns the exit code when that ends the program: 0 after --help, 2 on a bad option
-/// (CLI11's message) or a bad network setting ("<program>: <why>" on stderr); std::nullopt
-/// when the program goes on. Checks of option combinations belong in app.callback(): a
-/// CLI::ValidationError thrown there is a bad option too.
+/// --parent-pid P: this process gets SIGTERM when its parent dies (Linux parent-death
+/// signal), so the components of a `cdlab run` never outlive an orchestrator killed with
+/// kill -9. If the parent is already gone (not P any more), the signal is raised at once.
+inline void exit_with_parent(pid_t parent) {
+  if (parent <= 0) return;
+  (void)::prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (::getppid() != parent) (void)::raise(SIGTERM);
+}
+
+/// Parses the command line of `program` (adding --parent-pid, see exit_with_parent), then
+/// validates the network settings of `dds` when given. Returns the exit code when that ends
+/// the program: 0 after --help, 2 on a bad option (CLI11's message) or a bad network setting
+/// ("<program>: <why>" on stderr); std::nullopt when the program goes on. Checks of option
+/// combinations belong in app.callback(): a CLI::ValidationError thrown there is a bad option
+/// too. Call it before the process installs its signal handlers (dds::Component::run does),
+/// so an orphan's SIGTERM ends it at once.
 inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv,
                                              const std::string& program,
                                              const DdsOptions* dds = nullptr) {
+  int parent = 0;
+  app.add_option("--parent-pid", parent,
+                 "exit when this process (the orchestrator that started it) dies")
+      ->check(CLI::PositiveNumber);
   try {
     app.parse(argc, argv);
     if (dds != nullptr) dds->network.validate();
+    exit_with_parent(static_cast<pid_t>(parent));
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   } catch (const std::invalid_argument& e) {
