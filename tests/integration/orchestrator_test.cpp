@@ -235,27 +235,35 @@ TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
   fs::remove_all(dir);
 }
 
+// `cdlab run blown-film-45` on `domain`, logging to dir/cdlab.log, returned once its first
+// closed-loop arm (svd) runs.
+std::unique_ptr<ChildProcess> run_until_first_arm(const fs::path& dir, int domain) {
+  auto run = std::make_unique<ChildProcess>(
+      "cdlab",
+      std::vector<std::string>{kBin + "/cdlab", "run", "blown-film-45", "--out",
+                               (dir / "run").string(), "--domain", std::to_string(domain)},
+      (dir / "cdlab.log").string());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
+    if (std::chrono::steady_clock::now() > deadline || !run->running()) return nullptr;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return run;
+}
+
 // Killing a component mid-run ends the run with its name in the error and no orphans.
 TEST(IntegrationOrchestrator, KilledComponentEndsRunWithItsName) {
   const fs::path dir = fresh_dir("kill");
   const int domain = kDomain + 1;
-  ChildProcess run("cdlab",
-                   {kBin + "/cdlab", "run", "blown-film-45", "--out", (dir / "run").string(),
-                    "--domain", std::to_string(domain)},
-                   (dir / "cdlab.log").string());
-  // Wait until the first closed-loop arm runs, then kill the controller in charge (svd), by
-  // the pid `cdlab run` reported for it.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
-    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  // Once the first closed-loop arm runs, kill the controller in charge (svd), by the pid
+  // `cdlab run` reported for it.
+  const auto run = run_until_first_arm(dir, domain);
+  ASSERT_TRUE(run) << slurp(dir / "cdlab.log");
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const pid_t svd = started_pid(slurp(dir / "cdlab.log"), "svd");
   ASSERT_GT(svd, 0) << slurp(dir / "cdlab.log");
   ASSERT_EQ(::kill(svd, SIGKILL), 0);
-  const auto rc = run.wait(std::chrono::seconds(60));
+  const auto rc = run->wait(std::chrono::seconds(60));
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 1);
   const std::string log = slurp(dir / "cdlab.log");
@@ -270,19 +278,11 @@ TEST(IntegrationOrchestrator, KilledComponentEndsRunWithItsName) {
 TEST(IntegrationOrchestrator, KilledOrchestratorLeavesNoComponentBehind) {
   const fs::path dir = fresh_dir("orphans");
   const int domain = kDomain + 7;
-  ChildProcess run("cdlab",
-                   {kBin + "/cdlab", "run", "blown-film-45", "--out", (dir / "run").string(),
-                    "--domain", std::to_string(domain)},
-                   (dir / "cdlab.log").string());
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
-    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  const auto run = run_until_first_arm(dir, domain);
+  ASSERT_TRUE(run) << slurp(dir / "cdlab.log");
   ASSERT_TRUE(any_process_on_domain(domain));  // the components are there (the check can fail)
-  ::kill(run.pid(), SIGKILL);                  // the orchestrator alone, not its process group
-  (void)run.wait(std::chrono::seconds(5));
+  ::kill(run->pid(), SIGKILL);                 // the orchestrator alone, not its process group
+  (void)run->wait(std::chrono::seconds(5));
   std::this_thread::sleep_for(std::chrono::seconds(2));
   EXPECT_FALSE(any_process_on_domain(domain)) << slurp(dir / "cdlab.log");
   fs::remove_all(dir);
