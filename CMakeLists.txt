@@ -22,6 +22,7 @@ option(CDLAB_WERROR "Treat compiler warnings as errors" OFF)
 option(CDLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CDLAB_BUILD_TESTS "Build the test suite" ON)
 option(CDLAB_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(CDLAB_FUZZ "Build the libFuzzer targets (clang; docs/FUZZING.md)" OFF)
 
 # One interface target carries the project's warning and sanitizer flags; every cdlab target
 # links it so the flags are set in one place.
@@ -72,4 +73,9 @@ if(CDLAB_BUILD_TESTS)
 endif()
 if(CDLAB_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
+endif()
+# Fuzz targets: their corpus replays are unit tests in every build; the libFuzzer binaries only
+# with CDLAB_FUZZ.
+if((CDLAB_FUZZ OR CDLAB_BUILD_TESTS) AND NOT "fuzz" IN_LIST CDLAB_SKIP)
+  add_subdirectory(fuzz)
 endif()

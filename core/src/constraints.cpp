@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 namespace cdlab::core {
@@ -21,6 +23,17 @@ void ConstraintSet::validate() const {
   if (std::isnan(u_max)) throw std::invalid_argument("constraints." + name + ".u_max is NaN");
   if (std::isnan(bend_limit)) {
     throw std::invalid_argument("constraints." + name + ".bend_limit is NaN");
+  }
+  // Limits near the overflow threshold made the limiter's bending moments infinite and its
+  // applied input NaN (found by fuzz_command).
+  for (const auto& [field, value] : {std::pair{"u_min", u_min}, std::pair{"u_max", u_max},
+                                     std::pair{"bend_limit", bend_limit}}) {
+    if (!(std::abs(value) <= kMaxLimit)) {
+      std::ostringstream os;  // %g-style: to_string would print 1e300 with 300 digits
+      os << "constraints." << name << "." << field << " = " << value
+         << " must be finite and within +-" << kMaxLimit;
+      throw std::invalid_argument(os.str());
+    }
   }
   if (u_min > u_max) {
     throw std::invalid_argument("constraints." + name + ".u_min = " + num(u_min) +

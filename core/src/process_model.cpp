@@ -75,6 +75,41 @@ void ProcessModel::validate() const {
   }
 }
 
+void ProcessModel::validate_for(int plant_n, double sample_time) const {
+  validate();
+  if (plant_n > 0 && n != plant_n)
+    fail("n = " + std::to_string(n) + " but the plant has n = " + std::to_string(plant_n));
+  if (sample_time > 0.0) {
+    if (theta / sample_time > kMaxDelaySamples)
+      fail("theta = " + std::to_string(theta) + " is more than 1e5 samples of " +
+           std::to_string(sample_time));
+    // Both ways: a subnormal tau made Ts / tau infinite in the discretisation.
+    if (tau / sample_time > kMaxLagSamples || sample_time / tau > kMaxLagSamples)
+      fail("tau = " + std::to_string(tau) + " is not within 1e-9..1e9 samples of " +
+           std::to_string(sample_time));
+  }
+  const auto bounded = [](const Eigen::VectorXd& x) {
+    return x.size() == 0 || x.cwiseAbs().maxCoeff() <= kMaxMagnitude;
+  };
+  if (!bounded(parameters)) fail("parameters: a value beyond +-1e100");
+  if (!bounded(gains)) fail("gains: a value beyond +-1e100");
+  if (!bounded(gain_radius)) fail("gain_radius: a value beyond 1e100");
+  // Directions are orthonormal columns, so no entry exceeds 1 in magnitude; arbitrary
+  // matrices with huge entries overflowed the modal projections (found by fuzz_model).
+  const auto unit_entries = [](const Eigen::MatrixXd& d) {
+    return d.size() == 0 || d.cwiseAbs().maxCoeff() <= 1.0 + 1e-6;
+  };
+  if (!unit_entries(u) || !unit_entries(v))
+    fail("u/v: an entry beyond 1 in magnitude (directions are orthonormal columns)");
+  // A controller inverts the gains whose sign is known; such a gain must be one a double can
+  // invert many times over (a subnormal confident gain made the SVD command infinite).
+  for (Eigen::Index i = 0; i < gains.size(); ++i) {
+    const double g = std::abs(gains(i));
+    if (confident[static_cast<std::size_t>(i)] && g < 1.0 / kMaxMagnitude)
+      fail("gains[" + sz(i) + "]: a confident gain below 1e-100 in magnitude");
+  }
+}
+
 Eigen::MatrixXd ProcessModel::matrix() const {
   if (structure == StructureKind::circulant) {
     return CirculantStructure(n, static_cast<int>(parameters.size())).matrix(parameters);

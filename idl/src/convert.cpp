@@ -6,15 +6,19 @@
 namespace cdlab::dds {
 namespace {
 
-Eigen::MatrixXd square_from(const dds_sequence_double& seq, int n, const char* field) {
+// n x n from a row-major sequence. The size is compared in 64 bits: in 32 bits n*n wraps for
+// n > 65535, and a sequence of the wrapped length (131073 values for n = 65537, found by
+// fuzz_model) passed the check, then a 34 GB matrix was read from it past its end.
+Eigen::MatrixXd square_from(const dds_sequence_double& seq, std::uint64_t n, const char* field) {
   if (seq._length == 0) return {};
-  if (seq._length != static_cast<std::uint32_t>(n) * static_cast<std::uint32_t>(n))
+  if (seq._length != n * n)
     throw std::invalid_argument(std::string("ProcessModel.") + field + ": length " +
                                 std::to_string(seq._length) +
                                 ", expected n*n = " + std::to_string(n * n));
-  Eigen::MatrixXd m(n, n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) m(i, j) = seq._buffer[i * n + j];
+  const auto k = static_cast<Eigen::Index>(n);
+  Eigen::MatrixXd m(k, k);
+  for (Eigen::Index i = 0; i < k; ++i)
+    for (Eigen::Index j = 0; j < k; ++j) m(i, j) = seq._buffer[i * k + j];
   return m;
 }
 
@@ -79,22 +83,24 @@ core::ProcessModel from_message(const cdlab_msg_ProcessModel& msg) {
     throw std::invalid_argument("ProcessModel.n: " + std::to_string(msg.n) + " out of range");
   m.n = static_cast<int>(msg.n);
   m.parameters = view(msg.parameters);
-  const auto np = static_cast<int>(msg.parameters._length);
+  // 64 bits for the same reason as square_from (and m*m of an int overflowed for m > 46340).
+  const std::uint64_t np = msg.parameters._length;
   if (msg.parameter_covariance._length > 0) {
-    if (msg.parameter_covariance._length != static_cast<std::uint32_t>(np * np))
+    if (msg.parameter_covariance._length != np * np)
       throw std::invalid_argument("ProcessModel.parameter_covariance: length " +
                                   std::to_string(msg.parameter_covariance._length) +
                                   ", expected m*m = " + std::to_string(np * np));
-    m.parameter_covariance.resize(np, np);
-    for (int i = 0; i < np; ++i)
-      for (int j = 0; j < np; ++j)
-        m.parameter_covariance(i, j) = msg.parameter_covariance._buffer[i * np + j];
+    const auto k = static_cast<Eigen::Index>(np);
+    m.parameter_covariance.resize(k, k);
+    for (Eigen::Index i = 0; i < k; ++i)
+      for (Eigen::Index j = 0; j < k; ++j)
+        m.parameter_covariance(i, j) = msg.parameter_covariance._buffer[i * k + j];
   }
   m.gains = view(msg.gains);
   m.gain_radius = view(msg.gain_radius);
   m.confident.assign(msg.confident._buffer, msg.confident._buffer + msg.confident._length);
-  m.u = square_from(msg.u, m.n, "u");
-  m.v = square_from(msg.v, m.n, "v");
+  m.u = square_from(msg.u, msg.n, "u");
+  m.v = square_from(msg.v, msg.n, "v");
   m.tau = msg.tau;
   m.theta = msg.theta;
   m.noise_variance = msg.noise_variance;

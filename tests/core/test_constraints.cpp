@@ -133,5 +133,38 @@ TEST(CoreConstraints, ValidateNamesTheField) {
   EXPECT_THROW(cs.validate(), std::invalid_argument);
 }
 
+// Limits at the overflow threshold made the limiter apply NaN (fuzz_command); a non-finite or
+// astronomically large limit is refused, naming the field, and kMaxLimit itself is accepted.
+TEST(CoreConstraints, ValidateRefusesNonFiniteAndHugeLimits) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double big = std::numeric_limits<double>::max();
+  struct Case {
+    double u_min, u_max, bend_limit;
+    const char* field;
+  };
+  for (const Case& c : {Case{-big, 1.0, 2.0, "u_min"}, Case{-1.0, big, 2.0, "u_max"},
+                        Case{-1.0, 1.0, 1e101, "bend_limit"}, Case{-inf, 1.0, 2.0, "u_min"},
+                        Case{-1.0, inf, 2.0, "u_max"}, Case{-1.0, 1.0, inf, "bend_limit"},
+                        Case{inf, inf, 2.0, "u_min"}}) {
+    ConstraintSet cs;
+    cs.u_min = c.u_min;
+    cs.u_max = c.u_max;
+    cs.bend_limit = c.bend_limit;
+    try {
+      cs.validate();
+      ADD_FAILURE() << "accepted u_min = " << c.u_min << ", u_max = " << c.u_max
+                    << ", bend_limit = " << c.bend_limit;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("CS-1.") + c.field), std::string::npos)
+          << e.what();
+    }
+  }
+  ConstraintSet edge;
+  edge.u_min = -ConstraintSet::kMaxLimit;
+  edge.u_max = ConstraintSet::kMaxLimit;
+  edge.bend_limit = ConstraintSet::kMaxLimit;
+  EXPECT_NO_THROW(edge.validate());
+}
+
 }  // namespace
 }  // namespace cdlab::core

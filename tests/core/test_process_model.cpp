@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "cdlab/core/process_model.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
@@ -102,6 +104,59 @@ TEST(CoreProcessModel, NonCirculantUsesDirections) {
   EXPECT_EQ(m.direction_confident(), m.confident);
   m.v.resize(3, 4);
   EXPECT_THROW(m.validate(), std::invalid_argument);
+}
+
+// A model from the network is also bounded against the plant it is for: the n of the plant,
+// theta and tau in samples, magnitudes a controller can invert (findings of fuzz_model).
+TEST(CoreProcessModel, ValidateForBoundsAModelAgainstThePlant) {
+  const ProcessModel ok = table1_model();
+  EXPECT_NO_THROW(ok.validate_for(5, 0.1));
+  EXPECT_NO_THROW(ok.validate_for(0, 0.0));  // nothing known: validate() only
+  const auto refused = [](ProcessModel m, int n, const char* field) {
+    try {
+      m.validate_for(n, 0.1);
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+      return;
+    }
+    ADD_FAILURE() << field << " accepted";
+  };
+  refused(ok, 6, "n = 5 but the plant has n = 6");
+  ProcessModel m = ok;
+  m.theta = 0.1 * 1e5 * 1.01;  // just over 1e5 samples
+  refused(m, 5, "theta");
+  m = ok;
+  m.theta = 1e150;
+  refused(m, 5, "theta");
+  m = ok;
+  m.tau = std::numeric_limits<double>::max();
+  refused(m, 5, "tau");
+  m = ok;
+  m.tau = 6e-322;  // subnormal: Ts / tau is infinite
+  refused(m, 5, "tau");
+  m = ok;
+  m.gains(0) = 1e300;
+  refused(m, 5, "gains");
+  m = ok;
+  m.gains(1) = 5e-324;
+  m.gain_radius(1) = 0.0;
+  m.confident[1] = true;
+  refused(m, 5, "gains[1]");
+  m.confident[1] = false;  // an unsure tiny gain is not inverted: fine
+  EXPECT_NO_THROW(m.validate_for(5, 0.1));
+
+  ProcessModel g;  // a general model: directions must look like orthonormal columns
+  g.structure = StructureKind::general;
+  g.n = 2;
+  g.parameters = Eigen::VectorXd::Zero(4);
+  g.gains = Eigen::Vector2d(1.0, 0.5);
+  g.gain_radius = Eigen::Vector2d(0.1, 0.1);
+  g.confident = {true, true};
+  g.u = Eigen::Matrix2d::Identity();
+  g.v = Eigen::Matrix2d::Identity();
+  EXPECT_NO_THROW(g.validate_for(2, 0.1));
+  g.v *= 1e150;
+  refused(g, 2, "u/v");
 }
 
 }  // namespace

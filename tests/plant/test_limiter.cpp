@@ -239,5 +239,24 @@ TEST(PlantLimiter, SettingsValidation) {
   EXPECT_THROW(ActuatorLimiter(5, cs), std::invalid_argument);
 }
 
+// fuzz_command found limits of +-DBL_MAX making the bending moment of a clipped command
+// infinite and the applied input NaN. Such a set is now refused; at the largest accepted limits
+// the most extreme finite command is still projected to a finite, feasible input.
+TEST(PlantLimiter, ExtremeLimitsAreRefusedOrStayFinite) {
+  const double big = std::numeric_limits<double>::max();
+  EXPECT_THROW(ActuatorLimiter(5, custom(-big, big, 1.0, true)), std::invalid_argument);
+  const double m = core::ConstraintSet::kMaxLimit;
+  for (double lb : {1.0, m}) {
+    ActuatorLimiter lim(5, custom(-m, m, lb, true));
+    const Eigen::VectorXd cmd = vec({big, -big, big, 0.0, -big});
+    Eigen::VectorXd applied = Eigen::VectorXd::Zero(5);
+    const LimitResult& r = lim.enforce(cmd, applied, applied);
+    EXPECT_EQ(r.status, LimitStatus::limited);
+    ASSERT_TRUE(applied.allFinite()) << applied.transpose();
+    // Feasible to rounding at the scale of the limits.
+    EXPECT_TRUE(lim.feasible(applied, 1e-12 * m)) << applied.transpose();
+  }
+}
+
 }  // namespace
 }  // namespace cdlab::plant

@@ -7,7 +7,9 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
+#include "cdlab/core/process_model.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
 
 namespace cdlab::loopshaping {
@@ -81,6 +83,11 @@ double nominal_gain_margin(double tau, double theta, double lambda, double ts) {
   l.c = ts / tau;
   l.a = std::exp(-ts / tau);
   const double q = theta / ts;
+  // The scan below grows with the delay in samples; a model's theta is bounded by
+  // ProcessModel::kMaxDelaySamples, checked here too so the cast to int is always defined.
+  if (!(q <= core::ProcessModel::kMaxDelaySamples))
+    throw std::invalid_argument("nominal_gain_margin: theta / ts = " + std::to_string(q) +
+                                " is beyond 1e5 samples");
   l.delay = static_cast<int>(std::floor(q + 1e-9));
   double f = q - l.delay;
   if (f < 1e-9) f = 0.0;

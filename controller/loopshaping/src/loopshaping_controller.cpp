@@ -43,6 +43,7 @@ void LoopShapingController::set_model(const core::ProcessModel& model) {
     os << "LoopShapingController: model has n = " << model.n << ", the plant n = " << n_;
     throw std::invalid_argument(os.str());
   }
+  model.validate_for(n_, ts_);  // a model from the network: bounded (theta / Ts, magnitudes)
   LoopShapingDesign d = design_loop_shaping(model, settings_, ts_);  // throws first
   core::ModalBasis basis(model, settings_.fourier_min_n);
   const bool keep_running = running_ && design_ && design_->n == d.n;

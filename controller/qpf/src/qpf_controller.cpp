@@ -47,7 +47,7 @@ QpfController::QpfController(QpfSettings settings, core::ConstraintSet constrain
 }
 
 QpfController::QpfController(const core::ControllerContext& ctx)
-    : settings_(settings_from(ctx.settings, ctx.sample_time)) {}
+    : settings_(settings_from(ctx.settings, ctx.sample_time)), plant_n_(ctx.n) {}
 
 const core::ConstraintSet& QpfController::constraints() const {
   require_constraints("constraints()");
@@ -75,7 +75,7 @@ core::DesignReport QpfController::design_report() const {
 
 void QpfController::set_model(const core::ProcessModel& model) {
   require_constraints("set_model()");
-  model.validate();
+  model.validate_for(plant_n_, settings_.sample_time);  // a model from the network: bounded
   Eigen::MatrixXd g = model.matrix();
   const int n = model.n;
   if (g.rows() != n || g.cols() != n) {

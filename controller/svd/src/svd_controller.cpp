@@ -19,7 +19,9 @@ SvdController::SvdController(SvdSettings settings) : settings_(std::move(setting
 }
 
 SvdController::SvdController(const core::ControllerContext& ctx)
-    : SvdController(settings_from(ctx.settings, ctx.sample_time)) {}
+    : SvdController(settings_from(ctx.settings, ctx.sample_time)) {
+  plant_n_ = ctx.n;
+}
 
 const SvdDesign& SvdController::design() const {
   if (!design_) throw std::logic_error("SvdController::design: no model yet");
@@ -49,6 +51,7 @@ core::DesignReport SvdController::design_report() const {
 }
 
 void SvdController::set_model(const core::ProcessModel& model) {
+  model.validate_for(plant_n_, settings_.sample_time);  // a model from the network: bounded
   SvdDesign d = design_svd(model, settings_);  // throws before anything changes
   core::ModalBasis basis(model, settings_.fourier_min_n);
   // Take over from the last command when running (bumpless model change).

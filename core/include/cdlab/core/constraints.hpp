@@ -19,9 +19,12 @@ struct ConstraintSet {
   double bend_limit = 2.0;  ///< l_b, bound on |u_{i-1} - 2u_i + u_{i+1}|
   bool periodic = true;     ///< circular die (true) or flat web (false)
 
-  /// Throws std::invalid_argument naming the field when u_min > u_max, a limit is NaN, or
-  /// bend_limit < 0.
+  /// Throws std::invalid_argument naming the field when u_min > u_max, a limit is not finite or
+  /// larger in magnitude than kMaxLimit, or bend_limit < 0.
   void validate() const;
+  /// Largest |limit| accepted: far beyond any actuator, and far enough below the overflow of a
+  /// double that bending moments and projections of values inside the box stay finite.
+  static constexpr double kMaxLimit = 1e100;
   static ConstraintSet cs1(bool periodic = true);  ///< -1 <= u <= 1, l_b = 2
   static ConstraintSet cs2(bool periodic = true);  ///< -10 <= u <= 10, l_b = 10
 };

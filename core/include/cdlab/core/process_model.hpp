@@ -35,6 +35,17 @@ struct ProcessModel {
   /// Throws std::invalid_argument naming the field when sizes disagree or a value is not
   /// finite (tau <= 0, theta < 0, gains/radius/confident of different lengths, ...).
   void validate() const;
+
+  /// Bounds beyond validate() for a model a controller designs on: a model arrives over DDS
+  /// from anyone, and a finite but absurd one (theta / Ts = 1e150, gains of 1e300) would make a
+  /// design loop run for ever or a command overflow. Values far beyond any sheet process.
+  static constexpr double kMaxDelaySamples = 1e5;  ///< theta / Ts (the scenario's limit)
+  static constexpr double kMaxLagSamples = 1e9;    ///< tau / Ts and Ts / tau
+  static constexpr double kMaxMagnitude = 1e100;   ///< |parameters|, |gains|, gain radius
+  /// validate(), then: n equals plant_n (when plant_n > 0), theta / sample_time, tau /
+  /// sample_time and sample_time / tau within the limits above (when sample_time > 0), every parameter, gain
+  /// and radius within +-kMaxMagnitude. Throws std::invalid_argument naming the field.
+  void validate_for(int plant_n, double sample_time) const;
   /// G_m, the n x n steady-state model matrix.
   Eigen::MatrixXd matrix() const;
   /// One gain per direction (length n): expands circulant pairs; identity map otherwise.

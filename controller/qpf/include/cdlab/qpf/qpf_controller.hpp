@@ -127,6 +127,7 @@ class QpfController final : public core::ControllerCore {
   QpfSettings settings_;
   std::optional<core::ConstraintSet> constraints_;
   int n_ = 0;
+  int plant_n_ = 0;  // from the context; 0: not known (a model of any n is accepted)
   bool started_ = false;
   double alpha_ = 0.0;
 

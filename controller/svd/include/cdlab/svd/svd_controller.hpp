@@ -69,6 +69,8 @@ class SvdController final : public core::ControllerCore {
   void install(SvdDesign design, core::ModalBasis basis);
 
   SvdSettings settings_;
+
+  int plant_n_ = 0;  // from the context; 0: not known (a model of any n is designed)
   std::optional<SvdDesign> design_;
   core::ModalBasis basis_;  // of the model design_ was made for
   Eigen::VectorXd setpoint_;
