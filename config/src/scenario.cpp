@@ -2,11 +2,14 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <cctype>
+#include <climits>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "cdlab/core/pseudo_svd.hpp"
 
@@ -56,15 +59,21 @@ double get_double(const toml::table& t, const std::string& key, const std::strin
   throw ScenarioError(join(where, key), "must be a number");
 }
 
+// TOML integers are 64-bit; every caller gives the range it can hold, so a value never wraps
+// when it is narrowed (identification.tests = 4294967301 is refused, not run as 5).
 long long get_int(const toml::table& t, const std::string& key, const std::string& where,
-                  long long fallback, bool required = false) {
+                  long long fallback, long long lo, long long hi, bool required = false) {
   const auto* node = t.get(key);
   if (!node) {
     if (required) throw ScenarioError(join(where, key), "missing");
     return fallback;
   }
   if (!node->is_integer()) throw ScenarioError(join(where, key), "must be an integer");
-  return node->as_integer()->get();
+  const long long v = node->as_integer()->get();
+  if (v < lo || v > hi)
+    throw ScenarioError(join(where, key), "must be an integer in " + std::to_string(lo) + ".." +
+                                              std::to_string(hi) + ", got " + std::to_string(v));
+  return v;
 }
 
 bool get_bool(const toml::table& t, const std::string& key, const std::string& where,
@@ -123,6 +132,27 @@ void require_component_name(const std::string& name, const std::string& key) {
           "\"" + name + "\" is a component of its own, not a controller");
 }
 
+// Names that become file names (run folders, figures/time_<arm>.dat), gnuplot titles and DDS
+// strings: letters, digits, '.', '_' and '-', starting with a letter or digit (so never "." or
+// ".." or an option), at most 64 characters. Anything else is refused at validation.
+void require_safe_name(const std::string& name, const std::string& key) {
+  bool ok = !name.empty() && name.size() <= limits::kMaxNameLength &&
+            std::isalnum(static_cast<unsigned char>(name[0]));
+  for (const char c : name)
+    ok = ok && c > 0 &&
+         (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-');
+  if (!ok) {
+    // Quote the refused name only when it is printable, so a message stays one line.
+    bool printable = name.size() <= 200;
+    for (const char c : name)
+      printable = printable && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+    throw ScenarioError(key, "must be a name of 1-" + std::to_string(limits::kMaxNameLength) +
+                                 " characters A-Z, a-z, 0-9, '.', '_', '-' starting with a "
+                                 "letter or digit" +
+                                 (printable ? ", got \"" + name + "\"" : std::string()));
+  }
+}
+
 core::SettingsTable::Value setting_value(const toml::node& v, const std::string& key) {
   if (const auto* i = v.as_integer()) return static_cast<std::int64_t>(i->get());
   if (const auto* d = v.as_floating_point()) {
@@ -148,6 +178,102 @@ std::string fmt(double x) {
   std::ostringstream s;
   s << x;
   return s.str();
+}
+
+// An array of distinct 0-based actuator indices below n.
+std::vector<int> actuator_list(const toml::node& node, const std::string& key, int n) {
+  const auto* arr = node.as_array();
+  if (!arr) throw ScenarioError(key, "must be an array of actuator indices");
+  std::vector<int> out;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const std::string wi = key + "[" + std::to_string(i) + "]";
+    const auto x = (*arr)[i].value<double>();
+    require(x && std::isfinite(*x) && *x == std::floor(*x) && *x >= 0 && *x < n, wi,
+            "must be an actuator index in 0.." + std::to_string(n - 1) +
+                (x ? ", got " + fmt(*x) : std::string()));
+    const int a = static_cast<int>(*x);
+    require(std::find(out.begin(), out.end(), a) == out.end(), wi,
+            "actuator " + std::to_string(a) + " appears twice");
+    out.push_back(a);
+  }
+  return out;
+}
+
+// plant.matrix: n arrays of n finite numbers, row by row.
+Eigen::MatrixXd get_matrix(const toml::table& t, const std::string& key, const std::string& where,
+                           int n) {
+  const std::string k = join(where, key);
+  const auto* rows = t.get(key)->as_array();
+  const std::string shape =
+      "must be an array of n = " + std::to_string(n) + " rows of " + std::to_string(n) + " numbers";
+  if (!rows) throw ScenarioError(k, shape);
+  require(static_cast<long long>(rows->size()) == n, k,
+          shape + ", got " + std::to_string(rows->size()) + " rows");
+  Eigen::MatrixXd g(n, n);
+  for (int i = 0; i < n; ++i) {
+    const std::string ki = k + "[" + std::to_string(i) + "]";
+    const auto* row = (*rows)[static_cast<std::size_t>(i)].as_array();
+    if (!row) throw ScenarioError(ki, "must be an array of " + std::to_string(n) + " numbers");
+    require(static_cast<long long>(row->size()) == n, ki,
+            "must have " + std::to_string(n) + " numbers, got " + std::to_string(row->size()));
+    for (int j = 0; j < n; ++j) {
+      const auto x = (*row)[static_cast<std::size_t>(j)].value<double>();
+      if (!x || !std::isfinite(*x))
+        throw ScenarioError(ki + "[" + std::to_string(j) + "]", "must be a finite number");
+      g(i, j) = *x;
+    }
+  }
+  return g;
+}
+
+// The memory bump identification needs, bounded before anything is built: the least-squares
+// regressor and its m x m covariance, and the step responses the dynamics fit keeps.
+void check_identification_size(const Scenario& s) {
+  const auto& p = s.plant;
+  const auto& id = s.identification;
+  const double n = p.n;
+  const bool general = p.structure == core::StructureKind::general;
+  const double m = general ? n * n : static_cast<double>(p.parameters.size());
+  require(m <= static_cast<double>(limits::kMaxIdentifiedParameters),
+          general ? "plant.n" : "plant.parameters",
+          "bump identification of " + fmt(m) + " parameters" +
+              (general ? " (n^2 for the general structure)" : std::string()) +
+              ", more than the limit of " + std::to_string(limits::kMaxIdentifiedParameters));
+  const double rows = n * id.tests * id.scans_per_test;
+  require(rows * m <= limits::kMaxRegressorValues, "identification.tests",
+          "the least-squares regressor would be (n x tests x scans_per_test) x parameters = " +
+              fmt(rows) + " x " + fmt(m) + ", more than " + fmt(limits::kMaxRegressorValues) +
+              " values; use fewer tests or scans");
+  const double wait = id.wait > 0 ? id.wait : p.theta + 8 * p.tau;
+  const double w = std::ceil(wait / p.sample_time - 1e-9);  // BumpPlan::wait_samples
+  require(static_cast<double>(id.tests) * (w + 1) * n <= limits::kMaxBufferedValues,
+          id.wait > 0 ? "identification.wait" : "plant.tau",
+          std::string(id.wait > 0 ? "" : "with the default wait theta + 8 tau, ") +
+              "the step responses would hold tests x (wait / sample_time + 1) x n = " +
+              fmt(static_cast<double>(id.tests) * (w + 1) * n) + " values, more than " +
+              fmt(limits::kMaxBufferedValues));
+  require(id.scans_per_test <= w, "identification.scans_per_test",
+          "must be at most the " + fmt(w) + " samples of the wait, got " +
+              std::to_string(id.scans_per_test));
+}
+
+// The text sent in RESET for a scenario whose matrix came from a file: the same table with
+// plant.matrix_file replaced by plant.matrix. toml++ writes every double with max_digits10
+// digits, so the numbers read back are the file's to the bit.
+std::string with_inline_matrix(const toml::table& root, const Eigen::MatrixXd& g) {
+  toml::table copy = root;
+  toml::table* plant = copy["plant"].as_table();
+  plant->erase("matrix_file");
+  toml::array rows;
+  for (Eigen::Index i = 0; i < g.rows(); ++i) {
+    toml::array row;
+    for (Eigen::Index j = 0; j < g.cols(); ++j) row.push_back(g(i, j));
+    rows.push_back(std::move(row));
+  }
+  plant->insert_or_assign("matrix", std::move(rows));
+  std::ostringstream out;
+  out << toml::toml_formatter{copy};
+  return out.str();
 }
 
 }  // namespace
@@ -187,7 +313,65 @@ const core::ConstraintSet& Scenario::constraint_set(const std::string& cs_name) 
   return it->second;
 }
 
-Scenario parse_scenario(const std::string& text, const std::string& origin) {
+namespace {
+
+/// Every arm's standby is an instance like the owner (kind, command, settings) with a lower
+/// strength, so its moves are the owner's and DDS ownership prefers the owner while it lives.
+/// A standby without a [controllers.NAME] table is the owner's copy with strength - 1.
+void check_standbys(Scenario& s) {
+  for (std::size_t i = 0; i < s.run.arms.size(); ++i) {
+    const ArmSpec& arm = s.run.arms[i];
+    if (arm.standby.empty()) continue;
+    const std::string w = "arms[" + std::to_string(i) + "].standby";
+    const ControllerSpec& owner = s.controllers.at(arm.controller);
+    const auto it = s.controllers.find(arm.standby);
+    if (it == s.controllers.end()) {
+      require(owner.strength > 1, w,
+              "the owner controllers." + owner.name +
+                  " has strength 1; a standby needs a lower one (give the owner more)");
+      require(s.controllers.size() < limits::kMaxControllers, "controllers",
+              "at most " + std::to_string(limits::kMaxControllers) + " instances");
+      ControllerSpec copy = owner;
+      copy.name = arm.standby;
+      copy.strength = owner.strength - 1;
+      s.controllers[arm.standby] = std::move(copy);
+      continue;
+    }
+    const ControllerSpec& sb = it->second;
+    const std::string key = "controllers." + sb.name;
+    require(sb.kind == owner.kind, key + ".kind",
+            "the standby of " + owner.name + " must be of its kind \"" + owner.kind + "\", got \"" +
+                sb.kind + "\"");
+    require(sb.command == owner.command && sb.args == owner.args, key + ".command",
+            "the standby of " + owner.name + " must run the same command and args");
+    require(sb.settings.values() == owner.settings.values(), key,
+            "the standby of " + owner.name +
+                " must have the same settings (its moves are the "
+                "owner's only then)");
+    require(sb.strength < owner.strength, key + ".strength",
+            "must be below the owner's (controllers." + owner.name + ".strength = " +
+                std::to_string(owner.strength) + "), got " + std::to_string(sb.strength));
+  }
+}
+
+}  // namespace
+
+long long arm_samples(const Scenario& s) {
+  return std::llround(s.run.duration / s.plant.sample_time);
+}
+
+long long swap_sample(const Scenario& s, const SwapSpec& swap) {
+  // Bounded before the cast: at < duration, and duration / Ts is validated first.
+  const double k = std::round(swap.at / s.plant.sample_time);
+  return k > static_cast<double>(limits::kMaxArmSamples) ? limits::kMaxArmSamples
+                                                         : static_cast<long long>(k);
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& origin, FileAccess files) {
+  if (text.size() > limits::kMaxTextBytes)
+    throw ScenarioError(origin, "scenario text has " + std::to_string(text.size()) +
+                                    " bytes, more than the limit of " +
+                                    std::to_string(limits::kMaxTextBytes));
   toml::table root;
   try {
     root = toml::parse(text, origin);
@@ -216,19 +400,16 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   const auto& sc = *table_at(root, "scenario", "", true);
   only_keys(sc, "scenario", {"name", "description"});
   s.name = get_string(sc, "name", "scenario", "", true);
-  require(!s.name.empty(), "scenario.name", "must not be empty");
+  require_safe_name(s.name, "scenario.name");
   s.description = get_string(sc, "description", "scenario", "");
 
   // ---- plant
   const auto& pt = *table_at(root, "plant", "", true);
   only_keys(pt, "plant",
-            {"n", "structure", "parameters", "matrix_file", "tau", "theta", "sample_time",
+            {"n", "structure", "parameters", "matrix", "matrix_file", "tau", "theta", "sample_time",
              "noise_variance"});
   auto& p = s.plant;
-  const long long n = get_int(pt, "n", "plant", 0, true);
-  require(n >= 2 && n <= 100000, "plant.n",
-          "must be an integer in 2..100000, got " + std::to_string(n));
-  p.n = static_cast<int>(n);
+  p.n = static_cast<int>(get_int(pt, "n", "plant", 0, 2, limits::kMaxLanes, true));
   const std::string kind = get_string(pt, "structure", "plant", "circulant");
   try {
     p.structure = core::structure_kind_from_string(kind);
@@ -237,19 +418,38 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
                         "must be circulant, toeplitz or general, got \"" + kind + "\"");
   }
   if (p.structure == core::StructureKind::general) {
-    p.matrix_file = get_string(pt, "matrix_file", "plant", "", true);
-    fs::path mf(p.matrix_file);
-    if (mf.is_relative() && origin.find('/') != std::string::npos)
-      mf = fs::path(origin).parent_path() / mf;
-    try {
-      p.matrix = core::GeneralStructure::load_matrix(mf.string());
-    } catch (const std::exception& e) {
-      throw ScenarioError("plant.matrix_file", e.what());
+    require(!pt.contains("parameters"), "plant.parameters",
+            "not used by the general structure (it takes matrix or matrix_file)");
+    require(pt.contains("matrix") != pt.contains("matrix_file"), "plant.matrix",
+            "the general structure needs exactly one of plant.matrix (inline) and "
+            "plant.matrix_file");
+    if (pt.contains("matrix")) {
+      p.matrix = get_matrix(pt, "matrix", "plant", p.n);
+    } else {
+      p.matrix_file = get_string(pt, "matrix_file", "plant", "", true);
+      // A scenario that came over DDS names a file on someone else's host: the orchestrator
+      // read the scenario from disk and sends the matrix inline.
+      require(files == FileAccess::resolve, "plant.matrix_file",
+              "not allowed in a scenario received over DDS; the orchestrator sends the matrix "
+              "inline (plant.matrix)");
+      require(!p.matrix_file.empty() && p.matrix_file.find('\0') == std::string::npos,
+              "plant.matrix_file", "must be a file name");
+      fs::path mf(p.matrix_file);
+      if (mf.is_relative() && origin.find('/') != std::string::npos)
+        mf = fs::path(origin).parent_path() / mf;
+      try {
+        p.matrix = core::GeneralStructure::load_matrix(mf.string());
+      } catch (const std::exception& e) {
+        throw ScenarioError("plant.matrix_file", e.what());
+      }
+      require(p.matrix.rows() == p.n, "plant.matrix_file",
+              "matrix is " + std::to_string(p.matrix.rows()) + " x " +
+                  std::to_string(p.matrix.cols()) + " but plant.n = " + std::to_string(p.n));
     }
-    require(p.matrix.rows() == p.n, "plant.matrix_file",
-            "matrix is " + std::to_string(p.matrix.rows()) + " x " +
-                std::to_string(p.matrix.cols()) + " but plant.n = " + std::to_string(p.n));
   } else {
+    for (const char* key : {"matrix", "matrix_file"})
+      require(!pt.contains(key), std::string("plant.") + key,
+              "only for structure = \"general\" (this plant is " + kind + ")");
     p.parameters = get_vector(pt, "parameters", "plant", true);
     const int m = static_cast<int>(p.parameters.size());
     const int max_m = p.structure == core::StructureKind::circulant ? p.n / 2 + 1 : p.n;
@@ -263,6 +463,17 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   require(p.theta >= 0, "plant.theta", "must be >= 0, got " + fmt(p.theta));
   p.sample_time = get_double(pt, "sample_time", "plant", 0.1);
   require(p.sample_time > 0, "plant.sample_time", "must be > 0, got " + fmt(p.sample_time));
+  // The plant keeps ceil(theta / Ts) + 2 inputs of n actuators (docs/DESIGN.md §3).
+  const double delay_samples = std::ceil(p.theta / p.sample_time);
+  require(delay_samples <= static_cast<double>(limits::kMaxDelaySamples), "plant.theta",
+          "theta / sample_time = " + fmt(delay_samples) +
+              " samples of delay, more than the "
+              "limit of " +
+              std::to_string(limits::kMaxDelaySamples));
+  require((delay_samples + 2) * p.n <= limits::kMaxBufferedValues, "plant.theta",
+          "the delay line would hold " + fmt((delay_samples + 2) * p.n) +
+              " values (n x theta / sample_time), more than the limit of " +
+              fmt(limits::kMaxBufferedValues));
   p.noise_variance = get_double(pt, "noise_variance", "plant", 0.04);
   require(p.noise_variance >= 0, "plant.noise_variance",
           "must be >= 0, got " + fmt(p.noise_variance));
@@ -270,8 +481,12 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   // ---- constraint sets
   const bool periodic = p.structure == core::StructureKind::circulant;
   if (const auto* cst = table_at(root, "constraint_sets", "", false)) {
+    require(cst->size() <= limits::kMaxConstraintSets, "constraint_sets",
+            "at most " + std::to_string(limits::kMaxConstraintSets) + " sets, got " +
+                std::to_string(cst->size()));
     for (const auto& [k, v] : *cst) {
       const std::string csname(k.str());
+      require_safe_name(csname, "constraint_sets");
       const std::string where = "constraint_sets." + csname;
       if (!v.is_table()) throw ScenarioError(where, "must be a table");
       const auto& t = *v.as_table();
@@ -286,6 +501,10 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
               "u_min (" + fmt(c.u_min) + ") must be below u_max (" + fmt(c.u_max) + ")");
       require(c.u_min <= 0 && c.u_max >= 0, where, "the operating point u = 0 must be allowed");
       require(c.bend_limit > 0, where + ".bend_limit", "must be > 0, got " + fmt(c.bend_limit));
+      for (const auto& [field, value] : {std::pair{"u_min", c.u_min}, std::pair{"u_max", c.u_max},
+                                         std::pair{"bend_limit", c.bend_limit}})
+        require(std::abs(value) <= core::ConstraintSet::kMaxLimit, where + "." + field,
+                "must be within +-1e100 (the plant's limiter refuses more), got " + fmt(value));
       s.constraint_sets[csname] = c;
     }
   }
@@ -304,29 +523,43 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     d.rho = get_double(*dt, "rho", "disturbance", 0.8);
     require(d.rho > -1 && d.rho < 1, "disturbance.rho", "must be in (-1, 1), got " + fmt(d.rho));
     d.sigma = get_double(*dt, "sigma", "disturbance", 0.12);
-    require(d.sigma >= 0, "disturbance.sigma", "must be >= 0, got " + fmt(d.sigma));
+    // A zero disturbance makes sigma_initial 0, and every arm's sigma_final is compared with
+    // it: the way to run without one is kind = "none".
+    if (d.kind != "none")
+      require(d.sigma > 0, "disturbance.sigma",
+              "must be > 0 (kind = \"none\" for no disturbance), got " + fmt(d.sigma));
+    else
+      require(d.sigma >= 0, "disturbance.sigma", "must be >= 0, got " + fmt(d.sigma));
   }
 
   // ---- identification
   if (const auto* it = table_at(root, "identification", "", false)) {
-    only_keys(*it, "identification",
-              {"mode", "tests", "actuators", "alpha", "wait", "scans_per_test", "estimate_variance",
-               "fit_dynamics", "constraint_set", "parameters", "gain_radius"});
+    only_keys(
+        *it, "identification",
+        {"mode", "tests", "actuators", "actuators_per_test", "alpha", "wait", "scans_per_test",
+         "estimate_variance", "fit_dynamics", "constraint_set", "parameters", "gain_radius"});
     auto& id = s.identification;
     const std::string w = "identification";
     id.mode = get_string(*it, "mode", w, "bump");
     require(id.mode == "bump" || id.mode == "given", "identification.mode",
             "must be bump or given, got \"" + id.mode + "\"");
-    id.tests = static_cast<int>(get_int(*it, "tests", w, 5));
-    require(id.tests >= 1 && id.tests <= 1000, "identification.tests",
-            "must be in 1..1000, got " + std::to_string(id.tests));
-    const Eigen::VectorXd act = get_vector(*it, "actuators", w);
-    for (Eigen::Index i = 0; i < act.size(); ++i) {
-      const double a = act(i);
-      require(a == std::floor(a) && a >= 0 && a < p.n,
-              "identification.actuators[" + std::to_string(i) + "]",
-              "must be an actuator index in 0.." + std::to_string(p.n - 1) + ", got " + fmt(a));
-      id.actuators.push_back(static_cast<int>(a));
+    id.tests = static_cast<int>(get_int(*it, "tests", w, 5, 1, limits::kMaxBumpTests));
+    if (const auto* an = it->get("actuators"))
+      id.actuators = actuator_list(*an, "identification.actuators", p.n);
+    if (const auto* apn = it->get("actuators_per_test")) {
+      const std::string key = "identification.actuators_per_test";
+      const auto* arr = apn->as_array();
+      if (!arr) throw ScenarioError(key, "must be an array of arrays of actuator indices");
+      require(!it->contains("actuators"), key,
+              "replaces identification.actuators; give only one of them");
+      require(static_cast<long long>(arr->size()) == id.tests, key,
+              "needs one array per test (identification.tests = " + std::to_string(id.tests) +
+                  "), got " + std::to_string(arr->size()));
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        const std::string wi = key + "[" + std::to_string(i) + "]";
+        id.actuators_per_test.push_back(actuator_list((*arr)[i], wi, p.n));
+        require(!id.actuators_per_test.back().empty(), wi, "must name at least one actuator");
+      }
     }
     if (id.actuators.empty()) id.actuators.push_back(p.n / 2);
     id.alpha = get_double(*it, "alpha", w, 1.0);
@@ -338,8 +571,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       require(id.wait > p.theta + 5 * p.tau, "identification.wait",
               "must exceed theta + 5 tau = " + fmt(p.theta + 5 * p.tau) +
                   " for steady state, got " + fmt(id.wait));
-    id.scans_per_test = static_cast<int>(get_int(*it, "scans_per_test", w, 1));
-    require(id.scans_per_test >= 1, "identification.scans_per_test", "must be >= 1");
+    id.scans_per_test =
+        static_cast<int>(get_int(*it, "scans_per_test", w, 1, 1, limits::kMaxScansPerTest));
     id.estimate_variance = get_bool(*it, "estimate_variance", w, false);
     id.fit_dynamics = get_bool(*it, "fit_dynamics", w, true);
     id.constraint_set = get_string(*it, "constraint_set", w, "CS-1");
@@ -363,10 +596,21 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   } else if (s.identification.actuators.empty()) {
     s.identification.actuators.push_back(p.n / 2);
   }
+  if (s.identification.mode == "bump") {
+    // The gains' 95% intervals scale with the noise: without noise they are empty, every
+    // sign looks certain, and an estimated variance is 0 / dof.
+    require(p.noise_variance > 0, "plant.noise_variance",
+            "must be > 0 for bump identification (the 95% intervals scale with it), got " +
+                fmt(p.noise_variance));
+    check_identification_size(s);
+  }
 
   // ---- controllers: [controllers.NAME]; the keys kind, command, args and strength are the
   // run's, every other key is the controller's own setting (validated by the controller).
   if (const auto* ct = table_at(root, "controllers", "", false)) {
+    require(ct->size() <= limits::kMaxControllers, "controllers",
+            "at most " + std::to_string(limits::kMaxControllers) + " instances, got " +
+                std::to_string(ct->size()));
     for (const auto& [k, v] : *ct) {
       const std::string name(k.str());
       const std::string where = "controllers." + name;
@@ -383,7 +627,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
           require_component_name(spec.kind, w);
         } else if (key == "command") {
           spec.command = get_string(*v.as_table(), "command", where, "");
-          require(!spec.command.empty(), w, "must not be empty");
+          require(!spec.command.empty() && spec.command.find('\0') == std::string::npos, w,
+                  "must be a program name or path");
         } else if (key == "args") {
           const auto* arr = vv.as_array();
           if (!arr) throw ScenarioError(w, "must be an array of strings");
@@ -393,7 +638,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
             spec.args.emplace_back(str->get());
           }
         } else if (key == "strength") {
-          const long long st = get_int(*v.as_table(), "strength", where, 10);
+          const long long st = get_int(*v.as_table(), "strength", where, 10, LLONG_MIN, LLONG_MAX);
           require(st >= 1 && st <= 29, w,
                   "must be in 1..29 (the identifier writes with 30), got " + std::to_string(st));
           spec.strength = static_cast<int>(st);
@@ -420,18 +665,36 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     require(s.run.settle_window > 0 && s.run.settle_window <= s.run.duration, "run.settle_window",
             "must be in (0, run.duration], got " + fmt(s.run.settle_window));
     s.run.closed_loop_noise = get_bool(*rt, "closed_loop_noise", "run", false);
-    const long long seed = get_int(*rt, "seed", "run", 1);
-    require(seed >= 0, "run.seed", "must be >= 0");
-    s.run.seed = static_cast<std::uint64_t>(seed);
+    s.run.seed = static_cast<std::uint64_t>(get_int(*rt, "seed", "run", 1, 0, LLONG_MAX));
   }
+  {
+    // Samples per arm, computed in double first: duration / Ts can be anything before the
+    // bound, and a cast of an out-of-range double is undefined.
+    const double samples = std::round(s.run.duration / p.sample_time);
+    require(samples >= 1, "run.duration",
+            "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+                fmt(s.run.duration));
+    require(samples <= static_cast<double>(limits::kMaxArmSamples), "run.duration",
+            "duration / sample_time = " + fmt(samples) +
+                " samples per arm, more than the limit "
+                "of " +
+                std::to_string(limits::kMaxArmSamples));
+    require(std::round(s.run.settle_window / p.sample_time) >= 1, "run.settle_window",
+            "must span at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+                fmt(s.run.settle_window));
+  }
+  const long long samples = arm_samples(s);
   if (const auto* an = root.get("arms")) {
     const auto* arr = an->as_array();
     if (!arr) throw ScenarioError("arms", "must be an array of tables ([[arms]])");
+    require(arr->size() <= limits::kMaxArms, "arms",
+            "at most " + std::to_string(limits::kMaxArms) + " arms, got " +
+                std::to_string(arr->size()));
     for (std::size_t i = 0; i < arr->size(); ++i) {
       const std::string w = "arms[" + std::to_string(i) + "]";
       const auto* t = (*arr)[i].as_table();
       if (!t) throw ScenarioError(w, "must be a table");
-      only_keys(*t, w, {"name", "controller", "constraint_set", "swaps"});
+      only_keys(*t, w, {"name", "controller", "constraint_set", "swaps", "standby"});
       ArmSpec a;
       a.controller = get_string(*t, "controller", w, "", true);
       require_component_name(a.controller, w + ".controller");
@@ -439,10 +702,18 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       require(s.constraint_sets.count(a.constraint_set) > 0, w + ".constraint_set",
               "no constraint set named \"" + a.constraint_set + "\"");
       a.name = get_string(*t, "name", w, a.controller + "-" + a.constraint_set);
+      require_safe_name(a.name, w + ".name");
+      // The identification phase records and seeds its noise under this name.
+      require(a.name != "identification", w + ".name",
+              "\"identification\" is the name of the identification phase");
       if (const auto* sn = t->get("swaps")) {
         const auto* sa = sn->as_array();
         if (!sa) throw ScenarioError(w + ".swaps", "must be an array of {at, to} tables");
+        require(sa->size() <= limits::kMaxSwapsPerArm, w + ".swaps",
+                "at most " + std::to_string(limits::kMaxSwapsPerArm) + " swaps, got " +
+                    std::to_string(sa->size()));
         double last = 0;
+        long long last_k = 0;
         for (std::size_t j = 0; j < sa->size(); ++j) {
           const std::string ws = w + ".swaps[" + std::to_string(j) + "]";
           const auto* st = (*sa)[j].as_table();
@@ -454,9 +725,29 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
           require_component_name(sw.to, ws + ".to");
           require(sw.at > last && sw.at < s.run.duration, ws + ".at",
                   "must increase and lie inside (0, run.duration), got " + fmt(sw.at));
+          // The hand-over happens at a sample: it must be one of the arm's, after sample 0
+          // (where the arm's controller starts) and after the previous swap's.
+          const long long k = swap_sample(s, sw);
+          require(k >= 1 && k < samples, ws + ".at",
+                  "lands on sample " + std::to_string(k) + ", outside the arm's samples 1.." +
+                      std::to_string(samples - 1) + " (sample_time " + fmt(p.sample_time) + ")");
+          require(k > last_k, ws + ".at",
+                  "lands on sample " + std::to_string(k) + " like the swap before it");
           last = sw.at;
+          last_k = k;
           a.swaps.push_back(sw);
         }
+      }
+      a.standby = get_string(*t, "standby", w, "");
+      if (!a.standby.empty()) {
+        require_component_name(a.standby, w + ".standby");
+        require(a.standby != a.controller, w + ".standby",
+                "must name another instance than the arm's controller \"" + a.controller + "\"");
+        // The standby shadows the arm's one controller; swaps would leave it shadowing the
+        // wrong one.
+        require(a.swaps.empty(), w + ".standby",
+                "an arm with a hot standby cannot have swaps (" + std::to_string(a.swaps.size()) +
+                    " given)");
       }
       for (const auto& other : s.run.arms)
         require(other.name != a.name, w + ".name", "duplicate arm name \"" + a.name + "\"");
@@ -464,15 +755,24 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     }
   }
   require(!s.run.arms.empty(), "arms", "at least one [[arms]] table is needed");
+  {
+    // Every arm's series (y and u per lane, thinned to kKeptSeriesSamples) is kept in memory
+    // for the report.
+    const double kept = static_cast<double>(std::min(samples, limits::kKeptSeriesSamples));
+    const double recorded = static_cast<double>(s.run.arms.size()) * kept * p.n;
+    require(recorded <= limits::kMaxRecordedValues, "arms",
+            "arms x kept samples x n = " + fmt(recorded) +
+                " recorded values, more than the limit of " + fmt(limits::kMaxRecordedValues) +
+                "; use fewer arms or a shorter run");
+  }
 
   // ---- paper reference numbers (for reports only)
   if (const auto* pr = table_at(root, "paper", "", false)) {
     only_keys(*pr, "paper", {"sigma", "model_gains", "gain_radius", "design"});
     if (const auto* sg = table_at(*pr, "sigma", "paper", false))
       for (const auto& [k, v] : *sg) {
-        auto x = v.value<double>();
-        if (!x) throw ScenarioError("paper.sigma." + std::string(k.str()), "must be a number");
-        s.paper.sigma[std::string(k.str())] = *x;
+        s.paper.sigma[std::string(k.str())] =
+            get_double(*sg, std::string(k.str()), "paper.sigma", 0, true);
       }
     const Eigen::VectorXd g = get_vector(*pr, "model_gains", "paper");
     s.paper.model_gains.assign(g.data(), g.data() + g.size());
@@ -482,11 +782,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       for (const auto& [ck, cv] : *dg) {
         const std::string w = "paper.design." + std::string(ck.str());
         if (!cv.is_table()) throw ScenarioError(w, "must be a table of fact = number");
-        for (const auto& [fk, fv] : *cv.as_table()) {
-          auto x = fv.value<double>();
-          if (!x) throw ScenarioError(w + "." + std::string(fk.str()), "must be a number");
-          s.paper.design[std::string(ck.str())][std::string(fk.str())] = *x;
-        }
+        for (const auto& [fk, fv] : *cv.as_table())
+          s.paper.design[std::string(ck.str())][std::string(fk.str())] =
+              get_double(*cv.as_table(), std::string(fk.str()), w, 0, true);
       }
   }
   // Every controller an arm names is an instance of the run; one without a table is the
@@ -494,11 +792,17 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   for (const auto& arm : s.run.arms)
     for (const auto& name : s.arm_controllers(arm))
       if (!s.controllers.count(name)) {
+        require(s.controllers.size() < limits::kMaxControllers, "controllers",
+                "at most " + std::to_string(limits::kMaxControllers) + " instances");
         ControllerSpec spec;
         spec.name = name;
         spec.kind = name;
         s.controllers[name] = std::move(spec);
       }
+  check_standbys(s);
+  // The text components receive: self-contained, so no component ever opens a file a
+  // message names (docs/DESIGN.md §7).
+  if (!p.matrix_file.empty()) s.source = with_inline_matrix(root, p.matrix);
   return s;
 }
 
@@ -549,11 +853,21 @@ Scenario load_scenario(const std::string& name_or_path) {
                                             ")");
     }
   }
-  std::ifstream in(path);
+  // Checked before reading: a scenario is a regular file of bounded size. The is_regular_file
+  // above follows the path, so the size is that of what will be opened.
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw ScenarioError(path.string(), "cannot be read");
+  if (size > limits::kMaxTextBytes)
+    throw ScenarioError(path.string(), "has " + std::to_string(size) +
+                                           " bytes, more than the limit of " +
+                                           std::to_string(limits::kMaxTextBytes));
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path.string(), "cannot be read");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return parse_scenario(buf.str(), path.string());
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(size));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  return parse_scenario(text, path.string(), FileAccess::resolve);
 }
 
 }  // namespace cdlab::config

@@ -1,8 +1,14 @@
 #include "cdlab/core/structure.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -137,9 +143,54 @@ Eigen::MatrixXd GeneralStructure::regressor(const Eigen::VectorXd& u) const {
   return phi;
 }
 
-Eigen::MatrixXd GeneralStructure::load_matrix(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("general structure: cannot open '" + path + "'");
+namespace {
+
+// The file's bytes, read only after the opened file is known to be a regular file below the
+// limit: a device (/dev/zero) would grow memory forever and a FIFO would block. The checks run
+// on the opened descriptor (fstat), so a path swapped after a check cannot slip through, and
+// O_NONBLOCK keeps the open itself from blocking on a FIFO.
+std::string read_bounded(const std::string& path, std::size_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0)
+    throw std::runtime_error("general structure: cannot open '" + path +
+                             "': " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    throw std::runtime_error("general structure: cannot stat '" + path + "'");
+  if (!S_ISREG(st.st_mode))
+    throw std::runtime_error("general structure: '" + path +
+                             "' is not a regular file (a directory, device or FIFO)");
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes)
+    throw std::runtime_error("general structure: '" + path + "' has " + std::to_string(st.st_size) +
+                             " bytes, more than the limit of " + std::to_string(max_bytes));
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[65536];
+  for (;;) {
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw std::runtime_error("general structure: cannot read '" + path + "'");
+    if (got == 0) break;
+    // The file may grow after fstat: the bound holds for what is read, not what was seen.
+    if (bytes.size() + static_cast<std::size_t>(got) > max_bytes)
+      throw std::runtime_error("general structure: '" + path + "' grew beyond the limit of " +
+                               std::to_string(max_bytes) + " bytes while being read");
+    bytes.append(buf, static_cast<std::size_t>(got));
+  }
+  return bytes;
+}
+
+}  // namespace
+
+// Error texts name the file, line and entry but never quote the file's contents: the path may
+// come from a scenario someone else wrote, and a message must not turn cdlab into a reader of
+// files it was never meant to show.
+Eigen::MatrixXd GeneralStructure::load_matrix(const std::string& path, std::size_t max_bytes) {
+  std::istringstream in(read_bounded(path, max_bytes));
   std::vector<std::vector<double>> rows;
   std::string line;
   int line_no = 0;
@@ -154,16 +205,13 @@ Eigen::MatrixXd GeneralStructure::load_matrix(const std::string& path) {
     std::vector<double> row;
     std::string token;
     while (ss >> token) {
+      const std::string where = "general structure: " + path + ":" + std::to_string(line_no) +
+                                ": entry " + std::to_string(row.size() + 1);
       char* end = nullptr;
       const double value = std::strtod(token.c_str(), &end);
-      if (end == token.c_str() || *end != '\0') {
-        throw std::runtime_error("general structure: " + path + ":" + std::to_string(line_no) +
-                                 ": '" + token + "' is not a number");
-      }
-      if (!std::isfinite(value)) {
-        throw std::runtime_error("general structure: " + path + ":" + std::to_string(line_no) +
-                                 ": value '" + token + "' is not finite");
-      }
+      if (end == token.c_str() || *end != '\0')
+        throw std::runtime_error(where + " is not a number");
+      if (!std::isfinite(value)) throw std::runtime_error(where + " is not finite");
       row.push_back(value);
     }
     if (row.empty()) continue;

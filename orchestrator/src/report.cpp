@@ -65,6 +65,23 @@ std::string find_gnuplot() {
 
 }  // namespace
 
+std::string gnuplot_string(const std::string& text) {
+  // In a single-quoted gnuplot string only '' is special (one quote); a line break would end
+  // the command, so control characters become spaces. Names are validated to a safe set
+  // (config), and this holds whatever reaches a script.
+  std::string out = "'";
+  for (const char c : text) {
+    if (c == '\'') {
+      out += "''";
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
 json model_json(const core::ProcessModel& m) {
   json j;
   j["params"] = vec(m.parameters);
@@ -155,10 +172,11 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
         figs / "gains.gp",
         "# Paper Figures 6/12: model gains with 95% confidence intervals, true gains (*).\n"
         "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set termoption noenhanced\n"
         "set output 'gains.svg'\n"
-        "set title '" +
-            s.name +
-            ": identified gains, 95% intervals, true gains'\n"
+        "set title " +
+            gnuplot_string(s.name + ": identified gains, 95% intervals, true gains") +
+            "\n"
             "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\n"
             "set logscale y 10\nset yrange [1e-3:*]\n"
             "set key top right\nset grid\n"
@@ -171,10 +189,12 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     write_file(
         figs / "gains_signed.gp",
         "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set termoption noenhanced\n"
         "set output 'gains_signed.svg'\n"
-        "set title '" +
-            s.name +
-            ": signed gains, 95% intervals (interval across 0: sign unsure)'\n"
+        "set title " +
+            gnuplot_string(s.name +
+                           ": signed gains, 95% intervals (interval across 0: sign unsure)") +
+            "\n"
             "set xlabel 'distinct gain (by spatial frequency)'\nset ylabel 'gain'\nset grid\n"
             "set xzeroaxis lt -1\n"
             "plot 'gains.dat' using 1:3:4 with yerrorbars title 'model gain +- radius', \\\n"
@@ -198,15 +218,16 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
         "# Paper Figures 8/13/14: steady-state profiles after control, initial disturbance "
         "dotted.\n"
         "set terminal svg size 800,500 dynamic background rgb 'white'\n"
+        "set termoption noenhanced\n"
         "set output 'final_profiles.svg'\n"
-        "set title '" +
-        s.name +
-        ": final profiles'\nset xlabel 'position'\nset ylabel 'y'\n"
+        "set title " +
+        gnuplot_string(s.name + ": final profiles") +
+        "\nset xlabel 'position'\nset ylabel 'y'\n"
         "set grid\nset key outside right\n"
         "plot 'final_profiles.dat' using 1:2 with lines dt 3 lw 2 title 'initial disturbance'";
     for (std::size_t a = 0; a < r.records.size(); ++a)
       gp += ", \\\n     'final_profiles.dat' using 1:" + std::to_string(a + 3) +
-            " with linespoints lw 2 title '" + r.records[a].metrics().name + "'";
+            " with linespoints lw 2 title " + gnuplot_string(r.records[a].metrics().name);
     write_file(figs / "final_profiles.gp", gp + "\n");
   }
   // ---- figures 9-11: time responses per arm
@@ -224,24 +245,26 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     const long n = rec.outputs().front().size();
     const long shown = std::min<long>(n, 12);  // a readable number of traces
     const long stride = std::max<long>(1, n / shown);
+    const std::string data = gnuplot_string("time_" + name + ".dat");
     std::string gp =
         "# Paper Figures 9-11: time response of the profile (top) and inputs (bottom).\n"
         "set terminal svg size 900,700 dynamic background rgb 'white'\n"
-        "set output 'time_" +
-        name +
-        ".svg'\n"
-        "set multiplot layout 2,1 title '" +
-        s.name + ", " + name +
-        "'\n"
+        "set termoption noenhanced\n"
+        "set output " +
+        gnuplot_string("time_" + name + ".svg") +
+        "\n"
+        "set multiplot layout 2,1 title " +
+        gnuplot_string(s.name + ", " + name) +
+        "\n"
         "set grid\nunset key\nset ylabel 'y (noise free)'\n"
         "plot for [i=2:" +
-        std::to_string(n + 1) + ":" + std::to_string(stride) + "] 'time_" + name +
-        ".dat' using 1:i with lines\n"
+        std::to_string(n + 1) + ":" + std::to_string(stride) + "] " + data +
+        " using 1:i with lines\n"
         "set xlabel 'time'\nset ylabel 'applied u'\n"
         "plot for [i=" +
         std::to_string(n + 2) + ":" + std::to_string(2 * n + 1) + ":" + std::to_string(stride) +
-        "] 'time_" + name +
-        ".dat' using 1:i with lines\n"
+        "] " + data +
+        " using 1:i with lines\n"
         "unset multiplot\n";
     write_file(figs / ("time_" + name + ".gp"), gp);
   }

@@ -45,5 +45,13 @@ for dir in core config idl plant identifier controller/sdk controller/node exper
   [[ -n "$hits" ]] && bad "a shipped controller kind is named in $dir:"$'\n'"$hits"
 done
 
+# Nothing runs a shell: child processes start from an argument vector (ChildProcess), so no
+# scenario text, name or CLI value can become shell syntax. Comments may mention the calls.
+shell_hits=$(find "$SRC" \( -path "$SRC/build*" -o -path "$SRC/.git" \) -prune -o \
+               \( -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.cc' \) -print0 |
+             xargs -0 -r awk '{ code = $0; sub(/\/\/.*/, "", code);
+                                if (code ~ /(std::system|[^_a-zA-Z.>]system|popen|execl|execlp)[ ]*\(/) print FILENAME ":" FNR ": " $0 }')
+[[ -n "$shell_hits" ]] && bad "a shell is started (use ChildProcess with an argument vector):"$'\n'"$shell_hits"
+
 [[ $status -eq 0 ]] && echo "architecture: dependency rules hold"
 exit $status

@@ -1,9 +1,14 @@
-// Structures: hand-written matrices, the regressor identity Phi(u) c = G(c) u, file loading.
+// Structures: hand-written matrices, the regressor identity Phi(u) c = G(c) u, file loading
+// (bounded, never quoting the file).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "cdlab/core/structure.hpp"
 
@@ -128,4 +133,48 @@ TEST(CoreStructure, GeneralLoadsMatrixFileAndParametersAreRowMajor) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string load_error(const std::string& path, std::size_t max_bytes) {
+  try {
+    (void)GeneralStructure::load_matrix(path, max_bytes);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << path << " loaded";
+  return {};
+}
+
+}  // namespace
+
+// A matrix file is untrusted: only a regular file below the byte limit is read (a device would
+// grow memory without end, a FIFO would block), and no error quotes what the file holds.
+TEST(CoreStructure, GeneralLoadMatrixIsBoundedAndQuotesNothing) {
+  const std::string dir = ::testing::TempDir() + "cdlab_core_load_" + std::to_string(::getpid());
+  ASSERT_EQ(::mkdir(dir.c_str(), 0700), 0);
+  const std::string path = dir + "/m.txt";
+  const std::string secret = "SECRET-c0ffee";
+  for (const std::string& body :
+       std::vector<std::string>{secret + "\n", "1 2\n3 " + secret + "\n", "1 2\n" + secret + " 4\n",
+                                "1 2\n3 -" + secret + "e5\n"}) {
+    std::ofstream(path) << body;
+    const std::string what = load_error(path, GeneralStructure::kMaxFileBytes);
+    EXPECT_EQ(what.find("SECRET"), std::string::npos) << what;
+    EXPECT_NE(what.find(path), std::string::npos) << "names the file: " << what;
+  }
+  // The limit counts bytes: 8 bytes pass a limit of 8 and fail one of 7.
+  std::ofstream(path) << "1 2\n3 4\n";
+  EXPECT_EQ(GeneralStructure::load_matrix(path, 8).rows(), 2);
+  EXPECT_NE(load_error(path, 7).find("limit"), std::string::npos);
+  EXPECT_NE(load_error("/dev/zero", 1 << 20).find("not a regular file"), std::string::npos);
+  EXPECT_NE(load_error(dir, 1 << 20).find("not a regular file"), std::string::npos);
+  const std::string fifo = dir + "/fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(load_error(fifo, 1 << 20).find("not a regular file"), std::string::npos);
+  std::remove(fifo.c_str());
+  std::remove(path.c_str());
+  ::rmdir(dir.c_str());
+}
+
 }  // namespace cdlab::core

@@ -13,6 +13,7 @@ BumpPlan scenario_bump_plan(const config::Scenario& s) {
   plan.name = s.name;
   plan.n = s.plant.n;
   plan.actuators = id.actuators;
+  plan.actuators_per_test = id.actuators_per_test;
   plan.tests = id.tests;
   plan.scans = id.scans_per_test;
   plan.sample_time = s.plant.sample_time;

@@ -1,10 +1,12 @@
 #pragma once
 // A scenario: every number of one experiment (docs/DESIGN.md §7), loaded from TOML and validated up
-// front. Errors name the key and the problem ("plant.n: must be an integer >= 2, got -3").
+// front. Errors name the key and the problem ("plant.n: must be an integer in 2..2000, got -3").
 // Components receive the scenario's text in the Control reset, so a component on another
-// host needs no copy of the file.
+// host needs no copy of the file; that text is self-contained (a matrix file is inlined) and a
+// component never opens a file a message names.
 
 #include <Eigen/Dense>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -17,6 +19,46 @@
 #include "cdlab/core/structure.hpp"
 
 namespace cdlab::config {
+
+/// Upper limits of a scenario (docs/DESIGN.md §7 "Limits"). They keep one run's memory to
+/// about a GiB and every count inside the type it is stored in; the values are far above the
+/// paper's scenarios and allow the 1000-lane ones.
+namespace limits {
+inline constexpr long long kMaxLanes = 2000;                          ///< plant.n
+inline constexpr std::size_t kMaxTextBytes = std::size_t{128} << 20;  ///< scenario text
+inline constexpr long long kMaxDelaySamples = 100000;                 ///< ceil(theta / Ts)
+inline constexpr long long kMaxArmSamples = 10000000;                 ///< round(duration / Ts)
+/// Values buffered per lane and sample: the delay line (n x (delay + 2)) and the bump tests'
+/// step responses (tests x (wait samples + 1) x n), each.
+inline constexpr double kMaxBufferedValues = 2e7;
+/// Samples per arm a run keeps for its figures at most (experiment::ArmRecorder thins longer
+/// arms to this many).
+inline constexpr long long kKeptSeriesSamples = 16384;
+/// arms x min(samples per arm, kKeptSeriesSamples) x n: the values a run keeps for its report
+/// (y and u of each kept sample).
+inline constexpr double kMaxRecordedValues = 5e7;
+/// Parameters least squares identifies (general: n^2); its covariance is m x m.
+inline constexpr long long kMaxIdentifiedParameters = 2000;
+/// Entries of the least-squares regressor, (n x tests x scans_per_test) x m.
+inline constexpr double kMaxRegressorValues = 2e7;
+inline constexpr long long kMaxBumpTests = 1000;    ///< identification.tests
+inline constexpr long long kMaxScansPerTest = 100;  ///< identification.scans_per_test
+inline constexpr std::size_t kMaxArms = 64;         ///< [[arms]]
+inline constexpr std::size_t kMaxSwapsPerArm = 64;  ///< arms[i].swaps
+inline constexpr std::size_t kMaxControllers = 32;  ///< controller instances (one process each)
+inline constexpr std::size_t kMaxConstraintSets = 32;
+inline constexpr std::size_t kMaxNameLength = 64;  ///< scenario, arm and constraint set names
+}  // namespace limits
+
+/// Whether parse_scenario may read the file plant.matrix_file names (docs/DESIGN.md §7).
+enum class FileAccess {
+  /// A scenario received over DDS (Control RESET): plant.matrix_file is refused without
+  /// touching the filesystem; the orchestrator sends the matrix inline (plant.matrix).
+  none,
+  /// The process that read the scenario from disk (cdlab run, cdlab check, a node's
+  /// --scenario): plant.matrix_file is read, relative to the scenario's folder.
+  resolve,
+};
 
 /// A scenario that cannot be used; what() names the key.
 class ScenarioError : public std::runtime_error {
@@ -32,9 +74,9 @@ class ScenarioError : public std::runtime_error {
 struct PlantSection {
   int n = 5;  ///< actuators = sensors
   core::StructureKind structure = core::StructureKind::circulant;
-  Eigen::VectorXd parameters;  ///< true c (circulant/toeplitz)
-  Eigen::MatrixXd matrix;      ///< general structure: the true G (from matrix_file)
-  std::string matrix_file;
+  Eigen::VectorXd parameters;    ///< true c (circulant/toeplitz)
+  Eigen::MatrixXd matrix;        ///< general structure: the true G (plant.matrix or matrix_file)
+  std::string matrix_file;       ///< as written in the scenario read from disk (else empty)
   double tau = 1.0;              ///< time constant
   double theta = 1.0;            ///< transport delay
   double sample_time = 0.1;      ///< Ts
@@ -50,9 +92,12 @@ struct DisturbanceSection {
 };
 
 struct IdentificationSection {
-  std::string mode = "bump";       ///< "bump": run bump tests; "given": use `parameters`
-  int tests = 5;                   ///< bump tests
-  std::vector<int> actuators;      ///< 0-based actuators stepped together in each test
+  std::string mode = "bump";   ///< "bump": run bump tests; "given": use `parameters`
+  int tests = 5;               ///< bump tests
+  std::vector<int> actuators;  ///< 0-based actuators stepped together in each test
+  /// Per test, the actuators it steps (empty: every test steps `actuators`); a general plant
+  /// needs tests whose inputs span R^n.
+  std::vector<std::vector<int>> actuators_per_test;
   double alpha = 1.0;              ///< bump size; 0 = largest the constraint set allows
   double wait = 0.0;               ///< time per step; 0 = theta + 8 tau
   int scans_per_test = 1;          ///< steady-state scans per test (paper: 1)
@@ -85,6 +130,9 @@ struct ArmSpec {
   std::string controller;       ///< controller instance active at t = 0
   std::string constraint_set;   ///< name of a constraint set
   std::vector<SwapSpec> swaps;  ///< live controller swaps during the arm
+  /// Hot-standby instance of `controller` (empty: none): same kind and settings, lower
+  /// ownership strength, activated with the owner; takes over when the owner dies.
+  std::string standby;
 };
 
 struct RunSection {
@@ -115,7 +163,10 @@ struct Scenario {
   std::map<std::string, ControllerSpec> controllers;  ///< by instance name
   RunSection run;
   PaperReference paper;
-  std::string source;  ///< the TOML text it was parsed from
+  /// The scenario's TOML text, self-contained: what components receive in RESET and the run
+  /// record keeps. It is the text parsed, except that a plant.matrix_file read from disk is
+  /// replaced by the matrix inline (plant.matrix, the same numbers to the bit).
+  std::string source;
   std::string origin;  ///< file path or "<control>"
 
   const core::ConstraintSet& constraint_set(const std::string& name) const;
@@ -128,9 +179,19 @@ struct Scenario {
 /// The true distinct gains (circulant: by spatial frequency; otherwise signed pseudo-SVD).
 Eigen::VectorXd true_gains(const Scenario& s);
 
-/// Parses and validates TOML text; `origin` names it in messages. Throws ScenarioError.
-Scenario parse_scenario(const std::string& toml_text, const std::string& origin);
-/// Loads a scenario file, or a shipped scenario by name ("paper-5x5"). Throws ScenarioError.
+/// Samples of every arm: round(run.duration / plant.sample_time), 1..limits::kMaxArmSamples.
+long long arm_samples(const Scenario& s);
+/// The sample of its arm a scheduled swap takes effect at: round(at / plant.sample_time).
+long long swap_sample(const Scenario& s, const SwapSpec& swap);
+
+/// Parses and validates TOML text; `origin` names it in messages (and, with
+/// FileAccess::resolve, is the path relative matrix files are found from). Throws
+/// ScenarioError, never quoting a file's contents. The default is what a component that
+/// received the text over DDS must use.
+Scenario parse_scenario(const std::string& toml_text, const std::string& origin,
+                        FileAccess files = FileAccess::none);
+/// Loads a scenario file (a regular file of at most limits::kMaxTextBytes), or a shipped
+/// scenario by name ("paper-5x5"), with FileAccess::resolve. Throws ScenarioError.
 Scenario load_scenario(const std::string& name_or_path);
 /// Directories searched for shipped scenarios, in order.
 std::vector<std::string> scenario_search_path();

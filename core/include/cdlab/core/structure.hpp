@@ -7,6 +7,7 @@
 // where Phi(u) is the n x m regressor least squares needs (docs/DESIGN.md §4).
 
 #include <Eigen/Dense>
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -74,8 +75,14 @@ class GeneralStructure final : public Structure {
   int parameter_count() const override { return n_ * n_; }
   Eigen::MatrixXd matrix(const Eigen::VectorXd& c) const override;
   Eigen::MatrixXd regressor(const Eigen::VectorXd& u) const override;
-  /// Reads a square matrix; throws std::runtime_error naming the file, line and problem.
-  static Eigen::MatrixXd load_matrix(const std::string& path);
+  /// Largest matrix file load_matrix reads by default: a 2000 x 2000 matrix with 16 digits
+  /// per entry fits.
+  static constexpr std::size_t kMaxFileBytes = std::size_t{96} << 20;
+  /// Reads a square matrix from a regular file of at most max_bytes (checked before reading:
+  /// a device, FIFO or directory is refused without blocking). Throws std::runtime_error
+  /// naming the file, line, entry and problem; the message never quotes the file's contents.
+  static Eigen::MatrixXd load_matrix(const std::string& path,
+                                     std::size_t max_bytes = kMaxFileBytes);
   /// Row-major parameters of a matrix.
   static Eigen::VectorXd parameters_of(const Eigen::MatrixXd& g);
 

@@ -22,6 +22,11 @@ nlohmann::json model_json(const core::ProcessModel& model);
 /// values and text becomes {"values": ..., "text": ...}.
 nlohmann::json design_facts_json(const core::DesignReport& report);
 
+/// `text` as one single-quoted gnuplot string literal: quotes doubled, control characters
+/// (a line break would end the command) turned into spaces. Every string a .gp script gets
+/// from a scenario goes through it.
+std::string gnuplot_string(const std::string& text);
+
 nlohmann::json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r);
 /// The sigma table (initial and final per arm, ours and the paper's) as plain text.
 std::string sigma_table(const config::Scenario& s, const experiment::ExperimentResult& r);
