@@ -37,11 +37,29 @@ void ArmRecorder::add(long k, double t, const Eigen::VectorXd& y_clean,
     ++m_.constraint_violations;
   last_y_ = y_clean;
   last_u_ = applied;
-  if (keep_) {
-    t_.push_back(t);
-    y_.push_back(y_clean);
-    u_.push_back(applied);
+  if (keep_ && seen_++ % stride_ == 0) {
+    if (t_.size() == kMaxSeriesSamples) thin_series();
+    if ((seen_ - 1) % stride_ == 0) {
+      t_.push_back(t);
+      y_.push_back(y_clean);
+      u_.push_back(applied);
+    }
   }
+}
+
+// Keeps the even-numbered kept samples (samples 0, 2*stride, 4*stride, ... of the arm) and
+// doubles the stride, so the series stays a uniform subsample of the arm.
+void ArmRecorder::thin_series() {
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < t_.size(); i += 2, ++j) {
+    t_[j] = t_[i];
+    y_[j] = std::move(y_[i]);
+    u_[j] = std::move(u_[i]);
+  }
+  t_.resize(j);
+  y_.resize(j);
+  u_.resize(j);
+  stride_ *= 2;
 }
 
 ArmMetrics ArmRecorder::metrics() const {

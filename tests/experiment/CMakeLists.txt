@@ -1,3 +1,3 @@
-add_executable(cdlab_experiment_tests test_montecarlo.cpp)
+add_executable(cdlab_experiment_tests test_montecarlo.cpp test_metrics.cpp)
 target_link_libraries(cdlab_experiment_tests PRIVATE cdlab_experiment GTest::gtest_main cdlab_options)
 gtest_discover_tests(cdlab_experiment_tests TEST_PREFIX "experiment." DISCOVERY_TIMEOUT 60)

@@ -9,6 +9,7 @@
 //                   broke a min-max or bending row by more than 1e-4
 
 #include <Eigen/Dense>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -37,8 +38,15 @@ struct Event {
 };
 
 /// Accumulates one arm's samples; keeps the time series when asked (reports, figures).
+///
+/// The kept series is bounded: once it holds kMaxSeriesSamples samples, every other one is
+/// dropped and only every 2nd (then 4th, ...) further sample is kept, so a 10^6-sample soak
+/// keeps its figures (at a coarser time step) in bounded memory. The metrics always use every
+/// sample.
 class ArmRecorder {
  public:
+  static constexpr std::size_t kMaxSeriesSamples = 16384;
+
   ArmRecorder(std::string name, std::string controller, core::ConstraintSet cs,
               Eigen::VectorXd disturbance, double duration, double settle_window, bool keep_series);
   /// Sample k: noise-free output at t_k, the command answering k and the input applied on
@@ -48,6 +56,8 @@ class ArmRecorder {
   void event(Event e) { events_.push_back(std::move(e)); }
   ArmMetrics metrics() const;
 
+  /// Kept samples are every series_stride()-th sample of the arm.
+  long series_stride() const { return stride_; }
   const std::vector<double>& times() const { return t_; }
   const std::vector<Eigen::VectorXd>& outputs() const { return y_; }
   const std::vector<Eigen::VectorXd>& inputs() const { return u_; }
@@ -57,6 +67,8 @@ class ArmRecorder {
   const Eigen::VectorXd& final_input() const { return last_u_; }
 
  private:
+  void thin_series();
+
   ArmMetrics m_;
   core::ConstraintSet cs_;
   Eigen::VectorXd d_;
@@ -64,6 +76,8 @@ class ArmRecorder {
   double sum_sq_ = 0.0;
   long count_ = 0;
   bool keep_;
+  long stride_ = 1;
+  long seen_ = 0;  // samples added (kept or not)
   std::vector<double> t_;
   std::vector<Eigen::VectorXd> y_, u_;
   std::vector<Event> events_;

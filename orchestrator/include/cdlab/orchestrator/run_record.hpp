@@ -1,20 +1,52 @@
 #pragma once
 // The run record: every Profile, AppliedInput, command, model and event of a run in one
-// SQLite file. Each row is committed as it arrives (WAL journal, synchronous=NORMAL), so a
-// crash of the orchestrator loses at most the sample being written. Vectors are stored as
-// JSON arrays so `sqlite3 run.sqlite` users can read them directly.
+// SQLite file (docs/DESIGN.md §10). Readers may poll it during a run: it is in WAL mode, and
+// every write waits up to kBusyTimeout for a reader's lock instead of failing. Profile and
+// AppliedInput rows are committed in batches (kBatchRows rows or kBatchAge, whichever comes
+// first; commit_if_due() ends a batch that aged while no rows came); every other row commits
+// at once, with the batch before it. So a kill -9 of the orchestrator loses at most the last
+// batch, and the file it leaves opens, passes integrity_check and holds a gap-free prefix of
+// the samples. close() leaves only run.sqlite (no -wal, no -shm). Vectors are stored as JSON
+// arrays so `sqlite3 run.sqlite` users can read them directly.
 
 #include <sqlite3.h>
 
 #include <Eigen/Dense>
+#include <chrono>
+#include <optional>
 #include <string>
 
 namespace cdlab::orchestrator {
 
+/// The plant's tally of commands it refused from one source in one arm (its command guard).
+struct RefusedCommands {
+  std::string arm;
+  std::string controller;  ///< the controller_id the commands carried
+  unsigned long long count = 0;
+  unsigned long long first_k = 0, last_k = 0;
+};
+
+/// The tally in a plant's Status INFO "refused N command(s) from 'ID' in arm A (samples F..L)";
+/// nullopt for any other text.
+std::optional<RefusedCommands> parse_refusal(const std::string& detail);
+
 class RunRecord {
  public:
-  /// Creates (or truncates) the database at `path`; throws std::runtime_error naming it.
+  /// Profile/AppliedInput rows per transaction at most.
+  static constexpr int kBatchRows = 256;
+  /// Age of the oldest uncommitted row at which its batch is committed (at the next row or
+  /// commit_if_due()).
+  static constexpr std::chrono::milliseconds kBatchAge{200};
+  /// How long a write waits for a lock held by a reader before the run fails.
+  static constexpr std::chrono::milliseconds kBusyTimeout{10000};
+  /// How long close() waits for readers to let go before it leaves the file in WAL mode.
+  static constexpr std::chrono::milliseconds kCloseTimeout{3000};
+
+  /// Opens the database at `path` and empties it (an existing file is reset through SQLite,
+  /// so a reader that has it open is not corrupted; a file that is no database is
+  /// overwritten). Throws std::runtime_error naming the path and the SQLite error.
   explicit RunRecord(const std::string& path);
+  /// close() when it was not called; an error then goes to stderr.
   ~RunRecord();
   RunRecord(const RunRecord&) = delete;
   RunRecord& operator=(const RunRecord&) = delete;
@@ -27,22 +59,52 @@ class RunRecord {
                const Eigen::VectorXd& command, const Eigen::VectorXd& u,
                const Eigen::VectorX<bool>& limited, unsigned flags, const std::string& reason);
   void model(unsigned version, const std::string& json);
+  /// One row of table `refused` (committed at once).
+  void refused(const RefusedCommands& r);
   void event(const std::string& arm, long long k, double t, const std::string& kind,
              const std::string& detail);
 
+  /// Commits the open batch if it is kBatchAge old (the run loop calls this on every pump).
+  void commit_if_due();
+  /// Commits the open batch, if any.
+  void commit();
+  /// Commits, checkpoints the WAL into the file and switches it to a rollback journal, so
+  /// only `path` remains; then closes. If a reader keeps the file open for kCloseTimeout,
+  /// the file stays in WAL mode (complete, checkpointed) and a warning goes to stderr. Throws
+  /// on any other SQLite error. Idempotent.
+  void close();
+
  private:
   void exec(const char* sql);
+  /// The first column of the first row of `sql` ("" when it returns no row).
+  std::string query_text(const char* sql);
+  /// query_text() that returns the SQLite result code instead of throwing.
+  int try_query(const char* sql, std::string& text);
+  void reset_foreign_file();
+  void drop_all_tables();
   sqlite3_stmt* prepare(const char* sql);
   void step(sqlite3_stmt* st);
   /// Binds `values` to parameters 1, 2, ... of `st` in order and steps it (one row).
   template <class... Values>
   void insert(sqlite3_stmt* st, const Values&... values);
+  /// A Profile/AppliedInput row: opens a batch if none is open, commits it when full or old.
+  template <class... Values>
+  void batched(sqlite3_stmt* st, const Values&... values);
+  /// Any other row: committed at once, with the open batch.
+  template <class... Values>
+  void immediate(sqlite3_stmt* st, const Values&... values);
+  void begin();
+  [[noreturn]] void fail(const std::string& what, int rc) const;
+
   sqlite3* db_ = nullptr;
   std::string path_;
   sqlite3_stmt* profile_ = nullptr;
   sqlite3_stmt* applied_ = nullptr;
   sqlite3_stmt* model_ = nullptr;
   sqlite3_stmt* event_ = nullptr;
+  bool in_batch_ = false;
+  int batch_rows_ = 0;
+  std::chrono::steady_clock::time_point batch_start_{};
 };
 
 /// "[1.5,2,...]" with full double precision (round-trips exactly).
