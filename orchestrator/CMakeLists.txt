@@ -17,7 +17,8 @@ add_library(cdlab_orchestrator STATIC
   src/swap_coordinator.cpp
   src/phase_runner.cpp
   src/dds_run.cpp
-  src/remote.cpp)
+  src/remote.cpp
+  src/security_init.cpp)
 target_include_directories(cdlab_orchestrator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_orchestrator PUBLIC cdlab_experiment cdlab_dds cdlab_process
                       nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads

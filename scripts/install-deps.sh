@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libslicot-dev
   gnuplot-nox iproute2 procps clang-format python3
+  openssl tcpdump
 )
 if [[ "${1:-}" == "--system" ]]; then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.

@@ -1,4 +1,5 @@
 add_executable(bench_dds_roundtrip bench_roundtrip.cpp closed_loop.cpp)
 target_link_libraries(bench_dds_roundtrip PRIVATE cdlab_dds cdlab_core cdlab_process benchmark::benchmark
+                      SQLite::SQLite3
                       cdlab_options)
 add_dependencies(bench_dds_roundtrip cdlab cdlab-plant cdlab-identifier cdlab-controller)

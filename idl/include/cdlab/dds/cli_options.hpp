@@ -6,11 +6,14 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "cdlab/dds/participant.hpp"
 
@@ -22,7 +25,10 @@ struct DdsOptions {
   NetworkSettings network;
 };
 
-inline void add_dds_options(CLI::App& app, DdsOptions& o) {
+/// Adds the DDS options to `app`. `role` is the DDS Security role this executable takes
+/// (kSecurityRoles: its identity and permissions when --security is given).
+inline void add_dds_options(CLI::App& app, DdsOptions& o, std::string_view role = {}) {
+  o.network.role = std::string(role);
   app.add_option("--domain", o.domain, "DDS domain id (isolates runs)")
       ->check(CLI::Range(0, 230))
       ->capture_default_str();
@@ -38,7 +44,25 @@ inline void add_dds_options(CLI::App& app, DdsOptions& o) {
   app.add_option("--dds-config", o.network.config,
                  "complete Cyclone DDS XML configuration (file:// URI or XML), replaces the "
                  "interface/peer options");
+  app.add_option("--security", o.network.security,
+                 "DDS Security: directory made by `cdlab security init` (authenticated, "
+                 "encrypted, per-role permissions; docs/SECURITY.md)")
+      ->type_name("DIR");
 }
+
+/// Check of an unsigned integer option (a seed, a sample index). CLI11 2.1 reads "-1" as
+/// 2^64 - 1 and saturates an overflow; this runs on the text before the conversion, so both are
+/// refused with the flag and the value.
+inline const CLI::Validator UnsignedInteger(
+    [](std::string& text) -> std::string {
+      std::uint64_t v = 0;
+      const char* end = text.data() + text.size();
+      const auto r = std::from_chars(text.data(), end, v);
+      if (text.empty() || r.ec != std::errc() || r.ptr != end)
+        return "must be an integer in 0..18446744073709551615, got " + text;
+      return {};
+    },
+    "UINT64", "unsigned integer");
 
 /// --parent-pid P: this process gets SIGTERM when its parent dies (Linux parent-death
 /// signal), so the components of a `cdlab run` never outlive an orchestrator killed with
