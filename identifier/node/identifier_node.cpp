@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
   CLI::App app{"cdlab-identifier: bump tests on the plant, least squares, 95% intervals, model"};
   cdlab::dds::DdsOptions dds;
   std::string id = "identifier";
-  cdlab::dds::add_dds_options(app, dds);
+  cdlab::dds::add_dds_options(app, dds, "identifier");
   app.add_option("--id", id, "component id on Status and ActuatorCommand")->capture_default_str();
   if (const auto rc = cdlab::dds::parse_command_line(app, argc, argv, "cdlab-identifier", &dds))
     return *rc;

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "cdlab/dds/error.hpp"
+
 namespace cdlab::dds {
 namespace {
 
@@ -12,6 +14,7 @@ constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
 constexpr auto kMaxWait = std::chrono::milliseconds(100);
 constexpr int kMaxDdsErrors = 20;
 constexpr dds_attach_t kControlToken = 1;
+constexpr std::string_view kOrchestrator = "orchestrator";
 
 }  // namespace
 
@@ -41,9 +44,35 @@ Component::Component(std::string id, const DdsOptions& options)
       participant_(options.domain, options.partition, options.network),
       controls_(participant_),
       status_writer_(participant_),
+      status_topic_(participant_),
       waitset_(participant_) {
+  // Volatile, unlike the other Status readers: only the orchestrator's liveliness matters
+  // here, and Cyclone 0.10 did not always report the lapse of a transient-local writer to a
+  // transient-local reader (measured: about one kill in four went unnoticed until the
+  // participant lease, 10 s); with a volatile reader every lapse came within the lease.
+  Qos q = reader_qos(TopicKind::status);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  dds_listener_t* l = dds_create_listener(&liveliness_);
+  if (l == nullptr) throw DdsError("dds_create_listener", DDS_RETCODE_OUT_OF_RESOURCES);
+  dds_lset_liveliness_changed(
+      l, [](dds_entity_t, const dds_liveliness_changed_status_t st, void* arg) {
+        auto* live = static_cast<Liveliness*>(arg);
+        const dds_instance_handle_t w = live->orchestrator_writer.load();
+        if (w != 0 && st.last_publication_handle == w &&
+            (st.not_alive_count_change > 0 || st.alive_count_change < 0))
+          live->lost.store(true);
+      });
+  const dds_entity_t reader =
+      dds_create_reader(participant_.subscriber(), status_topic_.get(), q.get(), l);
+  dds_delete_listener(l);
+  statuses_ = Entity(reader, "dds_create_reader");
+  statuses_condition_ =
+      Entity(dds_create_readcondition(statuses_.get(), DDS_ANY_STATE), "dds_create_readcondition");
   waitset_.attach(controls_.condition(), kControlToken);
+  attach(statuses_condition_.get());
   assign_string(status_sample_->component, id_);
+  stop_control_->command = cdlab_msg_CONTROL_STOP;
+  assign_string(stop_control_->target, id_);
 }
 
 Component::~Component() { StopSignals::clear_wake_guard(waitset_.guard()); }
@@ -139,6 +168,10 @@ void Component::handle_control(const cdlab_msg_Control& c) {
   if (c.command == cdlab_msg_CONTROL_RESET) {
     run_id_ = std::string(run);
     k_ = 0;
+    stopped_ = false;
+    // The orchestrator's Status may have come before its RESET.
+    orchestrator_seen_ = false;
+    if (orchestrator_alive_ && orchestrator_run_ == run_id_) orchestrator_found();
   }
   Answer a;
   try {
@@ -153,7 +186,54 @@ void Component::handle_control(const cdlab_msg_Control& c) {
             ? Answer::refuse(std::string(verb_name(c.command)) + " is not a command of " + id_)
             : Answer::ready(std::string(verb_name(c.command)) + ": nothing to do");
   last_answer_ = a;
+  if (c.command == cdlab_msg_CONTROL_STOP && a.kind == Answer::Kind::ready) stopped_ = true;
   answer(a, c);
+}
+
+void Component::watch_orchestrator() {
+  dds_sample_info_t info;
+  for (;;) {
+    void* buffer = status_in_.get();
+    if (check(dds_take(statuses_.get(), &buffer, &info, 1, 1), "dds_take") <= 0) break;
+    const cdlab_msg_Status& st = *status_in_;
+    // Invalid samples (instance state changes) carry the key, so this holds for both.
+    if (text(st.component) != kOrchestrator) continue;
+    orchestrator_alive_ = info.instance_state == DDS_IST_ALIVE;
+    if (!info.valid_data) continue;
+    orchestrator_run_.assign(text(st.run_id));
+    orchestrator_writer_ = info.publication_handle;
+    if (orchestrator_alive_ && !run_id_.empty() && orchestrator_run_ == run_id_)
+      orchestrator_found();
+  }
+  if (orchestrator_seen_ && (!orchestrator_alive_ || liveliness_.lost.load())) orchestrator_lost();
+}
+
+void Component::orchestrator_found() {
+  orchestrator_seen_ = true;
+  if (liveliness_.orchestrator_writer.exchange(orchestrator_writer_) != orchestrator_writer_)
+    liveliness_.lost.store(false);  // another writer: its lapse is still to come
+}
+
+void Component::orchestrator_lost() {
+  orchestrator_seen_ = false;
+  liveliness_.orchestrator_writer.store(0);
+  liveliness_.lost.store(false);
+  if (stopped_) return;  // the run ended with its STOP; the orchestrator just exited
+  stopped_ = true;
+  assign_string(stop_control_->run_id, run_id_);
+  Answer a;
+  try {
+    a = on_stop(*stop_control_);
+  } catch (const DdsError&) {
+    throw;
+  } catch (const std::exception& e) {
+    fault("STOP after the orchestrator of run " + run_id_ + " was lost: " + e.what());
+    return;
+  }
+  std::fprintf(stderr, "%s: the orchestrator of run %s is gone; stopped (%s)\n", id_.c_str(),
+               run_id_.c_str(), a.detail.c_str());
+  info("the orchestrator of run " + run_id_ +
+       " is gone (its Status lost liveliness): stopped as by STOP: " + a.detail);
 }
 
 void Component::handle_controls() {
@@ -171,6 +251,7 @@ int Component::run() {
       waitset_.wait(budget);
       handle_controls();
       if (stop_requested()) break;
+      watch_orchestrator();
       guarded("loop", [&] { on_wake(); });
       heartbeat_if_due();
       dds_errors = 0;

@@ -70,6 +70,10 @@ Qos writer_qos(TopicKind kind, std::int32_t ownership_strength) {
     dds_qset_ownership_strength(q.get(), ownership_strength);
     dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(kCommandLeaseMs));
   }
+  // Readers of Status keep the default (infinite) requested lease, so a Status writer of any
+  // lease matches; they still see a cdlab writer's instance go NOT_ALIVE when its lease lapses.
+  if (kind == TopicKind::status)
+    dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(kStatusLeaseMs));
   return q;
 }
 

@@ -24,6 +24,9 @@ bool executable_file(const fs::path& p) {
 
 std::vector<std::string> dds_arguments(const dds::DdsOptions& d) {
   std::vector<std::string> a{"--domain", std::to_string(d.domain), "--partition", d.partition};
+  // Each component takes its own role's files from the same directory.
+  if (!d.network.security.empty())
+    a.insert(a.end(), {"--security", fs::absolute(d.network.security).string()});
   if (!d.network.config.empty()) {
     a.insert(a.end(), {"--dds-config", d.network.config});
     return a;

@@ -1,5 +1,7 @@
 #include "control_channel.hpp"
 
+#include <algorithm>
+
 #include "cdlab/dds/component.hpp"
 
 namespace cdlab::orchestrator {
@@ -7,6 +9,8 @@ namespace cdlab::orchestrator {
 namespace {
 constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
 constexpr const char* kSelf = "orchestrator";
+// Status is keyed by component, so anyone can make up run ids; only this many are kept.
+constexpr std::size_t kMaxOtherRuns = 16;
 }  // namespace
 
 ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id,
@@ -43,16 +47,45 @@ unsigned long long ControlChannel::send(const Command& c) {
 }
 
 void ControlChannel::drain(const EventSink& events) {
-  while (statuses_.take()) {
+  dds_sample_info_t info;
+  while (statuses_.take(info)) {
     const cdlab_msg_Status& st = statuses_.sample();
+    // Samples without data (instance state changes) carry the key, the component id.
     const std::string component(dds::text(st.component));
-    if (component == kSelf) continue;
+    const bool alive = info.instance_state == DDS_IST_ALIVE;
+    if (component == kSelf) {
+      // Our own Status comes back too; another run id is another orchestrator (its instance
+      // is shared with ours, so its state says nothing about the other one).
+      const std::string run(dds::text(st.run_id));
+      if (!info.valid_data || run == run_id_) continue;
+      if (others_.count(run) == 0 && others_.size() >= kMaxOtherRuns)
+        others_.erase(std::min_element(others_.begin(), others_.end(), [](auto& a, auto& b) {
+          return a.second.last_seen < b.second.last_seen;
+        }));
+      OtherRun& o = others_[run];
+      if (o.run_id.empty()) o = {run, {}, Clock::now(), {}};
+      o.state = std::string(dds::text(st.state));
+      o.last_seen = Clock::now();
+      continue;
+    }
+    if (!info.valid_data) {
+      const auto it = peers_.find(component);
+      if (it != peers_.end()) it->second.alive = alive;
+      continue;
+    }
+    const bool first = peers_.count(component) == 0;
     Peer& p = peers_[component];
     p.last_seen = Clock::now();
+    if (first) p.first_seen = p.last_seen;
+    p.alive = alive;
     p.state = std::string(dds::text(st.state));
     p.run_id = std::string(dds::text(st.run_id));
     if (p.run_id != run_id_) continue;
     const std::string detail(dds::text(st.detail));
+    if (st.kind == cdlab_msg_STATUS_HEARTBEAT) {
+      p.failed = p.state == "fault";
+      if (p.failed) p.failure = !detail.empty() ? detail : fault_of(component).value_or("");
+    }
     switch (st.kind) {
       case cdlab_msg_STATUS_READY:
         if (st.control_seq > 0) replies_[{component, st.control_seq}] = Reply{true, detail};

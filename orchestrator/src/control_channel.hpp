@@ -3,10 +3,15 @@
 //
 //   out    Control samples of the run, seq increasing per Control; a Command names its fields
 //          (no positional flags); RESET always carries the scenario text and the seed.
-//   in     Status of every component: last seen and state word (heartbeats, any run); for the
+//   in     Status of every component: last seen, state word and run (heartbeats, any run),
+//          whether its Status instance is alive (a lapsed liveliness lease or a deleted writer
+//          makes it NOT_ALIVE: the process is gone), whether its latest heartbeat of this run
+//          says "fault" (it stopped for good, e.g. a plant whose integrator failed); for the
 //          run: the answer to each Control by (component, seq) as READY or FAULT with its
 //          detail (told apart by the Status kind, never by text), unsolicited FAULTs and DONE
 //          since clear_notices(), INFO and FAULT as events of the run record.
+//   others Status of "orchestrator" with another run id: another orchestrator on this domain
+//          and partition (at most kMaxOtherRuns remembered).
 //   requests   Control SWAP addressed to "orchestrator" of this run, queued for the
 //          swap coordinator; answered with Status READY/FAULT to the request's seq.
 //   own Status   heartbeats with the orchestrator's state word (starting, running, finished,
@@ -51,6 +56,21 @@ struct Peer {
   Clock::time_point last_seen{};
   std::string state;   ///< state word of its latest Status
   std::string run_id;  ///< run of its latest Status
+  bool alive = true;   ///< its Status instance has a live writer
+  /// Its first Status: a transient-local writer's history (up to 16 old samples) comes in
+  /// a burst right after that.
+  Clock::time_point first_seen{};
+  /// Its latest heartbeat of this run carried the state word "fault": it stopped for good.
+  bool failed = false;
+  std::string failure;  ///< why (that heartbeat's detail, else its first FAULT's)
+};
+
+/// Another orchestrator seen on the domain and partition.
+struct OtherRun {
+  std::string run_id;
+  std::string state;  ///< its state word (starting, running, finished, failed)
+  Clock::time_point first_seen{};
+  Clock::time_point last_seen{};
 };
 
 /// A live swap request (Control SWAP to "orchestrator").
@@ -84,6 +104,10 @@ class ControlChannel {
   std::optional<Reply> reply(const std::string& component, unsigned long long seq) const;
   /// nullptr until a Status of `component` arrived.
   const Peer* peer(const std::string& component) const;
+  /// Every component seen, by id.
+  const std::map<std::string, Peer>& peers() const { return peers_; }
+  /// Other orchestrators (another run id) whose Status came, by run id.
+  const std::map<std::string, OtherRun>& other_runs() const { return others_; }
 
   /// The first unsolicited FAULT (control_seq 0) of `component` in this run since
   /// clear_notices().
@@ -126,6 +150,7 @@ class ControlChannel {
   dds::Subscription<cdlab_msg_Status> statuses_;
   std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
   std::map<std::string, Peer> peers_;
+  std::map<std::string, OtherRun> others_;
   std::map<std::string, std::string> faults_;
   std::set<std::string> done_;
   // Status out: the orchestrator's state word.

@@ -62,6 +62,8 @@ experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOp
   res.seed = options.seed;
   res.true_gains = config::true_gains(s);
   try {
+    // Before any child joins the partition, where it would meet the other run's components.
+    phases.listen();
     loop.start_children();
     phases.discover();
     phases.identify(res);
@@ -72,6 +74,7 @@ experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOp
     phases.abort(e.what());
     throw;
   }
+  record.close();  // here, not in the destructor: a record that cannot be completed fails the run
   return res;
 }
 

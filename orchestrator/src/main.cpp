@@ -19,6 +19,7 @@
 #include "cdlab/orchestrator/dds_run.hpp"
 #include "cdlab/orchestrator/remote.hpp"
 #include "cdlab/orchestrator/report.hpp"
+#include "cdlab/orchestrator/security_init.hpp"
 
 namespace fs = std::filesystem;
 using namespace cdlab;
@@ -42,6 +43,8 @@ void add_timeout(CLI::App& app, const std::string& flag, orchestrator::Timeout& 
          flag, [&field](double s) { field = from_seconds(s); },
          help + " (seconds, fractions allowed)")
       ->check(CLI::PositiveNumber)
+      // Bounded so the conversion to milliseconds cannot overflow (11.5 days).
+      ->check(CLI::Range(0.0, 1e6))
       ->type_name("SECONDS")
       ->default_str(seconds_text(field));
 }
@@ -64,11 +67,12 @@ int main(int argc, char** argv) {
   run->add_option("--out", out,
                   "run folder (default runs/<scenario>-seed<N>; with several "
                   "scenarios, one subfolder each)");
-  run->add_option("--seed", seed, "seed of every random draw (default: the scenario's run.seed)");
+  run->add_option("--seed", seed, "seed of every random draw (default: the scenario's run.seed)")
+      ->check(dds::UnsignedInteger);
   run->add_flag("--attach", ro.attach,
                 "use components already running (other hosts, docker compose) instead of "
                 "starting them; they stay up, idle, after the run");
-  dds::add_dds_options(*run, dds_run);
+  dds::add_dds_options(*run, dds_run, "orchestrator");
   run->get_option("--domain")->default_str("100 + pid % 100 (own run), 0 with --attach");
   run->add_option("--bin-dir", ro.bin_dir,
                   "where cdlab-plant, cdlab-identifier and cdlab-controller are (default: beside "
@@ -97,9 +101,16 @@ int main(int argc, char** argv) {
   std::string mc_scenario, mc_out;
   experiment::MonteCarloOptions mo;
   mc->add_option("scenario", mc_scenario, "shipped scenario name or TOML path")->required();
-  mc->add_option("--runs", mo.runs, "number of seeds")->capture_default_str();
-  mc->add_option("--jobs", mo.jobs, "worker threads")->capture_default_str();
-  mc->add_option("--first-seed", mo.first_seed, "seeds first..first+runs-1")->capture_default_str();
+  // Bounded: every seed's result is kept until the end, and each job is a thread.
+  mc->add_option("--runs", mo.runs, "number of seeds")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  mc->add_option("--jobs", mo.jobs, "worker threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  mc->add_option("--first-seed", mo.first_seed, "seeds first..first+runs-1")
+      ->check(dds::UnsignedInteger)
+      ->capture_default_str();
   mc->add_option("--out", mc_out, "folder for montecarlo.json (default runs/<scenario>-mc)");
   bool quiet = false;
   mc->add_flag("--quiet", quiet, "no progress bar");
@@ -110,7 +121,7 @@ int main(int argc, char** argv) {
   dds::DdsOptions dds_swap;
   swap->add_option("--to", to, "controller instance of the run's scenario ([controllers.NAME])")
       ->required();
-  dds::add_dds_options(*swap, dds_swap);
+  dds::add_dds_options(*swap, dds_swap, "orchestrator");
   std::string swap_arm;
   unsigned long long swap_at = 0;
   swap->add_option("--arm", swap_arm,
@@ -118,7 +129,8 @@ int main(int argc, char** argv) {
                    "gets the swap when it starts)");
   swap->add_option("--at-sample", swap_at,
                    "sample of the arm at which the swap takes effect "
-                   "(default: --swap-lead samples ahead)");
+                   "(default: --swap-lead samples ahead)")
+      ->check(dds::UnsignedInteger);
   orchestrator::Timeout swap_timeout{10000};
   add_timeout(*swap, "--timeout", swap_timeout, "how long to wait for the orchestrator's answer");
 
@@ -126,7 +138,7 @@ int main(int argc, char** argv) {
   auto* status = app.add_subcommand(
       "status", "show the components on a domain/partition and whether a plant is publishing");
   dds::DdsOptions dds_status;
-  dds::add_dds_options(*status, dds_status);
+  dds::add_dds_options(*status, dds_status, "observer");
   orchestrator::Timeout listen_for{2000};
   add_timeout(*status, "--listen", listen_for, "how long to listen");
 
@@ -140,11 +152,38 @@ int main(int argc, char** argv) {
   add_timeout(*check, "--timeout", check_timeout,
               "how long an external controller's --check-scenario may take");
 
+  // ---- security init
+  auto* security = app.add_subcommand("security", "DDS Security files (docs/SECURITY.md)");
+  security->require_subcommand(1);
+  auto* security_init = security->add_subcommand(
+      "init", "make a CA, one identity per role, the governance and the permissions in DIR");
+  orchestrator::SecurityInitOptions sec;
+  security_init->add_option("dir", sec.dir, "folder for the files (must be empty)")->required();
+  security_init->add_flag("--force", sec.force, "replace the files of a non-empty DIR");
+  security_init->add_option("--days", sec.days, "validity of certificates and permissions")
+      ->check(CLI::Range(1, 36500))
+      ->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
+
+  // Bad network or security settings are bad options: refused before anything starts.
+  for (const auto& [sub, d] : {std::pair{run, &dds_run}, {swap, &dds_swap}, {status, &dds_status}})
+    try {
+      if (*sub) d->network.validate();
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "cdlab %s: %s\n", sub->get_name().c_str(), e.what());
+      return 2;
+    }
 
   try {
     if (*list) {
       for (const auto& n : config::shipped_scenarios()) std::cout << n << "\n";
+      return 0;
+    }
+    if (*security_init) {
+      orchestrator::security_init(sec);
+      std::cout << "DDS Security files written to " << sec.dir << " (keep " << sec.dir
+                << "/ca on this machine; docs/SECURITY.md)\n";
       return 0;
     }
     if (*check) {
@@ -172,6 +211,12 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*mc) {
+      // The seeds first..first+runs-1 must not wrap around.
+      if (mo.first_seed > UINT64_MAX - static_cast<std::uint64_t>(mo.runs - 1)) {
+        std::fprintf(stderr, "cdlab montecarlo: --first-seed %llu + --runs %d passes 2^64 - 1\n",
+                     static_cast<unsigned long long>(mo.first_seed), mo.runs);
+        return 2;
+      }
       const auto s = config::load_scenario(mc_scenario);
       mo.progress = !quiet;
       const auto j = experiment::run_montecarlo(s, mo);

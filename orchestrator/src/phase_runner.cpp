@@ -17,6 +17,24 @@ namespace {
 /// How long the best-effort STOP after an error waits for answers (at most answer_timeout).
 constexpr Timeout kAbortStopTimeout{2000};
 
+/// How long a run listens for another run on its domain and partition before it starts
+/// anything. Status is transient-local, so another run's comes with discovery (on one host
+/// within this window; discover() keeps checking while it waits for the components).
+constexpr Timeout kListenForOthers{300};
+/// Another orchestrator counts while its heartbeats (every 500 ms) keep coming.
+constexpr Timeout kOtherRunFresh{1500};
+/// A Status writer's history (up to 16 old samples, whose states are over) comes in a burst
+/// after its first sample; its state counts once that has passed.
+constexpr Timeout kHistorySettle{200};
+
+/// The state words of a component taking part in a run (docs/PROTOCOL.md); idle, standby and
+/// fault are not.
+bool busy(const std::string& state) {
+  static const char* const words[] = {"armed",    "running",     "holding", "paused",
+                                      "finished", "identifying", "active"};
+  return std::find(std::begin(words), std::end(words), state) != std::end(words);
+}
+
 /// RESET of every component for the phase `setup` describes.
 Command reset_command(const plant::ArmSetup& setup) {
   return {.verb = cdlab_msg_CONTROL_RESET,
@@ -37,15 +55,57 @@ void PhaseRunner::tick(std::chrono::milliseconds wait) {
   swaps_.process_requests();
 }
 
+void PhaseRunner::check_alone() const {
+  const RunOptions& o = loop_.options();
+  const std::string where =
+      "domain " + std::to_string(o.dds.domain) + ", partition " + o.dds.partition;
+  const std::string advice =
+      "; refusing to start (use another --partition or --domain, or "
+      "wait until that run ends)";
+  const auto now = Clock::now();
+  for (const auto& [run, other] : loop_.control().other_runs())
+    if ((other.state == "starting" || other.state == "running") &&
+        now - other.first_seen > kHistorySettle && now - other.last_seen < kOtherRunFresh)
+      throw std::runtime_error("another run is on " + where + ": the orchestrator of run " + run +
+                               " is " + other.state + advice);
+  const std::string& mine = loop_.control().run_id();
+  for (const auto& [name, p] : loop_.control().peers())
+    if (p.alive && !p.run_id.empty() && p.run_id != mine && busy(p.state) &&
+        now - p.first_seen > kHistorySettle)
+      throw std::runtime_error("another run is on " + where + ": component " + name +
+                               " is in run " + p.run_id + " (state " + p.state + ")" + advice);
+}
+
+bool PhaseRunner::settling() const {
+  const auto now = Clock::now();
+  for (const auto& [name, p] : loop_.control().peers())
+    if (now - p.first_seen <= kHistorySettle) return true;
+  for (const auto& [run, other] : loop_.control().other_runs())
+    if (now - other.first_seen <= kHistorySettle) return true;
+  return false;
+}
+
+void PhaseRunner::listen() {
+  const auto start = Clock::now();
+  for (;;) {
+    tick(std::chrono::milliseconds(20));
+    check_alone();
+    const auto spent = Clock::now() - start;
+    if (spent >= kListenForOthers && (!settling() || spent > 3 * kListenForOthers)) break;
+  }
+}
+
 void PhaseRunner::discover() {
   const RunOptions& o = loop_.options();
   const auto deadline = Clock::now() + o.discovery_timeout;
   for (;;) {
     tick(std::chrono::milliseconds(100));
+    check_alone();
     std::vector<std::string> missing;
     for (const auto& c : loop_.components())
       if (loop_.control().peer(c) == nullptr) missing.push_back(c);
-    if (missing.empty()) break;
+    // A component found last may still be replaying its history: judge its latest state.
+    if (missing.empty() && !settling()) break;
     if (Clock::now() > deadline)
       throw std::runtime_error("component(s) " + join(missing) + " never appeared on domain " +
                                std::to_string(o.dds.domain) + ", partition " + o.dds.partition +
@@ -135,12 +195,30 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   loop_.control().clear_notices();
   loop_.record_event(arm.name, 0, 0.0, "phase",
                      "arm " + arm.name + ": " + arm.controller + " at " + arm.constraint_set);
-  loop_.call(reset_command(setup), loop_.components(), "RESET for arm " + arm.name);
+  // A controller lost to a failover in an earlier arm cannot run another one.
+  for (const auto& gone : loop_.failovers())
+    if (gone == arm.controller || gone == arm.standby)
+      throw std::runtime_error("component " + gone + " died in an earlier arm (failover); arm " +
+                               arm.name + " needs it");
+  loop_.call(reset_command(setup), present(), "RESET for arm " + arm.name);
   experiment::ArmRecorder recorder(arm.name, arm.controller, s_.constraint_set(arm.constraint_set),
                                    plant::scenario_disturbance(s_, o.seed), s_.run.duration,
                                    s_.run.settle_window, true);
   loop_.call({.verb = cdlab_msg_CONTROL_ACTIVATE, .target = arm.controller, .at_sample = 0},
              {arm.controller}, "ACTIVATE at sample 0 of arm " + arm.name);
+  const std::size_t failovers_before = loop_.failovers().size();
+  const std::size_t refusals_before = loop_.refusals().size();
+  if (!arm.standby.empty()) {
+    // The hot standby steps every sample like the owner (same core, same Profiles) and writes
+    // with a lower strength: DDS drops its commands until the owner's liveliness lapses.
+    loop_.call({.verb = cdlab_msg_CONTROL_ACTIVATE, .target = arm.standby, .at_sample = 0},
+               {arm.standby}, "ACTIVATE (hot standby) at sample 0 of arm " + arm.name);
+    loop_.cover(arm.controller, arm.standby);
+  }
+  struct Uncover {
+    RunLoop& loop;
+    ~Uncover() { loop.cover({}, {}); }
+  } uncover{loop_};
   loop_.samples().begin_arm(arm.name, samples, recorder);
   // The joiner feeds `recorder` only while this arm runs (also when it ends by an error).
   struct EndArm {
@@ -173,10 +251,36 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
     }
   }
   wait_plant_state("finished", "the end of arm " + arm.name);
+  // The plant's refusal tallies come just before its "finished"; give them a moment more.
+  tick(std::chrono::milliseconds(50));
+  for (std::size_t i = failovers_before; i < loop_.failovers().size(); ++i) {
+    const std::string line = loop_.failovers()[i] + " died; hot standby " + arm.standby +
+                             " took over and the arm ran to its end";
+    const long long k = loop_.failover_samples()[i];
+    recorder.event(
+        {static_cast<long>(k), static_cast<double>(k) * s_.plant.sample_time, "failover", line});
+    summary_.push_back("arm " + arm.name + ": failover: " + line);
+  }
+  for (std::size_t i = refusals_before; i < loop_.refusals().size(); ++i) {
+    const RefusedCommands& r = loop_.refusals()[i];
+    const std::string line = "plant refused " + std::to_string(r.count) + " command(s) from '" +
+                             r.controller + "' (none applied)";
+    recorder.event({static_cast<long>(r.first_k),
+                    static_cast<double>(r.first_k) * s_.plant.sample_time, "refused", line});
+    summary_.push_back("arm " + arm.name + ": " + line);
+  }
   swaps_.end_arm();
   loop_.samples().end_arm();
   res.arms.push_back(recorder.metrics());
   res.records.push_back(std::move(recorder));
+}
+
+std::vector<std::string> PhaseRunner::present() const {
+  std::vector<std::string> out;
+  const auto& gone = loop_.failovers();
+  for (const auto& c : loop_.components())
+    if (std::find(gone.begin(), gone.end(), c) == gone.end()) out.push_back(c);
+  return out;
 }
 
 void PhaseRunner::wait_plant_state(const std::string& word, const std::string& what) {
@@ -201,7 +305,7 @@ void PhaseRunner::finish() {
   swaps_.process_requests();
   const auto stop = loop_.send({.verb = cdlab_msg_CONTROL_STOP, .target = "*"});
   std::map<std::string, Reply> replies;
-  const auto missing = loop_.collect(stop, loop_.components(), o.answer_timeout, replies);
+  const auto missing = loop_.collect(stop, present(), o.answer_timeout, replies);
   for (const auto& [name, r] : replies)
     if (!r.ready) {
       std::fprintf(stderr, "cdlab: warning: component %s refused STOP: %s\n", name.c_str(),
@@ -221,6 +325,13 @@ void PhaseRunner::finish() {
       std::fprintf(stderr, "cdlab: warning: %s did not exit after SHUTDOWN; stopped\n",
                    join(stopped).c_str());
   }
+  // Identification's tallies (the plant reports them on STOP) come with no arm summary.
+  for (const auto& r : loop_.refusals())
+    if (r.arm == "identification")
+      summary_.push_back("identification: plant refused " + std::to_string(r.count) +
+                         " command(s) from '" + r.controller + "' (none applied)");
+  for (const auto& line : summary_) std::fprintf(stderr, "cdlab: summary: %s\n", line.c_str());
+  if (summary_.empty()) std::fprintf(stderr, "cdlab: summary: no failover, no refused command\n");
   loop_.event("phase", "finished");
   loop_.control().set_state("finished", "all arms done");
 }
@@ -228,12 +339,18 @@ void PhaseRunner::finish() {
 void PhaseRunner::abort(const std::string& why) noexcept {
   try {
     loop_.stop_supervising();
+    // Recorded first: its time is when the failure was seen, not when the cleanup ended.
+    loop_.event("phase", "failed: " + why);
     loop_.control().set_state("failed", why);
     const auto stop = loop_.send({.verb = cdlab_msg_CONTROL_STOP, .target = "*"});
+    // A component that is gone would only make the wait last its whole timeout.
+    const auto lost = loop_.lost_components();
+    std::vector<std::string> there;
+    for (const auto& c : loop_.components())
+      if (std::find(lost.begin(), lost.end(), c) == lost.end()) there.push_back(c);
     std::map<std::string, Reply> replies;
-    (void)loop_.collect(stop, loop_.components(),
-                        std::min(loop_.options().answer_timeout, kAbortStopTimeout), replies);
-    loop_.event("phase", "failed: " + why);
+    (void)loop_.collect(stop, there, std::min(loop_.options().answer_timeout, kAbortStopTimeout),
+                        replies);
   } catch (...) {
     // Best effort: the error that brought us here is the one to report.
   }

@@ -1,7 +1,10 @@
 #pragma once
 // The phases of a run (docs/PROTOCOL.md "Phases of a run"):
 //
-//   discover          every component of the run has sent a Status (discovery_timeout)
+//   listen            before anything starts: listens for kListenForOthers for another run on
+//                     the domain and partition (check_alone); throws naming it
+//   discover          every component of the run has sent a Status (discovery_timeout),
+//                     still refusing another run
 //   identify          RESET * (arm "identification"); mode "bump": IDENTIFY identifier at 0,
 //                     START plant (no end); the run's ProcessModel and Status DONE of the
 //                     identifier (progress_timeout), then STOP plant. Mode "given": the
@@ -14,11 +17,13 @@
 //                     "finished"
 //   finish            STOP * (answers awaited); SHUTDOWN * and the children's exit when the
 //                     orchestrator started them
-//   abort             after an error: STOP * (best effort, short), so attached components do
-//                     not keep stepping
+//   abort             after an error: STOP * (best effort, short: answers awaited only from
+//                     the components still there), so attached components do not keep
+//                     stepping
 // Swap requests are answered while any phase waits.
 
 #include <string>
+#include <vector>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
@@ -31,6 +36,7 @@ class PhaseRunner {
  public:
   PhaseRunner(const config::Scenario& s, RunLoop& loop, SwapCoordinator& swaps);
 
+  void listen();
   void discover();
   void identify(experiment::ExperimentResult& res);
   void collect_designs(experiment::ExperimentResult& res);
@@ -42,12 +48,20 @@ class PhaseRunner {
  private:
   /// pump() and the swap requests that came.
   void tick(std::chrono::milliseconds wait);
+  /// Throws when another run uses the domain and partition: another orchestrator that is
+  /// starting or running, or a live component busy in another run.
+  void check_alone() const;
+  /// A component or another orchestrator was first seen within kHistorySettle.
+  bool settling() const;
+  /// The run's components less those lost to a failover.
+  std::vector<std::string> present() const;
   /// Waits until the plant's state word is `word` (progress_timeout).
   void wait_plant_state(const std::string& word, const std::string& what);
 
   const config::Scenario& s_;
   RunLoop& loop_;
   SwapCoordinator& swaps_;
+  std::vector<std::string> summary_;  // failovers and refused commands, printed by finish()
 };
 
 }  // namespace cdlab::orchestrator

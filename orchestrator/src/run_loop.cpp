@@ -44,7 +44,13 @@ RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run
   dds::StopSignals::set_wake_guard(ws_.guard());
 }
 
-RunLoop::~RunLoop() { dds::StopSignals::clear_wake_guard(ws_.guard()); }
+RunLoop::~RunLoop() {
+  dds::StopSignals::clear_wake_guard(ws_.guard());
+  // All children at once: each one's exit can take Cyclone's writer linger (a dead peer never
+  // acknowledges), which one after the other would add up. They exit while the members below
+  // are deleted; ~ChildProcess reaps them (and kills one that does not exit within its grace).
+  for (auto& c : children_) c.signal(SIGTERM);
+}
 
 void RunLoop::start_children() {
   if (o_.attach) return;
@@ -66,6 +72,7 @@ void RunLoop::pump(std::chrono::milliseconds wait) {
       [this](const std::string& kind, const std::string& detail) { event(kind, detail); });
   samples_.drain();
   designs_.drain();
+  record_.commit_if_due();  // a batch of samples must not wait for the next sample to commit
   control_.heartbeat_if_due();
   if (supervising_) supervise();
 }
@@ -75,20 +82,44 @@ void RunLoop::supervise() {
   for (auto& c : children_)
     if (!c.running()) {
       const auto code = c.exit_code();
+      if (failed_over(c.name(), code.value_or(-1))) continue;
       throw std::runtime_error(
           "component " + c.name() + " died (exit code " + std::to_string(code.value_or(-1)) +
           "); its log: " + (fs::path(o_.out_dir) / "logs" / (c.name() + ".log")).string());
     }
+  for (const auto& name : components_) {
+    const Peer* p = control_.peer(name);
+    if (p != nullptr && p->failed && p->run_id == control_.run_id())
+      throw std::runtime_error("component " + name + " failed: " + p->failure);
+  }
   if (o_.attach && watch_heartbeats_) {
     const auto now = Clock::now();
     for (const auto& name : components_) {
       const Peer* p = control_.peer(name);
-      if (p != nullptr && now - p->last_seen > o_.heartbeat_timeout)
+      if (p == nullptr) continue;
+      // Children are watched as processes (above): their exit code says more.
+      if (!p->alive)
+        throw std::runtime_error("component " + name + " is gone: its Status lost liveliness (" +
+                                 std::to_string(dds::kStatusLeaseMs) +
+                                 " ms lease; the process died or is cut off)");
+      if (now - p->last_seen > o_.heartbeat_timeout)
         throw std::runtime_error("component " + name + " sent no Status for " +
                                  seconds(o_.heartbeat_timeout) +
                                  " (--heartbeat-timeout): it is gone or cut off");
     }
   }
+}
+
+std::vector<std::string> RunLoop::lost_components() {
+  std::vector<std::string> lost;
+  for (auto& c : children_)
+    if (!c.running()) lost.push_back(c.name());
+  for (const auto& name : components_) {
+    const Peer* p = control_.peer(name);
+    if (p != nullptr && !p->alive && std::find(lost.begin(), lost.end(), name) == lost.end())
+      lost.push_back(name);
+  }
+  return lost;
 }
 
 std::vector<std::string> RunLoop::collect(unsigned long long seq,
@@ -153,6 +184,27 @@ std::vector<std::string> RunLoop::wait_children_exit(Timeout timeout) {
 void RunLoop::event(const std::string& kind, const std::string& detail) {
   record_.event(samples_.label(), std::max(samples_.last_k(), 0LL), samples_.last_t(), kind,
                 detail);
+  // The plant's command-guard tallies also go into their own table.
+  if (kind == "info" && detail.rfind("plant: ", 0) == 0)
+    if (auto r = parse_refusal(detail.substr(7))) {
+      record_.refused(*r);
+      refusals_.push_back(std::move(*r));
+    }
+}
+
+bool RunLoop::failed_over(const std::string& name, int code) {
+  if (std::find(failovers_.begin(), failovers_.end(), name) != failovers_.end()) return true;
+  if (name.empty() || name != covered_owner_) return false;
+  failovers_.push_back(name);
+  failover_k_.push_back(std::max(samples_.last_k(), 0LL));
+  const std::string detail = name + " died (exit code " + std::to_string(code) +
+                             "); its hot standby " + covered_standby_ +
+                             " answers from the next sample the plant repeats (last sample " +
+                             std::to_string(std::max(samples_.last_k(), 0LL)) + ")";
+  std::fprintf(stderr, "cdlab: failover: %s\n", detail.c_str());
+  event("failover", detail);
+  control_.set_state("running", "failover: " + detail);
+  return true;
 }
 
 }  // namespace cdlab::orchestrator

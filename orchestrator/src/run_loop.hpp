@@ -1,7 +1,9 @@
 #pragma once
 // What every phase of a run waits on: one wait set over the orchestrator's readers, drained
 // by pump(), with the supervision that turns a lost component into an error naming it (a
-// child that exited; with --attach, a component whose Status stopped for heartbeat_timeout),
+// child that exited, seen by waitpid on every pump, at least every 100 ms; a component whose
+// heartbeat of this run says "fault"; with --attach, a component whose Status instance went
+// NOT_ALIVE (liveliness lease dds::kStatusLeaseMs) or stopped for heartbeat_timeout),
 // SIGINT/SIGTERM, and the Control round trips (send, wait for the READY of each component
 // addressed, answer_timeout).
 
@@ -71,6 +73,23 @@ class RunLoop {
   /// send() then await().
   void call(const Command& c, const std::vector<std::string>& who, const std::string& what);
 
+  /// The components known to be gone: children that exited, components whose Status
+  /// instance is NOT_ALIVE.
+  std::vector<std::string> lost_components();
+
+  /// While an arm runs with a hot standby: the death of the child `owner` is a failover (event
+  /// "failover", the orchestrator's Status says so), not an error. Empty: no cover.
+  void cover(const std::string& owner, const std::string& standby) {
+    covered_owner_ = owner;
+    covered_standby_ = standby;
+  }
+  /// The components whose death was a failover, in order.
+  const std::vector<std::string>& failovers() const { return failovers_; }
+  /// The plant's last sample when each failover was seen (same order).
+  const std::vector<long long>& failover_samples() const { return failover_k_; }
+  /// The plant's command-guard tallies received so far (Status INFO, docs/PROTOCOL.md).
+  const std::vector<RefusedCommands>& refusals() const { return refusals_; }
+
   /// Waits until the children exit (after SHUTDOWN); stops those still running after
   /// `timeout`. Returns the ids of those that had to be stopped.
   std::vector<std::string> wait_children_exit(Timeout timeout);
@@ -90,14 +109,21 @@ class RunLoop {
   RunOptions o_;
   std::vector<std::string> components_;
   RunRecord& record_;
+  // Declared before the DDS entities, so the children exit (SIGTERM in ~RunLoop) while this
+  // process's writers linger on their way out, not after.
+  std::vector<ChildProcess> children_;
   dds::Participant participant_;
   dds::WaitSet ws_;
   ControlChannel control_;
   SampleJoiner samples_;
   DesignCollector designs_;
-  std::vector<ChildProcess> children_;
   bool watch_heartbeats_ = false;
   bool supervising_ = true;
+  bool failed_over(const std::string& name, int code);
+  std::string covered_owner_, covered_standby_;
+  std::vector<std::string> failovers_;
+  std::vector<long long> failover_k_;
+  std::vector<RefusedCommands> refusals_;
 };
 
 }  // namespace cdlab::orchestrator

@@ -27,9 +27,7 @@ std::vector<std::string> SwapCoordinator::arm_names() const {
   return names;
 }
 
-long long SwapCoordinator::arm_samples() const {
-  return std::lround(s_.run.duration / s_.plant.sample_time);
-}
+long long SwapCoordinator::arm_samples() const { return config::arm_samples(s_); }
 
 void SwapCoordinator::begin_arm(std::size_t index) {
   current_ = static_cast<int>(index);
@@ -78,7 +76,8 @@ std::string SwapCoordinator::hand_over(long long k, const std::string& to) {
 void SwapCoordinator::schedule() {
   const config::ArmSpec& a = arm();
   std::map<long long, std::string> planned;  // K -> incoming
-  for (const auto& sw : a.swaps) planned[std::lround(sw.at / s_.plant.sample_time)] = sw.to;
+  // The scenario's swaps were checked to land on samples 1..samples - 1 (config).
+  for (const auto& sw : a.swaps) planned[config::swap_sample(s_, sw)] = sw.to;
   // A request for this arm at the sample of a scenario swap replaces it.
   if (const auto p = pending_.find(a.name); p != pending_.end()) {
     for (const auto& [k, to] : p->second) planned[k] = to;
@@ -142,13 +141,18 @@ SwapCoordinator::Outcome SwapCoordinator::handle(const SwapRequest& r) {
   if (found == s_.run.arms.end())
     return refuse("no arm \"" + where + "\" in scenario " + s_.name + " (arms: " + arms + ")");
   const int index = static_cast<int>(found - s_.run.arms.begin());
+  if (!found->standby.empty())
+    return refuse("arm " + where + " runs with the hot standby " + found->standby +
+                  " of its controller; it takes no swaps");
   if (index < finished_)
     return refuse("arm " + where + " is over" +
                   (current_ >= finished_ ? " (running: " + arm().name + ")" : std::string()));
+  // Compared unsigned: at_sample comes off the wire, and a cast to signed would let a value
+  // above 2^63 through as a negative sample (reported as scheduled, never executed).
   const long long samples = arm_samples();
-  if (static_cast<long long>(r.at_sample) >= samples)
-    return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where + " (0.." +
-                  std::to_string(samples - 1) + ")");
+  if (r.at_sample >= static_cast<unsigned long long>(samples))
+    return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where +
+                  " (samples 0.." + std::to_string(samples - 1) + "; the arm ends there)");
   const bool live = index == current_ && running_;
   if (!live) {
     // A later arm, or this one before its plant starts: sent with the arm's scheduled swaps.

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   std::string arm = "identification";
   std::string run_id = "standalone";
   bool start = false;
-  cdlab::dds::add_dds_options(app, options.dds);
+  cdlab::dds::add_dds_options(app, options.dds, "plant");
   app.add_option("--id", options.id, "component id on Status")->capture_default_str();
   app.add_flag("--realtime", options.realtime,
                "pace to the wall clock (one sample per Ts/speed s) instead of lockstep");
@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--scenario", scenario_name,
                  "scenario file or shipped name to arm with at start (standalone use)");
-  app.add_option("--seed", seed, "standalone: seed of the run (default: the scenario's)");
+  app.add_option("--seed", seed, "standalone: seed of the run (default: the scenario's)")
+      ->check(cdlab::dds::UnsignedInteger);
   app.add_option("--arm", arm, "standalone: arm of the scenario (or \"identification\")")
       ->capture_default_str();
   app.add_option("--run-id", run_id, "standalone: run id")->capture_default_str();

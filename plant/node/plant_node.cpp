@@ -17,20 +17,107 @@ constexpr const char* kHoldingDetail = "no live command writer; holding the last
 
 std::string text_or_empty(const char* s) { return std::string(dds::text(s)); }
 
+std::string_view cut(std::string_view id) {
+  return id.substr(0, std::min(id.size(), CommandGuard::kMaxIdLength));
+}
+
 }  // namespace
+
+// ------------------------------------------------------------------------------ guard
+
+void CommandGuard::reset() {
+  sources_.clear();
+  armed_ = false;
+}
+
+void CommandGuard::clear_tallies() {
+  tallies_.clear();
+  others_ = 0;
+}
+
+bool CommandGuard::Source::on_at(unsigned long long k) const {
+  bool on = false;
+  for (const auto& s : switches) {
+    if (s.at > k) break;
+    on = s.on;
+  }
+  return on;
+}
+
+void CommandGuard::set(const std::string& id, unsigned long long at, bool on) {
+  armed_ = true;
+  auto src =
+      std::find_if(sources_.begin(), sources_.end(), [&](const Source& s) { return s.id == id; });
+  if (src == sources_.end()) {
+    if (sources_.size() >= kMaxSources)
+      throw std::length_error("more than " + std::to_string(kMaxSources) +
+                              " command sources activated in one arm");
+    sources_.push_back(Source{id, {}});
+    src = sources_.end() - 1;
+  }
+  auto& sw = src->switches;
+  auto it = std::lower_bound(sw.begin(), sw.end(), at,
+                             [](const Switch& s, unsigned long long k) { return s.at < k; });
+  if (it != sw.end() && it->at == at) {
+    it->on = on;
+    return;
+  }
+  if (sw.size() >= kMaxSwitches)
+    throw std::length_error("more than " + std::to_string(kMaxSwitches) +
+                            " activations of source " + id + " in one arm");
+  sw.insert(it, Switch{at, on});
+}
+
+bool CommandGuard::allows(std::string_view id, unsigned long long k) const {
+  if (!armed_) return true;
+  for (const auto& s : sources_)
+    if (s.id == id && s.on_at(k)) return true;
+  return false;
+}
+
+std::string CommandGuard::allowed_at(unsigned long long k) const {
+  std::string out;
+  for (const auto& s : sources_)
+    if (s.on_at(k)) out += (out.empty() ? "'" : ", '") + s.id + "'";
+  return out.empty() ? std::string("nobody") : out;
+}
+
+bool CommandGuard::refuse(std::string_view id, unsigned long long k) {
+  id = cut(id);
+  for (auto& t : tallies_)
+    if (t.id == id) {
+      ++t.count;
+      t.last_k = k;
+      return false;
+    }
+  if (tallies_.size() >= kMaxTallies) {
+    ++others_;
+    return others_ == 1;
+  }
+  tallies_.push_back(Tally{std::string(id), 1, k, k});
+  return true;
+}
+
+unsigned long long CommandGuard::total() const {
+  unsigned long long n = others_;
+  for (const auto& t : tallies_) n += t.count;
+  return n;
+}
 
 PlantNode::PlantNode(const PlantNodeOptions& options)
     : dds::Component(options.id, options.dds),
       options_(options),
       profile_writer_(participant()),
       commands_(participant()),
-      applied_writer_(participant()) {
+      applied_writer_(participant()),
+      observed_(participant()) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
   attach(commands_.condition());
 }
 
 std::string PlantNode::state() const {
+  if (failed_) return "fault";
   switch (mode_) {
     case Mode::idle:
       return "idle";
@@ -50,7 +137,12 @@ std::string PlantNode::state() const {
 void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::ArmSetup& setup,
                     const std::string& run) {
   // Whatever happens below, the previous run is over.
+  report_refusals();
+  guard_.clear_tallies();  // the sources are the observed RESET's (observe_controls)
+  refused_pending_ = false;
+  arm_name_ = setup.arm;
   mode_ = Mode::idle;
+  failed_ = false;
   holding_ = false;
   owned_ = false;
   paused_ = false;
@@ -128,11 +220,25 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
     // The arm's last sample is applied: nothing past it is produced (the orchestrator owns
     // the end).
     mode_ = Mode::finished;
+    report_refusals();
     status(cdlab_msg_STATUS_HEARTBEAT, "finished",
            "arm finished after sample " + std::to_string(applied_->k));
     return;
   }
-  p.advance();
+  try {
+    p.advance();
+  } catch (const std::exception& e) {
+    // The integrator cannot go on (e.g. CVODE failed): one FAULT and a heartbeat "fault", then
+    // no Profile until RESET, so repeated Profiles neither repeat the error nor look like
+    // progress.
+    mode_ = Mode::idle;
+    failed_ = true;
+    const std::string why = "integration from sample " + std::to_string(p.sample()) +
+                            " failed: " + e.what() + "; the plant stopped (RESET to go on)";
+    fault(why);
+    status(cdlab_msg_STATUS_HEARTBEAT, "fault", why);
+    return;
+  }
   set_sample(static_cast<unsigned long long>(p.sample()));
   // Profile k + 1 carries the input held on [t_k, t_k+1) and its limit mask.
   profile_->limited._length = applied_->limited._length;
@@ -172,6 +278,7 @@ void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
     finish_step(flags, why.c_str());
     return;
   }
+  note_source(controller_id);
   last_who_ = controller_id;
   dds::assign(applied_->command, command);
   finish_step(flags, "");
@@ -215,6 +322,16 @@ void PlantNode::lockstep_commands() {
     const auto k = static_cast<unsigned long long>(plant_->sample());
     const auto kc = last_command().k;
     const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
+    if (kc == k && !guard_.allows(who, k)) {
+      // Held as for no command: a source nobody activated never steers, and the loop goes
+      // on (the owner may be hidden from us by the stranger's ownership strength).
+      refuse_source(who, kc);
+      holding_ = false;
+      dds::assign(applied_->limited, no_limits_);
+      applied_->command._length = 0;
+      finish_step(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
+      continue;
+    }
     if (kc == k) {
       holding_ = false;
       step_with(dds::view(last_command().u), who, kc);
@@ -223,6 +340,10 @@ void PlantNode::lockstep_commands() {
     // A controller that answered k re-sends it when Profile k is repeated; if the first copy
     // already moved the plant on, the second is a harmless duplicate, not a fault.
     if (kc + 1 == k && repeated_k_ == static_cast<long long>(kc)) continue;
+    if (!guard_.allows(who, k) && !guard_.allows(who, kc)) {
+      refuse_source(who, kc);  // counted, not a fault per sample of a stranger
+      continue;
+    }
     fault(std::string(kc < k ? "stale" : "future") + " command for sample " + std::to_string(kc) +
           " while at " + std::to_string(k) + " from " + who + "; ignored, waiting for " +
           std::to_string(k));
@@ -241,6 +362,11 @@ void PlantNode::realtime_commands() {
   while (take_command()) {
     const auto u = dds::view(last_command().u);
     const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
+    if (!guard_.allows(who, static_cast<unsigned long long>(plant_->sample()))) {
+      refuse_source(who, last_command().k);
+      refused_pending_ = true;
+      continue;
+    }
     int bad = -1;
     const plant::RejectReason why =
         plant::ActuatorLimiter::check_command(u, static_cast<int>(n), bad);
@@ -273,7 +399,11 @@ void PlantNode::paced_ticks() {
       update_holding();
       if (pending_) {
         pending_ = false;
+        refused_pending_ = false;
         step_with(pending_u_, pending_who_.c_str(), pending_k_);
+      } else if (refused_pending_) {
+        refused_pending_ = false;
+        step_held(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
       } else if (holding_) {
         step_held(cdlab_msg_APPLIED_HELD_NO_OWNER, kHoldingDetail);
       } else {
@@ -285,6 +415,70 @@ void PlantNode::paced_ticks() {
     // After a stall of many periods, resume the pace from now instead of racing to catch up.
     if (now - next_tick_ > 10 * period_) next_tick_ = now + period_;
   }
+}
+
+// ------------------------------------------------------------------------------ guard
+
+void PlantNode::observe_controls() {
+  while (observed_.take()) {
+    const cdlab_msg_Control& c = observed_.sample();
+    const std::string_view run = dds::text(c.run_id);
+    const std::string_view target = dds::text(c.target);
+    if (run.empty()) continue;
+    const bool reset = c.command == cdlab_msg_CONTROL_RESET && (target == "*" || target == id());
+    const bool switch_verb = c.command == cdlab_msg_CONTROL_ACTIVATE ||
+                             c.command == cdlab_msg_CONTROL_DEACTIVATE ||
+                             c.command == cdlab_msg_CONTROL_IDENTIFY;
+    if (!reset && !switch_verb) continue;
+    // The RESET itself opens the new timeline, in stream order: the Component may handle the
+    // RESET before or after this reader sees it, the activations always come after it here.
+    if (reset) {
+      if (run == observed_run_ && c.seq <= observed_seq_) continue;  // a repeat
+      guard_.reset();
+      observed_run_ = std::string(run);
+      observed_seq_ = c.seq;
+      continue;
+    }
+    // A repeated (run, seq) changes nothing; an older one came before the last RESET.
+    if (run != observed_run_ || c.seq <= observed_seq_) continue;
+    observed_seq_ = c.seq;
+    if (target.empty() || target == "*" || target == id()) continue;  // not a command source
+    guarded("Control", [&] {
+      guard_.set(std::string(target), c.at_sample, c.command != cdlab_msg_CONTROL_DEACTIVATE);
+    });
+  }
+}
+
+void PlantNode::refuse_source(const char* who, unsigned long long command_k) {
+  const auto k = static_cast<unsigned long long>(plant_->sample());
+  const bool first = guard_.refuse(who, k);
+  reported_ = false;
+  refused_reason_ = "refused command for sample " + std::to_string(command_k) + " from '" +
+                    std::string(cut(who)) + "': the plant takes commands from " +
+                    guard_.allowed_at(k) + " at sample " + std::to_string(k) +
+                    "; holding the last applied input";
+  if (first) {
+    std::fprintf(stderr, "%s: %s\n", id().c_str(), refused_reason_.c_str());
+    info("command guard: " + refused_reason_ + " (further ones are counted)");
+  }
+}
+
+void PlantNode::report_refusals() {
+  if (reported_) return;
+  reported_ = true;
+  for (const auto& t : guard_.tallies())
+    info("refused " + std::to_string(t.count) + " command(s) from '" + t.id + "' in arm " +
+         arm_name_ + " (samples " + std::to_string(t.first_k) + ".." + std::to_string(t.last_k) +
+         ")");
+  if (guard_.others() > 0)
+    info("refused " + std::to_string(guard_.others()) + " command(s) from '(others)' in arm " +
+         arm_name_);
+}
+
+void PlantNode::note_source(const char* who) {
+  if (last_who_.empty() || last_who_ == who) return;
+  info("sample " + std::to_string(plant_->sample()) + ": commands from '" + std::string(cut(who)) +
+       "' (until now from '" + last_who_ + "')");
 }
 
 // ------------------------------------------------------------------------------ control
@@ -373,8 +567,10 @@ Answer PlantNode::on_set_constraints(const cdlab_msg_Control& c) {
 }
 
 Answer PlantNode::on_stop(const cdlab_msg_Control&) {
+  report_refusals();
   const bool was = mode_ != Mode::idle;
   mode_ = Mode::idle;
+  failed_ = false;
   paused_ = false;
   pause_at_ = 0;
   holding_ = false;
@@ -397,6 +593,9 @@ std::chrono::nanoseconds PlantNode::wait_budget() const {
 }
 
 void PlantNode::on_wake() {
+  // Before any command is taken: who may steer (Controls are written before the START or
+  // RESUME that lets the commands come).
+  observe_controls();
   switch (mode_) {
     case Mode::idle:
     case Mode::armed:

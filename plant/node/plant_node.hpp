@@ -22,6 +22,8 @@
 //                         valid command of any k; [holding] while no live writer exists.
 //   open loop  [running]  (Control OPEN_LOOP) one sample per Ts/speed of wall time with the
 //                         held input, AppliedInput flagged APPLIED_OPEN_LOOP.
+//   failed     [fault]    the integration to the next sample failed (CVODE): one FAULT, then
+//                         no Profile and commands dropped until RESET (STOP: idle).
 //
 // AppliedInput.command is the command as received when one was applied (clipped or not) and
 // empty when the held input was applied (rejected command, open loop, no new command).
@@ -35,6 +37,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/component.hpp"
@@ -42,6 +46,61 @@
 #include "cdlab/plant/scenario_setup.hpp"
 
 namespace cdlab::plant_node {
+
+/// Which command source the plant takes at each sample, as the orchestrator set it up: the
+/// plant reads every Control of its run (also those addressed to others) and keeps, per
+/// source, the timeline of IDENTIFY/ACTIVATE (on from K) and DEACTIVATE (off from K). A
+/// command of a source that is not on at the sample is refused and counted per
+/// controller_id. Until the first IDENTIFY/ACTIVATE after a RESET nobody has said who steers,
+/// and every source is taken (a plant driven by hand, without an orchestrator).
+///
+/// controller_id is what the writer says it is: without --security (docs/SECURITY.md) this is
+/// a guard against mistakes (a stray controller, a test program on the wrong partition), not
+/// against an attacker, who writes the activated id or outweighs the owner's strength.
+class CommandGuard {
+ public:
+  static constexpr std::size_t kMaxSources = 16;    ///< instances with a timeline
+  static constexpr std::size_t kMaxSwitches = 256;  ///< per source and arm
+  static constexpr std::size_t kMaxTallies = 8;     ///< refused ids counted by name
+  static constexpr std::size_t kMaxIdLength = 64;   ///< longer ids are cut in reports
+  struct Tally {
+    std::string id;
+    unsigned long long count = 0;
+    unsigned long long first_k = 0, last_k = 0;
+  };
+
+  /// A RESET of the plant: nobody activated.
+  void reset();
+  /// A new arm: nothing counted.
+  void clear_tallies();
+  /// Source `id` owns the commands from sample `at` on (`on`) or no more (`!on`).
+  void set(const std::string& id, unsigned long long at, bool on);
+  bool armed() const { return armed_; }
+  bool allows(std::string_view id, unsigned long long k) const;
+  /// "svd" or "svd, svd-standby": the sources on at k (for messages).
+  std::string allowed_at(unsigned long long k) const;
+  /// Counts one refused command of `id` at sample k; true for the first one of that id.
+  bool refuse(std::string_view id, unsigned long long k);
+  const std::vector<Tally>& tallies() const { return tallies_; }
+  /// Refusals of ids past kMaxTallies (counted together).
+  unsigned long long others() const { return others_; }
+  unsigned long long total() const;
+
+ private:
+  struct Switch {
+    unsigned long long at;
+    bool on;
+  };
+  struct Source {
+    std::string id;
+    std::vector<Switch> switches;  // sorted by at
+    bool on_at(unsigned long long k) const;
+  };
+  std::vector<Source> sources_;
+  std::vector<Tally> tallies_;
+  unsigned long long others_ = 0;
+  bool armed_ = false;
+};
 
 struct PlantNodeOptions {
   dds::DdsOptions dds;
@@ -97,6 +156,14 @@ class PlantNode : public dds::Component {
   void finish_step(std::uint32_t flags, const char* reason);
   void publish_profile(bool repeat);
   void update_holding();
+  /// Reads every Control of the run (any target) into guard_ (docs/PROTOCOL.md "Command guard").
+  void observe_controls();
+  /// Counts a refused command of `who`; Status INFO for the first one of each id in the arm.
+  void refuse_source(const char* who, unsigned long long command_k);
+  /// Status INFO "refused N command(s) from 'ID' in arm A" per counted id (end of an arm).
+  void report_refusals();
+  /// Status INFO when the applied command comes from another source than before.
+  void note_source(const char* who);
 
   PlantNodeOptions options_;
   dds::Writer<cdlab_msg_Profile> profile_writer_;
@@ -108,6 +175,7 @@ class PlantNode : public dds::Component {
   std::optional<config::Scenario> scenario_;
   std::unique_ptr<plant::PlantSimulator> plant_;
   Mode mode_ = Mode::idle;
+  bool failed_ = false;  // the integrator failed (mode_ idle, state word "fault")
   std::chrono::nanoseconds period_{};  // Ts / speed of wall time
   std::chrono::steady_clock::time_point next_tick_{};
   std::chrono::steady_clock::time_point last_profile_{};
@@ -127,6 +195,16 @@ class PlantNode : public dds::Component {
   std::string pending_who_;
   std::string last_who_;  // controller whose command is held
   Eigen::Array<bool, Eigen::Dynamic, 1> no_limits_;
+
+  // The command guard: who may steer at each sample (from the run's Controls).
+  dds::Subscription<cdlab_msg_Control> observed_;
+  CommandGuard guard_;
+  std::string arm_name_;
+  std::string observed_run_;
+  unsigned long long observed_seq_ = 0;
+  bool reported_ = true;        // the arm's refusals were reported (or there were none)
+  std::string refused_reason_;  // real time: why the next tick holds (a refused command)
+  bool refused_pending_ = false;
 };
 
 }  // namespace cdlab::plant_node

@@ -33,6 +33,15 @@ foreach(t faults ownership determinism control lifecycle)
   add_dependencies(integration_plant_${t} cdlab-plant)
 endforeach()
 
+# ---- how a scenario travels (domain 25 for the plant node; its `cdlab run` uses domain 58):
+# matrix files resolved by the orchestrator and sent inline, names safe in gnuplot scripts.
+cdlab_integration_test(integration_scenario_transport 25 scenario_transport_test.cpp)
+target_link_libraries(integration_scenario_transport PRIVATE cdlab_dds cdlab_plant_setup
+                      cdlab_config cdlab_orchestrator SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_scenario_transport cdlab cdlab-plant cdlab-identifier
+                 cdlab-controller)
+
 # ---- identifier and controller nodes (domain ids 30-49): the test plays the orchestrator and,
 # in some tests, the plant; run_in_process (cdlab_experiment) gives the reference numbers.
 cdlab_integration_test(integration_identifier 30 identifier_test.cpp)
@@ -49,3 +58,25 @@ target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment SQLite::
                       nlohmann_json::nlohmann_json)
 add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-controller)
 set_tests_properties(integration_orchestrator PROPERTIES TIMEOUT 900)
+
+# ---- command guard and hot-standby failover (domain ids 90-99)
+cdlab_integration_test(integration_command_guard 90 command_guard_test.cpp)
+target_link_libraries(integration_command_guard PRIVATE cdlab_dds SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_command_guard cdlab cdlab-plant cdlab-identifier cdlab-controller)
+cdlab_integration_test(integration_failover 91 failover_test.cpp)
+target_link_libraries(integration_failover PRIVATE cdlab_dds cdlab_experiment cdlab_plant_setup
+                      cdlab_config SQLite::SQLite3 nlohmann_json::nlohmann_json)
+add_dependencies(integration_failover cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
+# ---- the run record (domain ids 62-64): RunRecord alone, and `cdlab run` with a reader
+# polling run.sqlite and a kill -9 of the orchestrator.
+cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
+target_link_libraries(integration_run_record PRIVATE cdlab_orchestrator SQLite::SQLite3)
+add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
+# ---- supervision (domain ids 80-89): deaths, a killed orchestrator, a failing integrator,
+# collisions of runs
+cdlab_integration_test(integration_supervision 80 supervision_test.cpp)
+target_link_libraries(integration_supervision PRIVATE cdlab_dds SQLite::SQLite3)
+add_dependencies(integration_supervision cdlab cdlab-plant cdlab-identifier cdlab-controller)

@@ -318,7 +318,7 @@ int run_controller_node(int argc, char** argv, const core::ControllerRegistry& r
       ->capture_default_str();
   app.add_option("--check-scenario", check_path,
                  "validate [controllers.ID] of this scenario file with this controller and exit");
-  dds::add_dds_options(app, dds);
+  dds::add_dds_options(app, dds, "controller");
   if (const auto rc = dds::parse_command_line(app, argc, argv, program, &dds)) return *rc;
   if (id.empty()) id = kind;
   if (!check_path.empty()) return check_scenario(registry, kind, id, check_path, program);

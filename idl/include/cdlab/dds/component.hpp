@@ -17,6 +17,14 @@
 //              is Status.component) and the node stays up (ros2_control's
 //              deactivate-on-failure); DDS calls that keep failing (20 loop iterations in
 //              a row) end run() with exit code 1.
+//   orchestrator   the component reads the Status of "orchestrator": once it has seen the
+//              orchestrator of its run (its Status with that run id), and that Status
+//              instance goes NOT_ALIVE (every orchestrator's writer lost its liveliness lease,
+//              kStatusLeaseMs, or was deleted) or the liveliness of the writer of its latest
+//              Status lapses (a listener: Cyclone does not always mark the instance at
+//              once) before a STOP of the run came, it runs
+//              on_stop() as if STOP had come and says so with Status INFO: an attached
+//              component whose orchestrator was killed is idle, ready for the next run.
 
 #include <atomic>
 #include <chrono>
@@ -126,11 +134,30 @@ class Component {
   Answer dispatch(const cdlab_msg_Control& c);
   void answer(const Answer& a, const cdlab_msg_Control& c);
   void heartbeat_if_due();
+  /// Takes the Status samples that came; runs orchestrator_lost() when the run's
+  /// orchestrator is gone.
+  void watch_orchestrator();
+  void orchestrator_found();
+  void orchestrator_lost();
+
+  // The orchestrator's liveliness (watch_orchestrator). The listener of statuses_ runs on a
+  // Cyclone thread: it compares the writer whose liveliness changed with
+  // orchestrator_writer. Declared before the reader, so it outlives it.
+  struct Liveliness {
+    std::atomic<dds_instance_handle_t> orchestrator_writer{0};
+    std::atomic<bool> lost{false};
+  };
+  Liveliness liveliness_;
 
   std::string id_;
   Participant participant_;
   Subscription<cdlab_msg_Control> controls_;
   Writer<cdlab_msg_Status> status_writer_;
+  // Status of everyone, for the orchestrator's instance only; volatile (see component.cpp).
+  Topic<cdlab_msg_Status> status_topic_;
+  Entity statuses_;
+  Entity statuses_condition_;
+  Sample<cdlab_msg_Status> status_in_;
   WaitSet waitset_;
   Sample<cdlab_msg_Status> status_sample_;
   std::string run_id_;
@@ -138,6 +165,13 @@ class Component {
   std::chrono::steady_clock::time_point last_heartbeat_{};
   dds_attach_t next_token_ = 2;
   bool shut_down_ = false;  // on_shutdown() was called
+
+  std::string orchestrator_run_;                   // run id of its latest Status
+  dds_instance_handle_t orchestrator_writer_ = 0;  // the writer of that Status
+  bool orchestrator_alive_ = false;                // its Status instance has a live writer
+  bool orchestrator_seen_ = false;                 // the orchestrator of run_id_ was seen alive
+  bool stopped_ = false;                    // STOP of run_id_ was handled (nothing left to stop)
+  Sample<cdlab_msg_Control> stop_control_;  // the STOP on_stop() gets when it is gone
 
   // Duplicate detection: the last handled (run, seq) and its answer.
   std::string last_run_;

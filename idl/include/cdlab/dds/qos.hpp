@@ -8,7 +8,9 @@
 //   ProcessModel           reliable, keep-last 1, TRANSIENT_LOCAL: late joiners get the model
 //   Control                reliable, keep-last 64, volatile
 //   Status                 reliable, keep-last 16 per component, TRANSIENT_LOCAL (a late
-//                          orchestrator sees who is up)
+//                          orchestrator sees who is up); writers offer automatic liveliness
+//                          with a lease of kStatusLeaseMs, so a process that dies loses its
+//                          Status instance (NOT_ALIVE) within that lease
 // Runs are isolated by domain id and by a partition named after the run group.
 
 #include <dds/dds.h>
@@ -23,6 +25,9 @@ enum class TopicKind { profile, command, applied, model, control, status, design
 
 /// Liveliness lease of command writers, milliseconds.
 inline constexpr int kCommandLeaseMs = 300;
+/// Liveliness lease of Status writers, milliseconds: how soon the orchestrator learns that an
+/// attached component died, and a component that its orchestrator died.
+inline constexpr int kStatusLeaseMs = 250;
 
 /// Owning wrapper of a dds_qos_t (movable, not copyable; nullptr once moved from).
 class Qos {
