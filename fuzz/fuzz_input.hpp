@@ -34,10 +34,12 @@ class FuzzInput {
 
   /// Eight raw bytes: every bit pattern, including signalling NaNs and subnormals.
   double raw_double() {
-    std::uint8_t b[8];
-    for (auto& x : b) x = byte();
+    // Assembled in an integer: GCC 12 -O3 misreads a byte-array loop here as an overflow
+    // (-Wstringop-overflow, an error with -Werror).
+    std::uint64_t bits = 0;
+    for (int i = 0; i < 8; ++i) bits |= static_cast<std::uint64_t>(byte()) << (8 * i);
     double v;
-    std::memcpy(&v, b, sizeof v);
+    std::memcpy(&v, &bits, sizeof v);
     return v;
   }
 
