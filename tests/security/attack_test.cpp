@@ -14,8 +14,10 @@ using nlohmann::json;
 
 constexpr int kCommands = 10000;
 constexpr unsigned kSeed = 4711;
-// Ten samples per time unit: 12000 samples, several seconds of lockstep even on a busy
-// machine, so the attack (10 000 commands, about 3 s) falls inside the arm.
+// Ten samples per time unit: 12000 samples, 3.5 s of lockstep on a fast machine and 6-9 s on
+// a busy one. The attack goes unpaced (10 000 commands in well under a second) so that it
+// falls inside the arm however fast the machine is; a paced attack of 5 s outlasted the arm
+// on a faster CI machine.
 constexpr double kDuration = 1200.0;
 
 struct Intruder {
@@ -77,8 +79,12 @@ TEST(SecureRun, IntrudersApplyNothingReadNothingAndStopNothing) {
   CdlabRun run = start_run(dir, domain, {"--security", security.string()});
 
   auto args = on(domain, run);
+  args.insert(args.end(), {"--pace-ms", "0"});
   Intruder anon = start_intruder(dir, "intruder-anon", args);
-  args.insert(args.end(), {"--security", security.string(), "--role", "observer"});
+  // The observer may read: it listens until it has read 100 Profiles (it has no writer, so
+  // without this its unpaced loop would end before its handshake completes).
+  args.insert(args.end(),
+              {"--security", security.string(), "--role", "observer", "--min-profiles", "100"});
   Intruder observer = start_intruder(dir, "intruder-observer", args);
 
   ASSERT_EQ(anon.process->wait(std::chrono::seconds(120)).value_or(-1), 0) << slurp(anon.out);
@@ -136,6 +142,7 @@ TEST(PlainRun, TheSameIntruderReachesThePlant) {
   CdlabRun run = start_run(dir, domain, {});
   auto args = on(domain, run);
   args.emplace_back("--no-control");  // a SHUTDOWN would end this run at once
+  args.insert(args.end(), {"--min-profiles", "1"});
   Intruder anon = start_intruder(dir, "intruder-anon", args);
   ASSERT_EQ(anon.process->wait(std::chrono::seconds(120)).value_or(-1), 0) << slurp(anon.out);
   run.cdlab->wait(std::chrono::seconds(300));

@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   double pace_ms = 0.3;
   unsigned long long k_range = 20000;
   bool no_control = false;
+  long long min_profiles = 0;
+  double listen_s = 30.0;
   dds::add_dds_options(app, dds);
   app.add_option("--role", role, "security role whose identity it uses (with --security)");
   app.add_option("--run-id", run_id, "run id its commands and Controls carry")->required();
@@ -69,6 +71,11 @@ int main(int argc, char** argv) {
   app.add_option("--k-range", k_range, "sample indices it sprays over while it has read no Profile")
       ->check(CLI::Range(1ull, 10000000ull));
   app.add_flag("--no-control", no_control, "send no Control (only commands)");
+  app.add_option("--min-profiles", min_profiles,
+                 "after the attack, keep reading until it has read this many Profiles")
+      ->check(CLI::Range(0ll, 100000000ll));
+  app.add_option("--listen-s", listen_s, "the longest it keeps reading for --min-profiles")
+      ->check(CLI::Range(0.0, 600.0));
   app.callback([&] { dds.network.role = role; });
   if (const auto rc = dds::parse_command_line(app, argc, argv, "security_attacker", &dds))
     return *rc;
@@ -127,6 +134,15 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(pace_ms));
     }
     drain();
+    // An authenticated reader may need its handshake before the first Profile arrives; the
+    // attack itself is fast, so wait here rather than pace the attack to the run's length.
+    const auto listen_end = std::chrono::steady_clock::now() +
+                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(listen_s));
+    while (read < min_profiles && std::chrono::steady_clock::now() < listen_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      drain();
+    }
     report["commands_sent"] = sent;
     report["controls_sent"] = controls_sent;
     report["first_command_unix"] = first;
