@@ -41,33 +41,15 @@ const char* verb_name(cdlab_msg_ControlCommand verb) {
 
 Component::Component(std::string id, const DdsOptions& options)
     : id_(std::move(id)),
+      liveliness_grace_(options.liveliness_grace_ms),
       participant_(options.domain, options.partition, options.network),
       controls_(participant_),
       status_writer_(participant_),
       status_topic_(participant_),
+      statuses_(participant_, status_topic_),
       waitset_(participant_) {
-  // Volatile, unlike the other Status readers: only the orchestrator's liveliness matters
-  // here, and Cyclone 0.10 did not always report the lapse of a transient-local writer to a
-  // transient-local reader (measured: about one kill in four went unnoticed until the
-  // participant lease, 10 s); with a volatile reader every lapse came within the lease.
-  Qos q = reader_qos(TopicKind::status);
-  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
-  dds_listener_t* l = dds_create_listener(&liveliness_);
-  if (l == nullptr) throw DdsError("dds_create_listener", DDS_RETCODE_OUT_OF_RESOURCES);
-  dds_lset_liveliness_changed(
-      l, [](dds_entity_t, const dds_liveliness_changed_status_t st, void* arg) {
-        auto* live = static_cast<Liveliness*>(arg);
-        const dds_instance_handle_t w = live->orchestrator_writer.load();
-        if (w != 0 && st.last_publication_handle == w &&
-            (st.not_alive_count_change > 0 || st.alive_count_change < 0))
-          live->lost.store(true);
-      });
-  const dds_entity_t reader =
-      dds_create_reader(participant_.subscriber(), status_topic_.get(), q.get(), l);
-  dds_delete_listener(l);
-  statuses_ = Entity(reader, "dds_create_reader");
-  statuses_condition_ =
-      Entity(dds_create_readcondition(statuses_.get(), DDS_ANY_STATE), "dds_create_readcondition");
+  statuses_condition_ = Entity(dds_create_readcondition(statuses_.reader(), DDS_ANY_STATE),
+                               "dds_create_readcondition");
   waitset_.attach(controls_.condition(), kControlToken);
   attach(statuses_condition_.get());
   assign_string(status_sample_->component, id_);
@@ -194,7 +176,7 @@ void Component::watch_orchestrator() {
   dds_sample_info_t info;
   for (;;) {
     void* buffer = status_in_.get();
-    if (check(dds_take(statuses_.get(), &buffer, &info, 1, 1), "dds_take") <= 0) break;
+    if (check(dds_take(statuses_.reader(), &buffer, &info, 1, 1), "dds_take") <= 0) break;
     const cdlab_msg_Status& st = *status_in_;
     // Invalid samples (instance state changes) carry the key, so this holds for both.
     if (text(st.component) != kOrchestrator) continue;
@@ -205,19 +187,21 @@ void Component::watch_orchestrator() {
     if (orchestrator_alive_ && !run_id_.empty() && orchestrator_run_ == run_id_)
       orchestrator_found();
   }
-  if (orchestrator_seen_ && (!orchestrator_alive_ || liveliness_.lost.load())) orchestrator_lost();
+  // A lapse is a suspicion until it has lasted the grace without a regain (a starved
+  // orchestrator comes back; a dead one does not).
+  if (orchestrator_seen_ &&
+      statuses_.lost(run_writer_, liveliness_grace_, std::chrono::steady_clock::now()))
+    orchestrator_lost();
 }
 
 void Component::orchestrator_found() {
   orchestrator_seen_ = true;
-  if (liveliness_.orchestrator_writer.exchange(orchestrator_writer_) != orchestrator_writer_)
-    liveliness_.lost.store(false);  // another writer: its lapse is still to come
+  run_writer_ = orchestrator_writer_;
 }
 
 void Component::orchestrator_lost() {
   orchestrator_seen_ = false;
-  liveliness_.orchestrator_writer.store(0);
-  liveliness_.lost.store(false);
+  statuses_.forget(run_writer_);
   if (stopped_) return;  // the run ended with its STOP; the orchestrator just exited
   stopped_ = true;
   assign_string(stop_control_->run_id, run_id_);

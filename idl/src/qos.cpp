@@ -34,6 +34,7 @@ constexpr TopicPolicy kPolicies[] = {
     {TopicKind::control, DDS_HISTORY_KEEP_LAST, 64, DDS_DURABILITY_VOLATILE},
     {TopicKind::status, DDS_HISTORY_KEEP_LAST, 16, DDS_DURABILITY_TRANSIENT_LOCAL},
     {TopicKind::design, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
+    {TopicKind::refusal, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
 };
 
 constexpr bool in_kind_order() {
@@ -41,7 +42,7 @@ constexpr bool in_kind_order() {
     if (static_cast<std::size_t>(kPolicies[i].kind) != i) return false;
   return true;
 }
-static_assert(std::size(kPolicies) == static_cast<std::size_t>(TopicKind::design) + 1 &&
+static_assert(std::size(kPolicies) == static_cast<std::size_t>(TopicKind::refusal) + 1 &&
                   in_kind_order(),
               "one TopicPolicy per TopicKind, in enum order");
 

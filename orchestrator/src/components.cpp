@@ -1,6 +1,7 @@
 #include "cdlab/orchestrator/components.hpp"
 
 #include <unistd.h>
+#include <algorithm>
 
 #include <cstdlib>
 #include <filesystem>
@@ -24,6 +25,11 @@ bool executable_file(const fs::path& p) {
 
 std::vector<std::string> dds_arguments(const dds::DdsOptions& d) {
   std::vector<std::string> a{"--domain", std::to_string(d.domain), "--partition", d.partition};
+  // A child gives its orchestrator twice the grace the orchestrator gives it (the defaults:
+  // 200 and 400 ms), so a stall the orchestrator forgives does not stop the child.
+  a.insert(a.end(),
+           {"--liveliness-grace",
+            std::to_string(std::max(2 * d.liveliness_grace_ms, dds::kOrchestratorLapseGraceMs))});
   // Each component takes its own role's files from the same directory.
   if (!d.network.security.empty())
     a.insert(a.end(), {"--security", fs::absolute(d.network.security).string()});

@@ -21,6 +21,8 @@ ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id
       control_writer_(participant),
       controls_(participant),
       statuses_(participant),
+      liveliness_topic_(participant),
+      liveliness_(participant, liveliness_topic_, 1),
       status_writer_(participant) {
   dds::assign_string(status_out_->component, kSelf);
   dds::assign_string(status_out_->run_id, run_id_);
@@ -44,6 +46,12 @@ unsigned long long ControlChannel::send(const Command& c) {
   dds::assign_string(m.controller, "");
   control_writer_.write(control_out_);
   return m.seq;
+}
+
+bool ControlChannel::lost(const std::string& component, std::chrono::milliseconds grace) const {
+  const auto it = peers_.find(component);
+  return it != peers_.end() && it->second.writer != 0 &&
+         liveliness_.lost(it->second.writer, grace, Clock::now());
 }
 
 void ControlChannel::drain(const EventSink& events) {
@@ -78,6 +86,10 @@ void ControlChannel::drain(const EventSink& events) {
     p.last_seen = Clock::now();
     if (first) p.first_seen = p.last_seen;
     p.alive = alive;
+    if (p.writer != info.publication_handle) {
+      if (p.writer != 0) liveliness_.forget(p.writer);
+      p.writer = info.publication_handle;
+    }
     p.state = std::string(dds::text(st.state));
     p.run_id = std::string(dds::text(st.run_id));
     if (p.run_id != run_id_) continue;

@@ -27,6 +27,7 @@
 #include <utility>
 
 #include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/dds/waitset.hpp"
 
 namespace cdlab::orchestrator {
@@ -54,9 +55,10 @@ struct Reply {
 /// What is known of a component from its Status.
 struct Peer {
   Clock::time_point last_seen{};
-  std::string state;   ///< state word of its latest Status
-  std::string run_id;  ///< run of its latest Status
-  bool alive = true;   ///< its Status instance has a live writer
+  std::string state;                 ///< state word of its latest Status
+  std::string run_id;                ///< run of its latest Status
+  bool alive = true;                 ///< its Status instance has a live writer
+  dds_instance_handle_t writer = 0;  ///< the writer of its latest Status
   /// Its first Status: a transient-local writer's history (up to 16 old samples) comes in
   /// a burst right after that.
   Clock::time_point first_seen{};
@@ -104,6 +106,9 @@ class ControlChannel {
   std::optional<Reply> reply(const std::string& component, unsigned long long seq) const;
   /// nullptr until a Status of `component` arrived.
   const Peer* peer(const std::string& component) const;
+  /// Whether `component`'s Status writer lapsed (or was deleted) at least `grace` ago
+  /// without regaining its liveliness: the process is gone, not merely starved for a while.
+  bool lost(const std::string& component, std::chrono::milliseconds grace) const;
   /// Every component seen, by id.
   const std::map<std::string, Peer>& peers() const { return peers_; }
   /// Other orchestrators (another run id) whose Status came, by run id.
@@ -148,6 +153,9 @@ class ControlChannel {
 
   // Status in: what the components say.
   dds::Subscription<cdlab_msg_Status> statuses_;
+  // The same topic, for the writers' liveliness only (holds one sample per instance).
+  dds::Topic<cdlab_msg_Status> liveliness_topic_;
+  dds::LivelinessWatch liveliness_;
   std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
   std::map<std::string, Peer> peers_;
   std::map<std::string, OtherRun> others_;

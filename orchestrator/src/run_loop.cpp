@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "cdlab/dds/component.hpp"
 #include "cdlab/orchestrator/components.hpp"
 #include "text_format.hpp"
 
@@ -20,6 +21,11 @@ namespace {
 constexpr dds_attach_t kControlTokens = 1;  // Status, Control
 constexpr dds_attach_t kSampleTokens = 3;   // Profile, AppliedInput
 constexpr dds_attach_t kDesignTokens = 5;   // ProcessModel, ControllerDesign
+constexpr dds_attach_t kRefusalToken = 7;   // CommandRefusal
+// Tallies kept per run: the plant counts at most 8 ids and "(others)" per arm; anything
+// beyond this came from somebody else than the plant.
+constexpr std::size_t kMaxRefusals = 256;
+constexpr std::size_t kMaxRefusalName = 64;
 
 }  // namespace
 
@@ -37,8 +43,10 @@ RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run
       ws_(participant_),
       control_(participant_, run_id, s.source, o.seed),
       samples_(participant_, run_id, record),
-      designs_(participant_, run_id, record) {
+      designs_(participant_, run_id, record),
+      refusals_in_(participant_) {
   control_.attach(ws_, kControlTokens);
+  ws_.attach(refusals_in_.condition(), kRefusalToken);
   samples_.attach(ws_, kSampleTokens);
   designs_.attach(ws_, kDesignTokens);
   dds::StopSignals::set_wake_guard(ws_.guard());
@@ -72,6 +80,7 @@ void RunLoop::pump(std::chrono::milliseconds wait) {
       [this](const std::string& kind, const std::string& detail) { event(kind, detail); });
   samples_.drain();
   designs_.drain();
+  drain_refusals();
   record_.commit_if_due();  // a batch of samples must not wait for the next sample to commit
   control_.heartbeat_if_due();
   if (supervising_) supervise();
@@ -97,11 +106,17 @@ void RunLoop::supervise() {
     for (const auto& name : components_) {
       const Peer* p = control_.peer(name);
       if (p == nullptr) continue;
-      // Children are watched as processes (above): their exit code says more.
-      if (!p->alive)
+      if (std::find(failovers_.begin(), failovers_.end(), name) != failovers_.end()) continue;
+      // A lapse it comes back from within the grace was a stall (a busy machine), not a death.
+      const bool lost = control_.lost(name, std::chrono::milliseconds(o_.dds.liveliness_grace_ms));
+      // An attached owner with a hot standby fails over as a child does (no exit code: -1).
+      if (lost && failed_over(name, -1)) continue;
+      if (lost)
         throw std::runtime_error("component " + name + " is gone: its Status lost liveliness (" +
-                                 std::to_string(dds::kStatusLeaseMs) +
-                                 " ms lease; the process died or is cut off)");
+                                 std::to_string(dds::kStatusLeaseMs) + " ms lease, not back " +
+                                 std::to_string(o_.dds.liveliness_grace_ms) +
+                                 " ms later (--liveliness-grace); the process died or is cut "
+                                 "off)");
       if (now - p->last_seen > o_.heartbeat_timeout)
         throw std::runtime_error("component " + name + " sent no Status for " +
                                  seconds(o_.heartbeat_timeout) +
@@ -184,12 +199,29 @@ std::vector<std::string> RunLoop::wait_children_exit(Timeout timeout) {
 void RunLoop::event(const std::string& kind, const std::string& detail) {
   record_.event(samples_.label(), std::max(samples_.last_k(), 0LL), samples_.last_t(), kind,
                 detail);
-  // The plant's command-guard tallies also go into their own table.
-  if (kind == "info" && detail.rfind("plant: ", 0) == 0)
-    if (auto r = parse_refusal(detail.substr(7))) {
-      record_.refused(*r);
-      refusals_.push_back(std::move(*r));
-    }
+}
+
+void RunLoop::drain_refusals() {
+  while (refusals_in_.take()) {
+    const cdlab_msg_CommandRefusal& m = refusals_in_.sample();
+    if (dds::text(m.run_id) != control_.run_id()) continue;
+    RefusedCommands r;
+    r.arm = std::string(dds::text(m.arm));
+    r.controller = std::string(dds::text(m.source));
+    // Untrusted like every sample: bounded, and one tally per (arm, source), the first.
+    if (r.arm.empty() || r.arm.size() > kMaxRefusalName || r.controller.size() > kMaxRefusalName)
+      continue;
+    if (refusals_.size() >= kMaxRefusals) continue;
+    if (std::any_of(refusals_.begin(), refusals_.end(), [&](const RefusedCommands& o) {
+          return o.arm == r.arm && o.controller == r.controller;
+        }))
+      continue;
+    r.count = m.count;
+    r.first_k = m.first_k;
+    r.last_k = m.last_k;
+    record_.refused(r);
+    refusals_.push_back(std::move(r));
+  }
 }
 
 bool RunLoop::failed_over(const std::string& name, int code) {
@@ -197,8 +229,9 @@ bool RunLoop::failed_over(const std::string& name, int code) {
   if (name.empty() || name != covered_owner_) return false;
   failovers_.push_back(name);
   failover_k_.push_back(std::max(samples_.last_k(), 0LL));
-  const std::string detail = name + " died (exit code " + std::to_string(code) +
-                             "); its hot standby " + covered_standby_ +
+  const std::string how = code >= 0 || !o_.attach ? " died (exit code " + std::to_string(code) + ")"
+                                                  : " is gone (its Status lost liveliness)";
+  const std::string detail = name + how + "; its hot standby " + covered_standby_ +
                              " answers from the next sample the plant repeats (last sample " +
                              std::to_string(std::max(samples_.last_k(), 0LL)) + ")";
   std::fprintf(stderr, "cdlab: failover: %s\n", detail.c_str());

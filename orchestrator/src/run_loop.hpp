@@ -87,7 +87,8 @@ class RunLoop {
   const std::vector<std::string>& failovers() const { return failovers_; }
   /// The plant's last sample when each failover was seen (same order).
   const std::vector<long long>& failover_samples() const { return failover_k_; }
-  /// The plant's command-guard tallies received so far (Status INFO, docs/PROTOCOL.md).
+  /// The plant's command-guard tallies received so far (CommandRefusal of this run, one per
+  /// (arm, source), at most kMaxRefusals; docs/PROTOCOL.md "Command guard").
   const std::vector<RefusedCommands>& refusals() const { return refusals_; }
 
   /// Waits until the children exit (after SHUTDOWN); stops those still running after
@@ -104,6 +105,7 @@ class RunLoop {
 
  private:
   void supervise();
+  void drain_refusals();
 
   const config::Scenario& s_;
   RunOptions o_;
@@ -123,6 +125,7 @@ class RunLoop {
   std::string covered_owner_, covered_standby_;
   std::vector<std::string> failovers_;
   std::vector<long long> failover_k_;
+  dds::Subscription<cdlab_msg_CommandRefusal> refusals_in_;
   std::vector<RefusedCommands> refusals_;
 };
 

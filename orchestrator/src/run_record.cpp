@@ -339,41 +339,6 @@ void RunRecord::refused(const RefusedCommands& r) {
   if (const int rc = sqlite3_finalize(st); rc != SQLITE_OK) fail("finalizing a statement", rc);
 }
 
-std::optional<RefusedCommands> parse_refusal(const std::string& detail) {
-  // "refused N command(s) from 'ID' in arm A (samples F..L)": the one Status INFO whose text
-  // is read (docs/PROTOCOL.md "Command guard"); anything else is not a tally.
-  static constexpr std::string_view head = "refused ";
-  static constexpr std::string_view from = " command(s) from '";
-  static constexpr std::string_view in_arm = "' in arm ";
-  static constexpr std::string_view samples = " (samples ";
-  if (detail.size() > 512 || detail.compare(0, head.size(), head) != 0) return std::nullopt;
-  RefusedCommands r;
-  const char* p = detail.c_str() + head.size();
-  char* end = nullptr;
-  errno = 0;
-  r.count = std::strtoull(p, &end, 10);
-  if (end == p || errno != 0) return std::nullopt;
-  std::string_view rest(end);
-  if (rest.substr(0, from.size()) != from) return std::nullopt;
-  rest.remove_prefix(from.size());
-  const auto q = rest.find(in_arm);
-  if (q == std::string_view::npos || q == 0 || q > 64) return std::nullopt;
-  r.controller = std::string(rest.substr(0, q));
-  rest.remove_prefix(q + in_arm.size());
-  const auto sp = rest.find(samples);
-  r.arm = std::string(rest.substr(0, sp));
-  if (r.arm.empty() || r.arm.size() > 64) return std::nullopt;
-  if (sp != std::string_view::npos) {
-    const std::string range(rest.substr(sp + samples.size()));
-    unsigned long long a = 0, b = 0;
-    if (std::sscanf(range.c_str(), "%llu..%llu)", &a, &b) == 2) {
-      r.first_k = a;
-      r.last_k = b;
-    }
-  }
-  return r;
-}
-
 void RunRecord::profile(const std::string& arm, long long k, double t, const Eigen::VectorXd& y,
                         const Eigen::VectorXd& y_clean) {
   batched(profile_, arm, sqlite3_int64{k}, t, json_array(y), json_array(y_clean));

@@ -28,10 +28,10 @@ constexpr std::chrono::seconds kStepTimeout{60};
 
 std::vector<std::string> all_topics() {
   return {
-      TopicTraits<cdlab_msg_Profile>::name,         TopicTraits<cdlab_msg_ActuatorCommand>::name,
-      TopicTraits<cdlab_msg_AppliedInput>::name,    TopicTraits<cdlab_msg_ProcessModel>::name,
-      TopicTraits<cdlab_msg_Control>::name,         TopicTraits<cdlab_msg_Status>::name,
-      TopicTraits<cdlab_msg_ControllerDesign>::name};
+      TopicTraits<cdlab_msg_Profile>::name,          TopicTraits<cdlab_msg_ActuatorCommand>::name,
+      TopicTraits<cdlab_msg_AppliedInput>::name,     TopicTraits<cdlab_msg_ProcessModel>::name,
+      TopicTraits<cdlab_msg_Control>::name,          TopicTraits<cdlab_msg_Status>::name,
+      TopicTraits<cdlab_msg_ControllerDesign>::name, TopicTraits<cdlab_msg_CommandRefusal>::name};
 }
 
 std::string utc(std::chrono::system_clock::time_point t) {
@@ -116,7 +116,7 @@ std::vector<std::string> publish_topics(std::string_view role) {
   const std::string commands = TopicTraits<cdlab_msg_ActuatorCommand>::name;
   if (role == "plant")
     return {TopicTraits<cdlab_msg_Profile>::name, TopicTraits<cdlab_msg_AppliedInput>::name,
-            status};
+            TopicTraits<cdlab_msg_CommandRefusal>::name, status};
   if (role == "identifier") return {commands, TopicTraits<cdlab_msg_ProcessModel>::name, status};
   if (role == "controller")
     return {commands, TopicTraits<cdlab_msg_ControllerDesign>::name, status};

@@ -110,6 +110,7 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
       profile_writer_(participant()),
       commands_(participant()),
       applied_writer_(participant()),
+      refusal_writer_(participant()),
       observed_(participant()) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
@@ -139,6 +140,7 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::
   // Whatever happens below, the previous run is over.
   report_refusals();
   guard_.clear_tallies();  // the sources are the observed RESET's (observe_controls)
+  tally_run_ = run;
   refused_pending_ = false;
   arm_name_ = setup.arm;
   mode_ = Mode::idle;
@@ -466,13 +468,21 @@ void PlantNode::refuse_source(const char* who, unsigned long long command_k) {
 void PlantNode::report_refusals() {
   if (reported_) return;
   reported_ = true;
-  for (const auto& t : guard_.tallies())
-    info("refused " + std::to_string(t.count) + " command(s) from '" + t.id + "' in arm " +
-         arm_name_ + " (samples " + std::to_string(t.first_k) + ".." + std::to_string(t.last_k) +
-         ")");
-  if (guard_.others() > 0)
-    info("refused " + std::to_string(guard_.others()) + " command(s) from '(others)' in arm " +
-         arm_name_);
+  const auto publish = [&](const std::string& who, unsigned long long count,
+                           unsigned long long first_k, unsigned long long last_k) {
+    dds::assign_string(refusal_->run_id, tally_run_);
+    dds::assign_string(refusal_->arm, arm_name_);
+    dds::assign_string(refusal_->source, who);
+    refusal_->count = count;
+    refusal_->first_k = first_k;
+    refusal_->last_k = last_k;
+    refusal_writer_.write(refusal_);
+    // For people reading the log and the record's events; the orchestrator reads the topic.
+    info("refused " + std::to_string(count) + " command(s) from '" + who + "' in arm " + arm_name_ +
+         " (samples " + std::to_string(first_k) + ".." + std::to_string(last_k) + ")");
+  };
+  for (const auto& t : guard_.tallies()) publish(t.id, t.count, t.first_k, t.last_k);
+  if (guard_.others() > 0) publish("(others)", guard_.others(), 0, 0);
 }
 
 void PlantNode::note_source(const char* who) {

@@ -160,7 +160,7 @@ class PlantNode : public dds::Component {
   void observe_controls();
   /// Counts a refused command of `who`; Status INFO for the first one of each id in the arm.
   void refuse_source(const char* who, unsigned long long command_k);
-  /// Status INFO "refused N command(s) from 'ID' in arm A" per counted id (end of an arm).
+  /// One CommandRefusal per counted id (end of an arm), and a Status INFO saying so.
   void report_refusals();
   /// Status INFO when the applied command comes from another source than before.
   void note_source(const char* who);
@@ -171,11 +171,14 @@ class PlantNode : public dds::Component {
   dds::Writer<cdlab_msg_AppliedInput> applied_writer_;
   dds::Sample<cdlab_msg_Profile> profile_;
   dds::Sample<cdlab_msg_AppliedInput> applied_;
+  dds::Writer<cdlab_msg_CommandRefusal> refusal_writer_;
+  dds::Sample<cdlab_msg_CommandRefusal> refusal_;
+  std::string tally_run_;  // the run the guard's tallies belong to (set by arm())
 
   std::optional<config::Scenario> scenario_;
   std::unique_ptr<plant::PlantSimulator> plant_;
   Mode mode_ = Mode::idle;
-  bool failed_ = false;  // the integrator failed (mode_ idle, state word "fault")
+  bool failed_ = false;                // the integrator failed (mode_ idle, state word "fault")
   std::chrono::nanoseconds period_{};  // Ts / speed of wall time
   std::chrono::steady_clock::time_point next_tick_{};
   std::chrono::steady_clock::time_point last_profile_{};

@@ -91,7 +91,8 @@ TEST(Permissions, EachRoleWritesOnlyItsTopics) {
     return std::set<std::string>(v.begin(), v.end());
   };
   EXPECT_EQ(as_set(publish_topics("plant")),
-            (std::set<std::string>{"cdlab_Profile", "cdlab_AppliedInput", "cdlab_Status"}));
+            (std::set<std::string>{"cdlab_Profile", "cdlab_AppliedInput", "cdlab_CommandRefusal",
+                                   "cdlab_Status"}));
   EXPECT_EQ(as_set(publish_topics("identifier")),
             (std::set<std::string>{"cdlab_ActuatorCommand", "cdlab_ProcessModel", "cdlab_Status"}));
   EXPECT_EQ(

@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "cdlab/dds/participant.hpp"
+#include "cdlab/dds/qos.hpp"
 
 namespace cdlab::dds {
 
@@ -23,6 +24,10 @@ struct DdsOptions {
   int domain = 0;
   std::string partition = "cdlab";
   NetworkSettings network;
+  /// How long a lapsed Status lease must stay lapsed before its writer counts as gone
+  /// (liveliness_watch.hpp): the orchestrator's grace for its components, a component's for
+  /// its orchestrator.
+  int liveliness_grace_ms = kOrchestratorLapseGraceMs;
 };
 
 /// Adds the DDS options to `app`. `role` is the DDS Security role this executable takes
@@ -48,6 +53,13 @@ inline void add_dds_options(CLI::App& app, DdsOptions& o, std::string_view role 
                  "DDS Security: directory made by `cdlab security init` (authenticated, "
                  "encrypted, per-role permissions; docs/SECURITY.md)")
       ->type_name("DIR");
+  o.liveliness_grace_ms = role == "orchestrator" ? kPeerLapseGraceMs : kOrchestratorLapseGraceMs;
+  app.add_option("--liveliness-grace", o.liveliness_grace_ms,
+                 "ms a lapsed liveliness lease (250 ms) must stay lapsed before its process "
+                 "counts as gone; raise it on a machine so loaded that live processes stall")
+      ->check(CLI::Range(0, 60000))
+      ->type_name("MS")
+      ->capture_default_str();
 }
 
 /// Check of an unsigned integer option (a seed, a sample index). CLI11 2.1 reads "-1" as

@@ -33,6 +33,7 @@
 
 #include "cdlab/dds/cli_options.hpp"
 #include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/dds/waitset.hpp"
 
 namespace cdlab::dds {
@@ -140,22 +141,14 @@ class Component {
   void orchestrator_found();
   void orchestrator_lost();
 
-  // The orchestrator's liveliness (watch_orchestrator). The listener of statuses_ runs on a
-  // Cyclone thread: it compares the writer whose liveliness changed with
-  // orchestrator_writer. Declared before the reader, so it outlives it.
-  struct Liveliness {
-    std::atomic<dds_instance_handle_t> orchestrator_writer{0};
-    std::atomic<bool> lost{false};
-  };
-  Liveliness liveliness_;
-
   std::string id_;
+  std::chrono::milliseconds liveliness_grace_;
   Participant participant_;
   Subscription<cdlab_msg_Control> controls_;
   Writer<cdlab_msg_Status> status_writer_;
-  // Status of everyone, for the orchestrator's instance only; volatile (see component.cpp).
+  // Status of everyone, for the orchestrator's instance and its liveliness only.
   Topic<cdlab_msg_Status> status_topic_;
-  Entity statuses_;
+  LivelinessWatch statuses_;
   Entity statuses_condition_;
   Sample<cdlab_msg_Status> status_in_;
   WaitSet waitset_;
@@ -168,8 +161,11 @@ class Component {
 
   std::string orchestrator_run_;                   // run id of its latest Status
   dds_instance_handle_t orchestrator_writer_ = 0;  // the writer of that Status
-  bool orchestrator_alive_ = false;                // its Status instance has a live writer
-  bool orchestrator_seen_ = false;                 // the orchestrator of run_id_ was seen alive
+  // The writer of run_id_'s orchestrator (the "orchestrator" instance is shared by every
+  // orchestrator on the partition; only this one's liveliness counts).
+  dds_instance_handle_t run_writer_ = 0;
+  bool orchestrator_alive_ = false;         // its Status instance has a live writer
+  bool orchestrator_seen_ = false;          // the orchestrator of run_id_ was seen alive
   bool stopped_ = false;                    // STOP of run_id_ was handled (nothing left to stop)
   Sample<cdlab_msg_Control> stop_control_;  // the STOP on_stop() gets when it is gone
 

@@ -11,6 +11,7 @@
 //                          orchestrator sees who is up); writers offer automatic liveliness
 //                          with a lease of kStatusLeaseMs, so a process that dies loses its
 //                          Status instance (NOT_ALIVE) within that lease
+//   CommandRefusal         reliable, keep-last 1 per (run, arm, source), TRANSIENT_LOCAL
 // Runs are isolated by domain id and by a partition named after the run group.
 
 #include <dds/dds.h>
@@ -21,13 +22,20 @@
 
 namespace cdlab::dds {
 
-enum class TopicKind { profile, command, applied, model, control, status, design };
+enum class TopicKind { profile, command, applied, model, control, status, design, refusal };
 
 /// Liveliness lease of command writers, milliseconds.
 inline constexpr int kCommandLeaseMs = 300;
 /// Liveliness lease of Status writers, milliseconds: how soon the orchestrator learns that an
 /// attached component died, and a component that its orchestrator died.
 inline constexpr int kStatusLeaseMs = 250;
+/// Default grace after a Status lease lapse before the orchestrator calls an attached
+/// component gone (--liveliness-grace of cdlab): a death is seen within kStatusLeaseMs + this,
+/// about 0.45 s; a stall of up to about 0.35 s is forgiven (liveliness_watch.hpp).
+inline constexpr int kPeerLapseGraceMs = 200;
+/// Default grace before a component calls its orchestrator gone and stops (--liveliness-grace
+/// of a component): idle within about 0.65-1 s.
+inline constexpr int kOrchestratorLapseGraceMs = 400;
 
 /// Owning wrapper of a dds_qos_t (movable, not copyable; nullptr once moved from).
 class Qos {

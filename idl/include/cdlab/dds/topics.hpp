@@ -25,6 +25,7 @@ CDLAB_TOPIC(cdlab_msg_ProcessModel, "cdlab_ProcessModel", TopicKind::model);
 CDLAB_TOPIC(cdlab_msg_Control, "cdlab_Control", TopicKind::control);
 CDLAB_TOPIC(cdlab_msg_Status, "cdlab_Status", TopicKind::status);
 CDLAB_TOPIC(cdlab_msg_ControllerDesign, "cdlab_ControllerDesign", TopicKind::design);
+CDLAB_TOPIC(cdlab_msg_CommandRefusal, "cdlab_CommandRefusal", TopicKind::refusal);
 
 #undef CDLAB_TOPIC
 

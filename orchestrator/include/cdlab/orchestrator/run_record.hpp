@@ -26,10 +26,6 @@ struct RefusedCommands {
   unsigned long long first_k = 0, last_k = 0;
 };
 
-/// The tally in a plant's Status INFO "refused N command(s) from 'ID' in arm A (samples F..L)";
-/// nullopt for any other text.
-std::optional<RefusedCommands> parse_refusal(const std::string& detail);
-
 class RunRecord {
  public:
   /// Profile/AppliedInput rows per transaction at most.
