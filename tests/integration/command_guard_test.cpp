@@ -14,9 +14,7 @@
 #include <climits>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,87 +22,22 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "run_harness.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
-using nlohmann::json;
+using namespace cdlab::test;
 using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kBin = CDLAB_BIN_DIR;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-test-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-/// paper-5x5-table1 (given model, no identification run) with one SVD arm of `duration`.
-std::string one_arm_scenario(const std::string& arm_extra, double duration) {
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
-  const auto cut = toml.find("[run]");
-  const auto paper = toml.find("[paper]");
-  if (cut == std::string::npos || paper == std::string::npos || paper < cut) return {};
-  std::ostringstream o;
-  o << toml.substr(0, cut) << "[run]\nduration = " << duration
-    << "\nsettle_window = 10.0\nseed = 1\n\n[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\n"
-    << "constraint_set = \"CS-1\"\n"
-    << arm_extra << "\n"
-    << toml.substr(paper);
-  return o.str();
-}
-
-struct Applied {
-  long long k;
-  std::string controller, reason;
-  std::vector<double> command;
-  long long flags;
-};
-
-std::vector<Applied> applied_rows(const fs::path& db) {
-  std::vector<Applied> rows;
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return rows;
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h,
-                     "SELECT k, controller, command, flags, reason FROM applied WHERE arm = 'svd' "
-                     "ORDER BY k",
-                     -1, &st, nullptr);
-  while (sqlite3_step(st) == SQLITE_ROW)
-    rows.push_back({sqlite3_column_int64(st, 0),
-                    reinterpret_cast<const char*>(sqlite3_column_text(st, 1)),
-                    reinterpret_cast<const char*>(sqlite3_column_text(st, 4)),
-                    json::parse(reinterpret_cast<const char*>(sqlite3_column_text(st, 2)))
-                        .get<std::vector<double>>(),
-                    sqlite3_column_int64(st, 3)});
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return rows;
-}
-
 /// (controller, count) rows of table refused for arm svd.
 std::vector<std::pair<std::string, long long>> refused_rows(const fs::path& db) {
   std::vector<std::pair<std::string, long long>> rows;
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return rows;
-  sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v2(h, "SELECT controller, count FROM refused WHERE arm = 'svd'", -1, &st,
-                         nullptr) == SQLITE_OK)
-    while (sqlite3_step(st) == SQLITE_ROW)
-      rows.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)),
-                        sqlite3_column_int64(st, 1));
-  sqlite3_finalize(st);
-  sqlite3_close(h);
+  RunDb(db).each_row("SELECT controller, count FROM refused WHERE arm = 'svd'", {},
+                     [&](sqlite3_stmt* st) {
+                       rows.emplace_back(RunDb::column_text(st, 0), sqlite3_column_int64(st, 1));
+                     });
   return rows;
 }
 
@@ -116,7 +49,10 @@ TEST(IntegrationCommandGuard, IntruderWithMaximumStrengthGetsNothingApplied) {
   const fs::path dir = fresh_dir("guard");
   const int domain = CDLAB_TEST_DOMAIN;
   const std::string partition = "guard-" + std::to_string(::getpid());
-  const std::string toml = one_arm_scenario("", 100.0);  // 1000 samples
+  // paper-5x5-table1 (given model, no identification run) with one SVD arm: 1000 samples.
+  const std::string toml = table1_with(
+      {.duration = 100.0,
+       .arms = "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n"});
   ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "guard.toml") << toml;
 
@@ -171,7 +107,7 @@ TEST(IntegrationCommandGuard, IntruderWithMaximumStrengthGetsNothingApplied) {
   std::printf("intruder sent %lld commands for samples %llu..%llu\n", sent, first_k, last_k);
 
   // 0 applied: no sample was applied from the intruder, none carries its command.
-  const auto rows = applied_rows(dir / "run" / "run.sqlite");
+  const auto rows = applied_rows(dir / "run" / "run.sqlite", "svd");
   ASSERT_EQ(rows.size(), 1000u);
   long long held_for_intruder = 0;
   for (const auto& r : rows) {

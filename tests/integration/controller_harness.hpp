@@ -28,6 +28,7 @@
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "run_harness.hpp"
 
 namespace cdlab::testing {
 
@@ -36,12 +37,7 @@ using namespace std::chrono_literals;
 
 inline std::string str(const char* s) { return s != nullptr ? s : ""; }
 
-inline std::string scenario_text(const std::string& name) {
-  std::ifstream in(std::string(CDLAB_SOURCE_DIR) + "/scenarios/" + name + ".toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+inline std::string scenario_text(const std::string& name) { return test::shipped_scenario(name); }
 
 struct StatusRecord {
   std::string component, run_id, state, detail;

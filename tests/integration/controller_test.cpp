@@ -18,6 +18,7 @@
 
 using namespace cdlab;
 using namespace cdlab::testing;
+using cdlab::test::contains;
 
 namespace {
 
@@ -34,10 +35,6 @@ std::string with_swaps(std::string toml, const Swaps& swaps) {
     tables += "[[arms.swaps]]\nat = " + std::to_string(at) + "\nto = \"" + to + "\"\n";
   toml.insert(pos + arm.size(), tables);
   return toml;
-}
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
 }
 
 const core::DesignFact& fact(const core::DesignReport& r, const std::string& name) {

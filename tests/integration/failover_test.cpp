@@ -14,7 +14,6 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sqlite3.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -24,7 +23,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,95 +32,21 @@
 #include "cdlab/dds/qos.hpp"
 #include "cdlab/experiment/in_process.hpp"
 #include "controller_harness.hpp"
+#include "run_harness.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
 using nlohmann::json;
+using namespace cdlab::test;
 using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kBin = CDLAB_BIN_DIR;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-test-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 /// paper-5x5-table1 (given model) with one SVD arm of `duration` and its hot standby.
 std::string standby_scenario(double duration) {
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
-  const auto cut = toml.find("[run]");
-  const auto paper = toml.find("[paper]");
-  if (cut == std::string::npos || paper == std::string::npos || paper < cut) return {};
-  std::ostringstream o;
-  o << toml.substr(0, cut) << "[run]\nduration = " << duration
-    << "\nsettle_window = 10.0\nseed = 1\n\n[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\n"
-    << "constraint_set = \"CS-1\"\nstandby = \"svd-standby\"\n\n"
-    << toml.substr(paper);
-  return o.str();
-}
-
-pid_t started_pid(const std::string& log, const std::string& component) {
-  const std::string key = "cdlab: started " + component + " (pid ";
-  const auto at = log.find(key);
-  if (at == std::string::npos) return -1;
-  return static_cast<pid_t>(std::stol(log.substr(at + key.size())));
-}
-
-struct Applied {
-  long long k;
-  std::string controller;
-  std::vector<double> command, u;
-};
-
-std::vector<Applied> applied_rows(const fs::path& db) {
-  std::vector<Applied> rows;
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return rows;
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h,
-                     "SELECT k, controller, command, u FROM applied WHERE arm = 'svd' ORDER BY k",
-                     -1, &st, nullptr);
-  auto vec = [&](int col) {
-    return json::parse(reinterpret_cast<const char*>(sqlite3_column_text(st, col)))
-        .get<std::vector<double>>();
-  };
-  while (sqlite3_step(st) == SQLITE_ROW)
-    rows.push_back({sqlite3_column_int64(st, 0),
-                    reinterpret_cast<const char*>(sqlite3_column_text(st, 1)), vec(2), vec(3)});
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return rows;
-}
-
-long long count_events(const fs::path& db, const std::string& kind) {
-  sqlite3* h = nullptr;
-  long long n = -1;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return n;
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h, "SELECT count(*) FROM event WHERE kind = ?", -1, &st, nullptr);
-  sqlite3_bind_text(st, 1, kind.c_str(), -1, SQLITE_TRANSIENT);
-  if (sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int64(st, 0);
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return n;
-}
-
-double max_step(const std::vector<double>& a, const std::vector<double>& b) {
-  double m = 0;
-  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
-  return m;
+  return table1_with({.duration = duration,
+                      .arms = "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\n"
+                              "constraint_set = \"CS-1\"\nstandby = \"svd-standby\"\n"});
 }
 
 }  // namespace
@@ -167,7 +91,7 @@ TEST(IntegrationFailover, LockstepStandbyTakesOverBumplessly) {
 
   // Every sample, the late ones from the standby.
   const fs::path db = dir / "run" / "run.sqlite";
-  const auto rows = applied_rows(db);
+  const auto rows = applied_rows(db, "svd");
   ASSERT_EQ(rows.size(), 1000u);
   // The last sample from the owner: after the kill; from there on the standby only. (At
   // sample 0 the standby's identical command may reach the plant before the owner's first
@@ -211,7 +135,7 @@ TEST(IntegrationFailover, LockstepStandbyTakesOverBumplessly) {
   EXPECT_EQ(j["arms"][0]["max_abs_u"].get<double>(), in.arms.at(0).max_abs_u);
 
   // Recorded: the event, the plant's note of the new source, the summary line.
-  EXPECT_EQ(count_events(db, "failover"), 1);
+  EXPECT_EQ(RunDb(db).number("SELECT count(*) FROM event WHERE kind = ?1", {"failover"}), 1);
   EXPECT_NE(log.find("cdlab: summary: arm svd: failover: svd died; hot standby svd-standby"),
             std::string::npos)
       << log;

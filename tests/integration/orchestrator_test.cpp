@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sqlite3.h>
 
 #include <cmath>
 #include <filesystem>
@@ -18,130 +17,16 @@
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "run_harness.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
 using nlohmann::json;
+using namespace cdlab::test;
 
 namespace {
 
-const std::string kBin = CDLAB_BIN_DIR;
 const int kDomain = CDLAB_TEST_DOMAIN;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-test-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
-
-int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int timeout_s = 600) {
-  std::vector<std::string> argv{kBin + "/cdlab"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  ChildProcess p("cdlab", argv, log.string());
-  const auto rc = p.wait(std::chrono::seconds(timeout_s));
-  return rc.value_or(-1);
-}
-
-// No process of this test's domain may survive it: any process whose command line holds
-// "--domain D" (read from /proc; no shell).
-bool any_process_on_domain(int domain) {
-  const std::string want = std::to_string(domain);
-  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
-    const std::string pid = e.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream in(e.path() / "cmdline", std::ios::binary);
-    std::vector<std::string> args;
-    for (std::string a; std::getline(in, a, '\0');) args.push_back(a);
-    for (std::size_t i = 0; i + 1 < args.size(); ++i)
-      if (args[i] == "--domain" && args[i + 1] == want) return true;
-  }
-  return false;
-}
-
-/// The pid `cdlab run` reported for a component it started ("cdlab: started svd (pid N)").
-pid_t started_pid(const std::string& log, const std::string& component) {
-  const std::string key = "cdlab: started " + component + " (pid ";
-  const auto at = log.find(key);
-  if (at == std::string::npos) return -1;
-  return static_cast<pid_t>(std::stol(log.substr(at + key.size())));
-}
-
-/// The shipped paper-5x5-table1 text with its [[arms]] replaced by `arms`.
-std::string table1_with_arms(const std::string& arms) {
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
-  const auto cut = toml.find("[[arms]]");
-  const auto paper = toml.find("[paper]");
-  if (cut == std::string::npos || paper == std::string::npos || paper < cut) return {};
-  return toml.substr(0, cut) + arms + "\n" + toml.substr(paper);
-}
-
-struct Rows {
-  long long count = 0;
-  long long distinct_k = 0;
-  long long min_k = -1;
-  long long max_k = -1;
-};
-
-/// Rows of `table` (profile or applied) of one arm in the run record.
-Rows rows_of(const fs::path& db, const std::string& table, const std::string& arm) {
-  Rows r;
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return r;
-  sqlite3_stmt* st = nullptr;
-  const std::string sql =
-      "SELECT count(*), count(DISTINCT k), min(k), max(k) FROM " + table + " WHERE arm = ?";
-  sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr);
-  sqlite3_bind_text(st, 1, arm.c_str(), -1, SQLITE_TRANSIENT);
-  if (sqlite3_step(st) == SQLITE_ROW)
-    r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), sqlite3_column_int64(st, 2),
-         sqlite3_column_int64(st, 3)};
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return r;
-}
-
-struct AppliedRow {
-  long long k;
-  std::string controller;
-  std::vector<double> u;
-};
-
-std::vector<AppliedRow> applied_rows(const fs::path& db, const std::string& arm) {
-  sqlite3* h = nullptr;
-  std::vector<AppliedRow> rows;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return rows;
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h, "SELECT k, controller, u FROM applied WHERE arm = ? ORDER BY k", -1, &st,
-                     nullptr);
-  sqlite3_bind_text(st, 1, arm.c_str(), -1, SQLITE_TRANSIENT);
-  while (sqlite3_step(st) == SQLITE_ROW)
-    rows.push_back({sqlite3_column_int64(st, 0),
-                    reinterpret_cast<const char*>(sqlite3_column_text(st, 1)),
-                    json::parse(reinterpret_cast<const char*>(sqlite3_column_text(st, 2)))
-                        .get<std::vector<double>>()});
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return rows;
-}
-
-double max_step(const std::vector<double>& a, const std::vector<double>& b) {
-  double m = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
-  return m;
-}
 
 /// Every arm of the run published exactly `samples` Profiles and AppliedInputs, k = 0 ..
 /// samples - 1, none past the end.
@@ -149,7 +34,7 @@ void expect_exact_samples(const fs::path& db, const cdlab::config::Scenario& s) 
   const long long samples = std::lround(s.run.duration / s.plant.sample_time);
   for (const auto& arm : s.run.arms)
     for (const char* table : {"profile", "applied"}) {
-      const Rows r = rows_of(db, table, arm.name);
+      const ArmRows r = rows_of(db, table, arm.name);
       EXPECT_EQ(r.count, samples) << table << " of arm " << arm.name;
       EXPECT_EQ(r.distinct_k, samples) << table << " of arm " << arm.name;
       EXPECT_EQ(r.min_k, 0) << table << " of arm " << arm.name;
@@ -195,7 +80,7 @@ TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
   const int domain = kDomain;
   ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--seed", "1", "--out", (dir / "run").string(),
                        "--domain", std::to_string(domain)},
-                      dir / "cdlab.log"),
+                      dir / "cdlab.log", 600),
             0)
       << slurp(dir / "cdlab.log");
   const json j = json::parse(slurp(dir / "run" / "summary.json"));
@@ -238,16 +123,11 @@ TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
 // `cdlab run blown-film-45` on `domain`, logging to dir/cdlab.log, returned once its first
 // closed-loop arm (svd) runs.
 std::unique_ptr<ChildProcess> run_until_first_arm(const fs::path& dir, int domain) {
-  auto run = std::make_unique<ChildProcess>(
-      "cdlab",
-      std::vector<std::string>{kBin + "/cdlab", "run", "blown-film-45", "--out",
-                               (dir / "run").string(), "--domain", std::to_string(domain)},
-      (dir / "cdlab.log").string());
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
-    if (std::chrono::steady_clock::now() > deadline || !run->running()) return nullptr;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  auto run = start_cdlab(
+      {"run", "blown-film-45", "--out", (dir / "run").string(), "--domain", std::to_string(domain)},
+      dir / "cdlab.log");
+  if (!wait_for_text(dir / "cdlab.log", "arm svd", std::chrono::seconds(120), run.get()))
+    return nullptr;
   return run;
 }
 
@@ -292,14 +172,14 @@ TEST(IntegrationOrchestrator, KilledOrchestratorLeavesNoComponentBehind) {
 // applied input does not jump by more than the controllers' normal move size).
 TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
   const fs::path dir = fresh_dir("swap");
-  const std::string toml = table1_with_arms(
-      "[[arms]]\nname = \"swap\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n"
-      "swaps = [{at = 30.0, to = \"svd\"}]\n");
+  const std::string toml = table1_with(
+      {.arms = "[[arms]]\nname = \"swap\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n"
+               "swaps = [{at = 30.0, to = \"svd\"}]\n"});
   ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "swap.toml") << toml;
   ASSERT_EQ(run_cdlab({"run", (dir / "swap.toml").string(), "--out", (dir / "run").string(),
                        "--domain", std::to_string(kDomain + 2)},
-                      dir / "cdlab.log"),
+                      dir / "cdlab.log", 600),
             0)
       << slurp(dir / "cdlab.log");
   const auto rows = applied_rows(dir / "run" / "run.sqlite", "swap");
@@ -324,11 +204,9 @@ TEST(IntegrationOrchestrator, ScheduledSwapIsBumplessAtItsSample) {
 // and a controller that is not an instance of the scenario are refused (Status FAULT).
 TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   const fs::path dir = fresh_dir("live");
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
   // A long first arm so the request lands while it runs.
-  const auto run_at = toml.find("duration = 60.0");
-  ASSERT_NE(run_at, std::string::npos);
-  toml.replace(run_at, std::string("duration = 60.0").size(), "duration = 600.0");
+  const std::string toml = table1_with({.duration = 600.0});
+  ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "live.toml") << toml;
   const std::string domain = std::to_string(kDomain + 3);
   const std::string partition = "live-" + std::to_string(::getpid());
@@ -336,18 +214,13 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
                    {kBin + "/cdlab", "run", (dir / "live.toml").string(), "--out",
                     (dir / "run").string(), "--domain", domain, "--partition", partition},
                    (dir / "cdlab.log").string());
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (!contains(slurp(dir / "cdlab.log"), "arm svd")) {
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp(dir / "cdlab.log");
-    ASSERT_TRUE(run.running()) << slurp(dir / "cdlab.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  ASSERT_TRUE(wait_for_text(dir / "cdlab.log", "arm svd", std::chrono::seconds(120), &run))
+      << slurp(dir / "cdlab.log");
   auto swap = [&](const std::vector<std::string>& args, const std::string& log) {
-    std::vector<std::string> argv{kBin + "/cdlab", "swap"};
+    std::vector<std::string> argv{"swap"};
     argv.insert(argv.end(), args.begin(), args.end());
     argv.insert(argv.end(), {"--domain", domain, "--partition", partition});
-    ChildProcess p("cdlab swap", argv, (dir / log).string());
-    return p.wait(std::chrono::seconds(30)).value_or(-1);
+    return run_cdlab(argv, dir / log, 30);
   };
   ASSERT_EQ(swap({"--to", "qpf"}, "swap.log"), 0) << slurp(dir / "swap.log");
   const std::string answer = slurp(dir / "swap.log");
@@ -412,7 +285,7 @@ TEST(IntegrationOrchestrator, AttachedComponentsStayIdleAfterTheRun) {
   }
   ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--attach", "--out", (dir / "run").string(),
                        "--domain", std::to_string(domain), "--partition", partition},
-                      dir / "cdlab.log"),
+                      dir / "cdlab.log", 600),
             0)
       << slurp(dir / "cdlab.log");
   for (auto& n : nodes) EXPECT_TRUE(n->running()) << n->name() << " exited after the run";
@@ -441,18 +314,17 @@ TEST(IntegrationOrchestrator, AttachedComponentsStayIdleAfterTheRun) {
 // its args, --id and --strength, and drives its arm.
 TEST(IntegrationOrchestrator, ExternalControllerRunsFromItsCommand) {
   const fs::path dir = fresh_dir("external");
-  std::string toml = table1_with_arms(
-      "[controllers.ext]\nkind = \"svd\"\ncommand = \"" + kBin +
-      "/cdlab-controller\"\nargs = [\"--controller\", \"svd\"]\nlambda_min_factor = 1.7\n\n"
-      "[[arms]]\nname = \"ext\"\ncontroller = \"ext\"\nconstraint_set = \"CS-1\"\n");
+  const std::string toml = table1_with(
+      {.duration = 20.0,
+       .arms = "[controllers.ext]\nkind = \"svd\"\ncommand = \"" + kBin +
+               "/cdlab-controller\"\nargs = [\"--controller\", \"svd\"]\n"
+               "lambda_min_factor = 1.7\n\n"
+               "[[arms]]\nname = \"ext\"\ncontroller = \"ext\"\nconstraint_set = \"CS-1\"\n"});
   ASSERT_FALSE(toml.empty());
-  const auto run_at = toml.find("duration = 60.0");
-  ASSERT_NE(run_at, std::string::npos);
-  toml.replace(run_at, std::string("duration = 60.0").size(), "duration = 20.0");
   std::ofstream(dir / "ext.toml") << toml;
   ASSERT_EQ(run_cdlab({"run", (dir / "ext.toml").string(), "--out", (dir / "run").string(),
                        "--domain", std::to_string(kDomain + 5)},
-                      dir / "cdlab.log"),
+                      dir / "cdlab.log", 600),
             0)
       << slurp(dir / "cdlab.log");
   const auto rows = applied_rows(dir / "run" / "run.sqlite", "ext");
@@ -469,7 +341,7 @@ TEST(IntegrationOrchestrator, ExternalControllerRunsFromItsCommand) {
 // runs an external controller's --check-scenario.
 TEST(IntegrationOrchestrator, CheckValidatesControllerSettings) {
   const fs::path dir = fresh_dir("check");
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
+  const std::string toml = shipped_scenario("paper-5x5-table1");
   ASSERT_EQ(run_cdlab({"check", "paper-5x5-table1"}, dir / "ok.log", 60), 0)
       << slurp(dir / "ok.log");
   // [controllers.qpf] beta = 0 is refused by QPF's own validation, naming the key.

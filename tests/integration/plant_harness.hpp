@@ -22,6 +22,7 @@
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "run_harness.hpp"
 
 namespace plant_test {
 
@@ -36,9 +37,7 @@ inline std::string read_text(const std::string& path) {
   return ss.str();
 }
 
-inline std::string paper_5x5_text() {
-  return read_text(std::string(CDLAB_SOURCE_DIR) + "/scenarios/paper-5x5.toml");
-}
+inline std::string paper_5x5_text() { return cdlab::test::shipped_scenario("paper-5x5"); }
 
 inline std::string plant_exe() { return std::string(CDLAB_BIN_DIR) + "/cdlab-plant"; }
 inline std::string domain_arg() { return std::to_string(CDLAB_TEST_DOMAIN); }

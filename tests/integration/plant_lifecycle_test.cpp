@@ -9,14 +9,11 @@
 #include "plant_harness.hpp"
 
 using namespace plant_test;
+using cdlab::test::contains;
 
 namespace {
 
 const cdlab::plant::ArmSetup kArm{"svd", "CS-1", true, true};
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 }  // namespace
 

@@ -11,98 +11,23 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/orchestrator/run_record.hpp"
+#include "run_harness.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
 using cdlab::orchestrator::RunRecord;
+using namespace cdlab::test;
 using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kBin = CDLAB_BIN_DIR;
 const int kDomain = CDLAB_TEST_DOMAIN;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-record-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// The shipped paper-5x5-table1 text with its [[arms]] replaced by `arms` and run.duration
-/// by `duration`.
-std::string table1_with(const std::string& arms, double duration) {
-  std::string toml = slurp(fs::path(CDLAB_SOURCE_DIR) / "scenarios" / "paper-5x5-table1.toml");
-  const auto cut = toml.find("[[arms]]");
-  const auto paper = toml.find("[paper]");
-  const auto dur = toml.find("duration = 60.0");
-  if (cut == std::string::npos || paper == std::string::npos || paper < cut ||
-      dur == std::string::npos || dur > cut)
-    return {};
-  toml = toml.substr(0, cut) + arms + "\n" + toml.substr(paper);
-  return toml.replace(dur, std::string("duration = 60.0").size(),
-                      "duration = " + std::to_string(duration));
-}
-
-/// One read-only connection to `db`, as a monitoring tool opens it.
-struct Reader {
-  sqlite3* h = nullptr;
-  explicit Reader(const fs::path& db, int flags = SQLITE_OPEN_READONLY) {
-    if (sqlite3_open_v2(db.c_str(), &h, flags, nullptr) != SQLITE_OK) {
-      sqlite3_close(h);
-      h = nullptr;
-    } else {
-      sqlite3_busy_timeout(h, 100);
-    }
-  }
-  ~Reader() { sqlite3_close(h); }
-  Reader(const Reader&) = delete;
-  Reader& operator=(const Reader&) = delete;
-  /// The first column of the first row as text; nullopt on any error.
-  std::optional<std::string> text(const std::string& sql) {
-    if (h == nullptr) return std::nullopt;
-    sqlite3_stmt* st = nullptr;
-    if (sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) return std::nullopt;
-    std::optional<std::string> out;
-    if (sqlite3_step(st) == SQLITE_ROW) {
-      const auto* p = sqlite3_column_text(st, 0);
-      out = p != nullptr ? reinterpret_cast<const char*>(p) : "";
-    }
-    sqlite3_finalize(st);
-    return out;
-  }
-  long long number(const std::string& sql) {
-    const auto t = text(sql);
-    return t && !t->empty() ? std::stoll(*t) : -1;
-  }
-};
-
-/// Rows of `table` of one arm: count, distinct k, min k, max k (-1 for none).
-struct Rows {
-  long long count = -1, distinct = -1, min_k = -1, max_k = -1;
-};
-Rows rows_of(Reader& r, const std::string& table, const std::string& arm) {
-  const std::string where = " FROM " + table + " WHERE arm = '" + arm + "'";
-  return {r.number("SELECT count(*)" + where), r.number("SELECT count(DISTINCT k)" + where),
-          r.number("SELECT coalesce(min(k), -1)" + where),
-          r.number("SELECT coalesce(max(k), -1)" + where)};
-}
 
 /// A thread polling `db` the way a monitoring tool does: opens it read-only, reads the
 /// profile rows of `arm`, closes it, every 5 ms.
@@ -123,8 +48,8 @@ class PollingReader {
   void loop() {
     while (!stop_) {
       if (fs::exists(db_)) {
-        Reader r(db_);
-        const long long n = r.number("SELECT count(*) FROM profile WHERE arm = '" + arm_ + "'");
+        RunDb r(db_);
+        const long long n = r.number("SELECT count(*) FROM profile WHERE arm = ?1", {arm_});
         if (n >= 0) seen_ = n;
         if (n > 0) ++polls_with_rows_;
       }
@@ -139,13 +64,6 @@ class PollingReader {
   std::thread thread_;
 };
 
-int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int timeout_s = 300) {
-  std::vector<std::string> argv{kBin + "/cdlab"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  ChildProcess p("cdlab", argv, log.string());
-  return p.wait(std::chrono::seconds(timeout_s)).value_or(-1);
-}
-
 bool leftovers(const fs::path& db) {
   return fs::exists(db.string() + "-wal") || fs::exists(db.string() + "-shm");
 }
@@ -159,10 +77,10 @@ Eigen::VectorXd vec(double base) { return Eigen::VectorXd::LinSpaced(5, base, ba
 // Samples become visible to a reader in batches: not one by one, at the latest after
 // kBatchRows rows or kBatchAge (commit_if_due), at once with an event.
 TEST(RunRecord, CommitsSamplesInBoundedBatches) {
-  const fs::path dir = fresh_dir("batch");
+  const fs::path dir = fresh_dir("batch", "record");
   const fs::path db = dir / "run.sqlite";
   RunRecord rec(db.string());
-  Reader r(db);
+  RunDb r(db);
   const auto profiles = [&] { return r.number("SELECT count(*) FROM profile"); };
   ASSERT_EQ(profiles(), 0);
   const auto start = std::chrono::steady_clock::now();
@@ -189,7 +107,7 @@ TEST(RunRecord, CommitsSamplesInBoundedBatches) {
 // close() leaves run.sqlite alone, in rollback-journal mode, with every row; a reader that
 // keeps the file open makes close() wait kCloseTimeout, not fail, and loses nothing.
 TEST(RunRecord, CloseLeavesOnlyTheDatabase) {
-  const fs::path dir = fresh_dir("close");
+  const fs::path dir = fresh_dir("close", "record");
   const fs::path db = dir / "run.sqlite";
   {
     RunRecord rec(db.string());
@@ -199,7 +117,7 @@ TEST(RunRecord, CloseLeavesOnlyTheDatabase) {
     EXPECT_FALSE(leftovers(db));
     rec.close();  // idempotent
   }
-  Reader r(db);
+  RunDb r(db);
   EXPECT_EQ(r.text("PRAGMA journal_mode"), "delete");
   EXPECT_EQ(r.number("SELECT count(DISTINCT k) FROM profile"), 1000);
 
@@ -207,7 +125,7 @@ TEST(RunRecord, CloseLeavesOnlyTheDatabase) {
   RunRecord rec(db2.string());
   for (int k = 0; k < 300; ++k) rec.profile("a", k, 0.1 * k, vec(k), vec(k));
   rec.commit();
-  Reader held(db2);
+  RunDb held(db2);
   ASSERT_EQ(held.number("SELECT count(*) FROM profile"), 300);  // holds the file open from now
   for (int k = 300; k < 400; ++k) rec.profile("a", k, 0.1 * k, vec(k), vec(k));
   const auto start = std::chrono::steady_clock::now();
@@ -220,7 +138,7 @@ TEST(RunRecord, CloseLeavesOnlyTheDatabase) {
 // An existing file is emptied: an old record (old tables gone, file shrunk), and a file that
 // is no database at all.
 TEST(RunRecord, ReplacesAnOldRecordAndAForeignFile) {
-  const fs::path dir = fresh_dir("reset");
+  const fs::path dir = fresh_dir("reset", "record");
   const fs::path db = dir / "run.sqlite";
   {
     RunRecord rec(db.string());
@@ -230,8 +148,9 @@ TEST(RunRecord, ReplacesAnOldRecordAndAForeignFile) {
   }
   const auto old_size = fs::file_size(db);
   {
-    Reader w(db, SQLITE_OPEN_READWRITE);  // a table the record does not know
-    ASSERT_EQ(sqlite3_exec(w.h, "CREATE TABLE notes(x)", nullptr, nullptr, nullptr), SQLITE_OK);
+    RunDb w(db, SQLITE_OPEN_READWRITE);  // a table the record does not know
+    ASSERT_EQ(sqlite3_exec(w.handle(), "CREATE TABLE notes(x)", nullptr, nullptr, nullptr),
+              SQLITE_OK);
   }
   {
     RunRecord rec(db.string());
@@ -239,7 +158,7 @@ TEST(RunRecord, ReplacesAnOldRecordAndAForeignFile) {
     rec.close();
   }
   {
-    Reader r(db);
+    RunDb r(db);
     EXPECT_EQ(r.number("SELECT count(*) FROM profile"), 1);
     EXPECT_EQ(r.number("SELECT count(*) FROM profile WHERE arm = 'old'"), 0);
     EXPECT_EQ(r.number("SELECT count(*) FROM sqlite_schema WHERE name = 'notes'"), 0);
@@ -253,7 +172,7 @@ TEST(RunRecord, ReplacesAnOldRecordAndAForeignFile) {
     rec.event("-", 0, 0.0, "phase", "after a foreign file");
     rec.close();
   }
-  Reader r(db);
+  RunDb r(db);
   EXPECT_EQ(r.number("SELECT count(*) FROM event"), 1);
   EXPECT_EQ(r.text("PRAGMA integrity_check"), "ok");
   fs::remove_all(dir);
@@ -275,11 +194,11 @@ TEST(RunRecord, ErrorNamesThePath) {
 // (before: "database is locked" / "disk I/O error" in 5 of 10), every run's record is complete
 // and no run leaves run.sqlite-wal or -shm behind, though the reader polls on.
 TEST(IntegrationRunRecord, PollingReaderNeverFailsARun) {
-  const fs::path dir = fresh_dir("poll");
+  const fs::path dir = fresh_dir("poll", "record");
   const std::string toml = table1_with(
-      "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n\n"
-      "[[arms]]\nname = \"qpf\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n",
-      60.0);
+      {.duration = 60.0,
+       .arms = "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n\n"
+               "[[arms]]\nname = \"qpf\"\ncontroller = \"qpf\"\nconstraint_set = \"CS-1\"\n"});
   ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "poll.toml") << toml;
   const fs::path db = dir / "run" / "run.sqlite";
@@ -293,12 +212,12 @@ TEST(IntegrationRunRecord, PollingReaderNeverFailsARun) {
         << "run " << i << ":\n"
         << slurp(log);
     EXPECT_FALSE(leftovers(db)) << "run " << i << ":\n" << slurp(log);
-    Reader r(db);
+    RunDb r(db);
     for (const char* arm : {"svd", "qpf"})
       for (const char* table : {"profile", "applied"}) {
-        const Rows rows = rows_of(r, table, arm);
+        const ArmRows rows = rows_of(r, table, arm);
         EXPECT_EQ(rows.count, 600) << "run " << i << " " << table << " " << arm;
-        EXPECT_EQ(rows.distinct, 600) << "run " << i << " " << table << " " << arm;
+        EXPECT_EQ(rows.distinct_k, 600) << "run " << i << " " << table << " " << arm;
       }
   }
   reader.stop();
@@ -310,12 +229,12 @@ TEST(IntegrationRunRecord, PollingReaderNeverFailsARun) {
 // gap-free prefix k = 0..K of the arm, at least every row a reader had seen before the kill.
 // The next run into the same folder then starts from an empty record.
 TEST(IntegrationRunRecord, KilledOrchestratorLeavesAConsistentPrefix) {
-  const fs::path dir = fresh_dir("kill");
+  const fs::path dir = fresh_dir("kill", "record");
   const int domain = kDomain + 1;
   const long long samples = 100000;  // far more than run before the kill
-  const std::string toml =
-      table1_with("[[arms]]\nname = \"long\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n",
-                  0.1 * static_cast<double>(samples));
+  const std::string toml = table1_with(
+      {.duration = 0.1 * static_cast<double>(samples),
+       .arms = "[[arms]]\nname = \"long\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n"});
   ASSERT_FALSE(toml.empty());
   std::ofstream(dir / "long.toml") << toml;
   const fs::path db = dir / "run" / "run.sqlite";
@@ -335,20 +254,20 @@ TEST(IntegrationRunRecord, KilledOrchestratorLeavesAConsistentPrefix) {
     ASSERT_TRUE(run.wait(10s).has_value());
   }
   {
-    Reader r(db, SQLITE_OPEN_READWRITE);  // as the next user opens it: recovers the WAL
-    ASSERT_NE(r.h, nullptr);
+    RunDb r(db, SQLITE_OPEN_READWRITE);  // as the next user opens it: recovers the WAL
+    ASSERT_TRUE(r.is_open());
     EXPECT_EQ(r.text("PRAGMA integrity_check"), "ok");
     for (const char* table : {"profile", "applied"}) {
-      const Rows rows = rows_of(r, table, "long");
+      const ArmRows rows = rows_of(r, table, "long");
       EXPECT_EQ(rows.min_k, 0) << table;
-      EXPECT_EQ(rows.distinct, rows.max_k + 1) << table << ": a gap in k = 0.." << rows.max_k;
+      EXPECT_EQ(rows.distinct_k, rows.max_k + 1) << table << ": a gap in k = 0.." << rows.max_k;
       EXPECT_LT(rows.max_k, samples - 1) << table << ": the arm was not cut short";
     }
-    const Rows profile = rows_of(r, "profile", "long");
+    const ArmRows profile = rows_of(r, "profile", "long");
     EXPECT_GE(profile.count, seen) << "rows a reader had seen are gone";
     // In lockstep the plant publishes Profile k only after AppliedInput k-1: the prefixes end
     // together (one batch of rows apart at most).
-    const Rows applied = rows_of(r, "applied", "long");
+    const ArmRows applied = rows_of(r, "applied", "long");
     EXPECT_LE(std::abs(profile.max_k - applied.max_k), RunRecord::kBatchRows);
   }
   ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--out", (dir / "run").string(), "--domain",
@@ -356,16 +275,16 @@ TEST(IntegrationRunRecord, KilledOrchestratorLeavesAConsistentPrefix) {
                       dir / "again.log"),
             0)
       << slurp(dir / "again.log");
-  Reader r(db);
+  RunDb r(db);
   EXPECT_EQ(r.number("SELECT count(*) FROM profile WHERE arm = 'long'"), 0);
-  EXPECT_EQ(rows_of(r, "profile", "svd").distinct, 600);
+  EXPECT_EQ(rows_of(r, "profile", "svd").distinct_k, 600);
   EXPECT_FALSE(leftovers(db));
   fs::remove_all(dir);
 }
 
 // A finished run leaves run.sqlite only, in rollback-journal mode, complete and consistent.
 TEST(IntegrationRunRecord, FinishedRunLeavesNoWalBehind) {
-  const fs::path dir = fresh_dir("finish");
+  const fs::path dir = fresh_dir("finish", "record");
   ASSERT_EQ(run_cdlab({"run", "paper-5x5-table1", "--out", (dir / "run").string(), "--domain",
                        std::to_string(kDomain + 2)},
                       dir / "cdlab.log"),
@@ -373,10 +292,10 @@ TEST(IntegrationRunRecord, FinishedRunLeavesNoWalBehind) {
       << slurp(dir / "cdlab.log");
   const fs::path db = dir / "run" / "run.sqlite";
   EXPECT_FALSE(leftovers(db));
-  Reader r(db);
+  RunDb r(db);
   EXPECT_EQ(r.text("PRAGMA journal_mode"), "delete");
   EXPECT_EQ(r.text("PRAGMA integrity_check"), "ok");
   for (const char* arm : {"svd", "qpf-cs1", "qpf-cs2", "loopshaping"})
-    EXPECT_EQ(rows_of(r, "applied", arm).distinct, 600) << arm;
+    EXPECT_EQ(rows_of(r, "applied", arm).distinct_k, 600) << arm;
   fs::remove_all(dir);
 }

@@ -8,14 +8,12 @@
 // scenario uses domain 58.
 
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 #include <sys/stat.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,6 +25,7 @@
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
 #include "plant_harness.hpp"
+#include "run_harness.hpp"
 
 // config bounds a run's memory with the number of samples the recorder keeps per arm.
 static_assert(static_cast<std::size_t>(cdlab::config::limits::kKeptSeriesSamples) ==
@@ -36,28 +35,12 @@ namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
 using nlohmann::json;
 using plant_test::PlantHarness;
+using namespace cdlab::test;
 
 namespace {
 
 constexpr int kRunDomain = 58;
 const std::string kSecret = "SECRET-7d2e-root:$6$saltsalt$hash";
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-transport-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 /// A 3-lane general-structure scenario identified by one bump test per actuator.
 std::string general_scenario(const std::string& name, const std::string& matrix_line) {
@@ -75,13 +58,6 @@ const char* kMatrix =
     "# interaction matrix, one row per line\n"
     "1.0, 0.4, 0.1\n0.3, 1.2, 0.2\n0.05, 0.35, 0.9\n";
 
-int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int timeout_s = 300) {
-  std::vector<std::string> argv{std::string(CDLAB_BIN_DIR) + "/cdlab"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  ChildProcess p("cdlab", argv, log.string());
-  return p.wait(std::chrono::seconds(timeout_s)).value_or(-1);
-}
-
 /// Every Status detail the harness has seen, one per line.
 std::string all_details(PlantHarness& h) {
   std::string out;
@@ -96,8 +72,8 @@ std::string all_details(PlantHarness& h) {
 // plant stays up and arms with the matrix inline, and its Profiles are those of a plant built
 // from the file on disk, bit for bit.
 TEST(ScenarioTransport, PlantRefusesAMatrixFileInResetAndTakesTheMatrixInline) {
-  const fs::path dir = fresh_dir("plant");
-  write(dir / "secret.txt", kSecret + "\n1 0 0\n");
+  const fs::path dir = fresh_dir("plant", "transport");
+  write_file(dir / "secret.txt", kSecret + "\n1 0 0\n");
   ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
   PlantHarness h;
   const cdlab::plant::ArmSetup setup{"svd", "CS-1", true, true};
@@ -116,8 +92,8 @@ TEST(ScenarioTransport, PlantRefusesAMatrixFileInResetAndTakesTheMatrixInline) {
   EXPECT_EQ(details.find("salt"), std::string::npos) << details;
 
   // What `cdlab run` sends: the scenario read from disk, its matrix inline.
-  write(dir / "g.txt", kMatrix);
-  write(dir / "general.toml", general_scenario("transport", "matrix_file = \"g.txt\""));
+  write_file(dir / "g.txt", kMatrix);
+  write_file(dir / "general.toml", general_scenario("transport", "matrix_file = \"g.txt\""));
   const auto s = cdlab::config::load_scenario((dir / "general.toml").string());
   ASSERT_EQ(s.source.find("matrix_file"), std::string::npos);
   const auto ready = h.reset("transport", 3, setup, s.source);
@@ -147,9 +123,9 @@ TEST(ScenarioTransport, PlantRefusesAMatrixFileInResetAndTakesTheMatrixInline) {
 // `cdlab run`: the run record keeps the self-contained text, and the numbers are those of the
 // in-process path that read the file itself.
 TEST(ScenarioTransport, GeneralStructureScenarioRunsEndToEnd) {
-  const fs::path dir = fresh_dir("run");
-  write(dir / "g.txt", kMatrix);
-  write(dir / "general.toml", general_scenario("general-3", "matrix_file = \"g.txt\""));
+  const fs::path dir = fresh_dir("run", "transport");
+  write_file(dir / "g.txt", kMatrix);
+  write_file(dir / "general.toml", general_scenario("general-3", "matrix_file = \"g.txt\""));
   const fs::path out = dir / "out";
   ASSERT_EQ(run_cdlab({"run", (dir / "general.toml").string(), "--seed", "5", "--out", out.string(),
                        "--domain", std::to_string(kRunDomain), "--partition",
@@ -171,15 +147,12 @@ TEST(ScenarioTransport, GeneralStructureScenarioRunsEndToEnd) {
   }
 
   // The run record holds the text the components got: the matrix, no file name.
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open_v2((out / "run.sqlite").c_str(), &db, SQLITE_OPEN_READONLY, nullptr),
-            SQLITE_OK);
-  sqlite3_stmt* st = nullptr;
-  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT scenario_toml FROM run", -1, &st, nullptr), SQLITE_OK);
-  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  const std::string recorded = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
-  sqlite3_finalize(st);
-  sqlite3_close(db);
+  const RunDb db(out / "run.sqlite");
+  ASSERT_TRUE(db.is_open()) << db.error();
+  const auto rows = db.query("SELECT scenario_toml FROM run");
+  ASSERT_TRUE(rows.has_value()) << db.error();
+  ASSERT_FALSE(rows->empty()) << "no row in table run";
+  const std::string recorded = rows->front().front();
   EXPECT_EQ(recorded.find("matrix_file"), std::string::npos) << recorded;
   const auto again = cdlab::config::parse_scenario(recorded, "<record>");
   EXPECT_EQ((again.plant.matrix - s.plant.matrix).cwiseAbs().maxCoeff(), 0.0);
@@ -199,14 +172,14 @@ TEST(ScenarioTransport, GnuplotStringsCannotBreakOut) {
                                             "\"double\" `cmd` $(cmd) @macro",
                                             "tab\there\rcr",
                                             "end'"};
-  const fs::path dir = fresh_dir("gnuplot");
+  const fs::path dir = fresh_dir("gnuplot", "transport");
   if (!fs::exists("/usr/bin/gnuplot")) {
     fs::remove_all(dir);
     GTEST_SKIP() << "gnuplot is not installed";
   }
   std::string script = "set print 'out.txt'\n";
   for (const auto& h : hostile) script += "print " + gnuplot_string(h) + "\n";
-  write(dir / "t.gp", script);
+  write_file(dir / "t.gp", script);
   ChildProcess gp("gnuplot", {"/usr/bin/gnuplot", "t.gp"}, (dir / "gnuplot.log").string(),
                   dir.string());
   ASSERT_EQ(gp.wait(std::chrono::seconds(30)).value_or(-1), 0) << slurp(dir / "gnuplot.log");
@@ -226,7 +199,7 @@ TEST(ScenarioTransport, GnuplotStringsCannotBreakOut) {
 // Names that would reach a file name or a gnuplot title are refused by `cdlab check`, naming
 // the key; one inside the safe set passes, and its run folder's scripts draw with gnuplot.
 TEST(ScenarioTransport, CheckRefusesUnsafeNamesAndSafeOnesDraw) {
-  const fs::path dir = fresh_dir("names");
+  const fs::path dir = fresh_dir("names", "transport");
   const std::string matrix = "matrix = [[1.0, 0.4, 0.1], [0.3, 1.2, 0.2], [0.05, 0.35, 0.9]]";
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"scenario.name", general_scenario("x'y", matrix)},
@@ -237,7 +210,7 @@ TEST(ScenarioTransport, CheckRefusesUnsafeNamesAndSafeOnesDraw) {
          return t;
        }()}};
   for (const auto& [key, text] : bad) {
-    write(dir / "bad.toml", text);
+    write_file(dir / "bad.toml", text);
     EXPECT_EQ(run_cdlab({"check", (dir / "bad.toml").string()}, dir / "check.log"), 2);
     const std::string log = slurp(dir / "check.log");
     EXPECT_NE(log.find(key + ":"), std::string::npos) << log;
@@ -263,18 +236,17 @@ TEST(ScenarioTransport, CheckRefusesUnsafeNamesAndSafeOnesDraw) {
 // (kept until it starts) and for the largest sample index (which a signed cast once turned
 // into sample -1, "scheduled"); the run goes on.
 TEST(ScenarioTransport, SwapBeyondTheArmsEndIsRefused) {
-  const fs::path dir = fresh_dir("swap");
+  const fs::path dir = fresh_dir("swap", "transport");
   std::string text = general_scenario(
       "swap-end", "matrix = [[1.0, 0.4, 0.1], [0.3, 1.2, 0.2], [0.05, 0.35, 0.9]]");
   text.replace(text.find("duration = 10.0"), 15, "duration = 300.0");  // 3000 samples per arm
-  write(dir / "s.toml", text);
+  write_file(dir / "s.toml", text);
   const std::string partition = "swap-end-" + std::to_string(::getpid());
   const std::vector<std::string> where = {"--domain", std::to_string(kRunDomain), "--partition",
                                           partition};
-  std::vector<std::string> argv{std::string(CDLAB_BIN_DIR) + "/cdlab", "run",
-                                (dir / "s.toml").string(), "--out", (dir / "out").string()};
+  std::vector<std::string> argv{"run", (dir / "s.toml").string(), "--out", (dir / "out").string()};
   argv.insert(argv.end(), where.begin(), where.end());
-  ChildProcess run("cdlab", argv, (dir / "run.log").string());
+  const auto run = start_cdlab(argv, dir / "run.log");
   // The later arm qpf-cs1 has samples 0..2999.
   for (const std::string& at : std::vector<std::string>{"3000", "18446744073709551615"}) {
     std::vector<std::string> swap{"swap", "--to", "svd", "--arm", "qpf-cs1", "--at-sample", at};
@@ -286,7 +258,7 @@ TEST(ScenarioTransport, SwapBeyondTheArmsEndIsRefused) {
   std::vector<std::string> ok{"swap", "--to", "svd", "--arm", "qpf-cs1", "--at-sample", "2999"};
   ok.insert(ok.end(), where.begin(), where.end());
   EXPECT_EQ(run_cdlab(ok, dir / "swap-ok.log", 60), 0) << slurp(dir / "swap-ok.log");
-  ASSERT_EQ(run.wait(std::chrono::seconds(300)).value_or(-1), 0) << slurp(dir / "run.log");
+  ASSERT_EQ(run->wait(std::chrono::seconds(300)).value_or(-1), 0) << slurp(dir / "run.log");
   const json j = json::parse(slurp(dir / "out" / "summary.json"));
   EXPECT_EQ(j["arms"].size(), 2u);
   fs::remove_all(dir);

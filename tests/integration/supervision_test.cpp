@@ -9,7 +9,6 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sqlite3.h>
 
 #include <chrono>
 #include <cstdio>
@@ -25,15 +24,16 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "run_harness.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;
 using Clock = std::chrono::steady_clock;
+using namespace cdlab::test;
 using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kBin = CDLAB_BIN_DIR;
 const int kDomain = CDLAB_TEST_DOMAIN;  // 80; the tests use 80-89
 
 /// The limit for seeing a component's death, and the margin allowed under load.
@@ -41,25 +41,6 @@ constexpr double kDeathLimit = 0.5;
 constexpr double kDeathAllowed = 1.0;
 /// The "idle within ~1 s" after the orchestrator's death, with the same margin.
 constexpr double kIdleAllowed = 1.5;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("cdlab-supervision-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 int count_of(const std::string& text, const std::string& part) {
   int n = 0;
@@ -94,72 +75,16 @@ std::string scenario(const std::string& name, double duration, const std::string
          "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n";
 }
 
-fs::path write_scenario(const fs::path& dir, const std::string& file, const std::string& text) {
-  const fs::path p = dir / file;
-  std::ofstream(p) << text;
-  return p;
-}
-
-std::unique_ptr<ChildProcess> start_cdlab(const std::vector<std::string>& args,
-                                          const fs::path& log) {
-  std::vector<std::string> argv{kBin + "/cdlab"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return std::make_unique<ChildProcess>("cdlab", argv, log.string());
-}
-
-int run_cdlab(const std::vector<std::string>& args, const fs::path& log, int timeout_s = 120) {
-  auto p = start_cdlab(args, log);
-  return p->wait(std::chrono::seconds(timeout_s)).value_or(-1);
-}
-
 /// Waits until the log of `cdlab run` says the arm svd runs (false: it ended or 60 s passed).
 bool wait_for_arm(ChildProcess& run, const fs::path& log) {
-  const auto deadline = Clock::now() + 60s;
-  while (!contains(slurp(log), "arm svd")) {
-    if (Clock::now() > deadline || !run.running()) return false;
-    std::this_thread::sleep_for(20ms);
-  }
-  return true;
-}
-
-/// The pid `cdlab run` reported for a component it started ("cdlab: started svd (pid N)").
-pid_t started_pid(const std::string& log, const std::string& component) {
-  const std::string key = "cdlab: started " + component + " (pid ";
-  const auto at = log.find(key);
-  if (at == std::string::npos) return -1;
-  return static_cast<pid_t>(std::stol(log.substr(at + key.size())));
-}
-
-bool any_process_on_domain(int domain) {
-  const std::string want = std::to_string(domain);
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string pid = e.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream in(e.path() / "cmdline", std::ios::binary);
-    std::vector<std::string> args;
-    for (std::string a; std::getline(in, a, '\0');) args.push_back(a);
-    for (std::size_t i = 0; i + 1 < args.size(); ++i)
-      if (args[i] == "--domain" && args[i + 1] == want) return true;
-  }
-  return false;
+  return wait_for_text(log, "arm svd", 60s, &run);
 }
 
 /// The wall time (Unix seconds) of the run record's "failed: ..." event; 0 when there is none.
 double failure_time(const fs::path& db) {
-  double t = 0;
-  sqlite3* h = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
-    sqlite3_stmt* st = nullptr;
-    if (sqlite3_prepare_v2(h,
-                           "SELECT wall_unix FROM event WHERE kind = 'phase' AND detail LIKE "
-                           "'failed:%' ORDER BY wall_unix LIMIT 1",
-                           -1, &st, nullptr) == SQLITE_OK &&
-        sqlite3_step(st) == SQLITE_ROW)
-      t = sqlite3_column_double(st, 0);
-    sqlite3_finalize(st);
-  }
-  sqlite3_close(h);
-  return t;
+  return RunDb(db).real(
+      "SELECT wall_unix FROM event WHERE kind = 'phase' AND detail LIKE 'failed:%' ORDER BY "
+      "wall_unix LIMIT 1");
 }
 
 /// The components of the scenarios above, started by the test for --attach runs.
@@ -229,8 +154,8 @@ class KilledChild : public testing::TestWithParam<Kill> {};
 
 TEST_P(KilledChild, EndsRunWithItsNameQuickly) {
   const Kill k = GetParam();
-  const fs::path dir = fresh_dir("child-" + k.component);
-  const fs::path toml = write_scenario(dir, "long.toml", scenario("sup-long", 100000.0));
+  const fs::path dir = fresh_dir("child-" + k.component, "supervision");
+  const fs::path toml = write_file(dir / "long.toml", scenario("sup-long", 100000.0));
   const auto run = start_cdlab(
       {"run", toml.string(), "--out", (dir / "run").string(), "--domain", std::to_string(k.domain)},
       dir / "cdlab.log");
@@ -270,10 +195,10 @@ class KilledAttached : public testing::TestWithParam<Kill> {};
 
 TEST_P(KilledAttached, EndsRunWithItsNameQuickly) {
   const Kill k = GetParam();
-  const fs::path dir = fresh_dir("attached-" + k.component);
+  const fs::path dir = fresh_dir("attached-" + k.component, "supervision");
   const std::string partition = "sup-attached-" + std::to_string(::getpid());
   auto nodes = start_components(k.domain, partition, dir);
-  const fs::path toml = write_scenario(dir, "long.toml", scenario("sup-long", 100000.0));
+  const fs::path toml = write_file(dir / "long.toml", scenario("sup-long", 100000.0));
   const auto run = start_cdlab({"run", toml.string(), "--attach", "--out", (dir / "run").string(),
                                 "--domain", std::to_string(k.domain), "--partition", partition},
                                dir / "cdlab.log");
@@ -319,11 +244,11 @@ INSTANTIATE_TEST_SUITE_P(Supervision, KilledAttached,
 // standby: nothing owned) within ~1 s; a second `cdlab run --attach` with them succeeds.
 TEST(Supervision, AttachedComponentsGoIdleWhenTheirOrchestratorIsKilled) {
   const int domain = kDomain + 5;
-  const fs::path dir = fresh_dir("orphaned");
+  const fs::path dir = fresh_dir("orphaned", "supervision");
   const std::string partition = "sup-orphaned-" + std::to_string(::getpid());
   auto nodes = start_components(domain, partition, dir);
   StatusWatch watch(domain, partition);
-  const fs::path long_toml = write_scenario(dir, "long.toml", scenario("sup-long", 100000.0));
+  const fs::path long_toml = write_file(dir / "long.toml", scenario("sup-long", 100000.0));
   const auto run =
       start_cdlab({"run", long_toml.string(), "--attach", "--out", (dir / "run1").string(),
                    "--domain", std::to_string(domain), "--partition", partition},
@@ -366,10 +291,10 @@ TEST(Supervision, AttachedComponentsGoIdleWhenTheirOrchestratorIsKilled) {
   watch.poll();
   EXPECT_EQ(watch.state("plant"), "idle");
   // The same components serve the next run.
-  const fs::path short_toml = write_scenario(dir, "short.toml", scenario("sup-short", 20.0));
+  const fs::path short_toml = write_file(dir / "short.toml", scenario("sup-short", 20.0));
   ASSERT_EQ(run_cdlab({"run", short_toml.string(), "--attach", "--out", (dir / "run2").string(),
                        "--domain", std::to_string(domain), "--partition", partition},
-                      dir / "run2.log"),
+                      dir / "run2.log", 120),
             0)
       << slurp(dir / "run2.log");
   for (auto& n : nodes) EXPECT_TRUE(n->running()) << n->name() << " exited";
@@ -383,8 +308,8 @@ TEST(Supervision, AttachedComponentsGoIdleWhenTheirOrchestratorIsKilled) {
 // error and exit code 1, not after --progress-timeout.
 TEST(Supervision, PlantIntegratorFailureEndsRunWithItsError) {
   const int domain = kDomain + 6;
-  const fs::path dir = fresh_dir("integrator");
-  const fs::path toml = write_scenario(dir, "tau.toml", scenario("sup-tau", 20.0, "1e-310", true));
+  const fs::path dir = fresh_dir("integrator", "supervision");
+  const fs::path toml = write_file(dir / "tau.toml", scenario("sup-tau", 20.0, "1e-310", true));
   const auto started = Clock::now();
   const int rc = run_cdlab({"run", toml.string(), "--out", (dir / "run").string(), "--domain",
                             std::to_string(domain), "--progress-timeout", "30"},
@@ -407,14 +332,14 @@ TEST(Supervision, PlantIntegratorFailureEndsRunWithItsError) {
 // first run goes on.
 TEST(Supervision, SecondRunOnTheSamePartitionRefuses) {
   const int domain = kDomain + 7;
-  const fs::path dir = fresh_dir("collision");
+  const fs::path dir = fresh_dir("collision", "supervision");
   const std::string partition = "sup-collision-" + std::to_string(::getpid());
-  const fs::path long_toml = write_scenario(dir, "long.toml", scenario("sup-long", 100000.0));
+  const fs::path long_toml = write_file(dir / "long.toml", scenario("sup-long", 100000.0));
   const auto first = start_cdlab({"run", long_toml.string(), "--out", (dir / "run1").string(),
                                   "--domain", std::to_string(domain), "--partition", partition},
                                  dir / "run1.log");
   ASSERT_TRUE(wait_for_arm(*first, dir / "run1.log")) << slurp(dir / "run1.log");
-  const fs::path short_toml = write_scenario(dir, "short.toml", scenario("sup-short", 20.0));
+  const fs::path short_toml = write_file(dir / "short.toml", scenario("sup-short", 20.0));
   const int rc = run_cdlab({"run", short_toml.string(), "--out", (dir / "run2").string(),
                             "--domain", std::to_string(domain), "--partition", partition},
                            dir / "run2.log", 60);
@@ -437,7 +362,7 @@ TEST(Supervision, SecondRunOnTheSamePartitionRefuses) {
 // hand (Control RESET from this test, run "by-hand") makes `cdlab run --attach` refuse.
 TEST(Supervision, AttachedComponentInAnotherRunRefuses) {
   const int domain = kDomain + 8;
-  const fs::path dir = fresh_dir("busy");
+  const fs::path dir = fresh_dir("busy", "supervision");
   const std::string partition = "sup-busy-" + std::to_string(::getpid());
   auto nodes = start_components(domain, partition, dir);
   {
@@ -458,7 +383,7 @@ TEST(Supervision, AttachedComponentInAnotherRunRefuses) {
     ASSERT_TRUE(watch.wait([&] { return watch.state("plant") == "armed"; }, 10s))
         << watch.state("plant");
   }
-  const fs::path toml = write_scenario(dir, "short.toml", scenario("sup-short", 20.0));
+  const fs::path toml = write_file(dir / "short.toml", scenario("sup-short", 20.0));
   const int rc = run_cdlab({"run", toml.string(), "--attach", "--out", (dir / "run").string(),
                             "--domain", std::to_string(domain), "--partition", partition},
                            dir / "run.log", 60);
