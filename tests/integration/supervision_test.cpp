@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "run_harness.hpp"
 
@@ -238,6 +239,72 @@ TEST_P(KilledAttached, EndsRunWithItsNameQuickly) {
 INSTANTIATE_TEST_SUITE_P(Supervision, KilledAttached,
                          testing::Values(Kill{"plant", kDomain + 3}, Kill{"svd", kDomain + 4}),
                          kill_name);
+
+// A stall is not a death (docs/PROTOCOL.md "The end of a run"). An attached svd stopped with
+// SIGSTOP until its Status lease has lapsed, as the test's own reader sees it, and continued at
+// once regains its liveliness within the orchestrator's grace: the run goes on. Stopped until the
+// run ends (far beyond lease and grace), it is gone, and the run ends naming it.
+TEST(Supervision, AttachedComponentStalledPastItsLeaseIsForgivenButNotForever) {
+  const int domain = kDomain + 9;
+  const fs::path dir = fresh_dir("stalled", "supervision");
+  const std::string partition = "sup-stalled-" + std::to_string(::getpid());
+  cdlab::dds::Participant p(domain, partition);
+  cdlab::dds::Topic<cdlab_msg_Status> topic(p);
+  cdlab::dds::LivelinessWatch watch(p, topic);
+  auto nodes = start_components(domain, partition, dir);
+  ChildProcess* svd = nodes.at(2).get();
+  ASSERT_EQ(svd->name(), "svd");
+  const fs::path toml = write_file(dir / "long.toml", scenario("sup-long", 100000.0));
+  const auto run = start_cdlab({"run", toml.string(), "--attach", "--out", (dir / "run").string(),
+                                "--domain", std::to_string(domain), "--partition", partition},
+                               dir / "cdlab.log");
+  ASSERT_TRUE(wait_for_arm(*run, dir / "cdlab.log")) << slurp(dir / "cdlab.log");
+  // The svd's Status writer, from the samples the watch's reader holds.
+  dds_instance_handle_t writer = 0;
+  cdlab::dds::Sample<cdlab_msg_Status> st;
+  const auto found_by = Clock::now() + 10s;
+  while (writer == 0 && Clock::now() < found_by) {
+    dds_sample_info_t info;
+    void* buffer = st.get();
+    if (dds_take(watch.reader(), &buffer, &info, 1, 1) > 0) {
+      if (info.valid_data && st->component != nullptr && std::string(st->component) == "svd")
+        writer = info.publication_handle;
+    } else {
+      std::this_thread::sleep_for(5ms);
+    }
+  }
+  ASSERT_NE(writer, 0u) << "no Status of svd seen";
+  std::this_thread::sleep_for(300ms);
+
+  // (1) stopped until the lease lapsed, then continued at once.
+  const auto stopped = Clock::now();
+  svd->signal(SIGSTOP);
+  bool lapsed = false;
+  while (!lapsed && Clock::now() - stopped < 5s) {
+    lapsed = watch.lapsed_for(writer, Clock::now()).has_value();
+    if (!lapsed) std::this_thread::sleep_for(1ms);
+  }
+  svd->signal(SIGCONT);
+  const double stall = std::chrono::duration<double>(Clock::now() - stopped).count();
+  ASSERT_TRUE(lapsed) << "svd's lease did not lapse within 5 s of SIGSTOP";
+  std::this_thread::sleep_for(1500ms);
+  std::printf("[ measured ] svd stopped for %.3f s (its %d ms lease lapsed): the run %s\n", stall,
+              cdlab::dds::kStatusLeaseMs, run->running() ? "goes on" : "ended");
+  ASSERT_TRUE(run->running()) << slurp(dir / "cdlab.log");
+  EXPECT_FALSE(contains(slurp(dir / "cdlab.log"), "is gone")) << slurp(dir / "cdlab.log");
+  EXPECT_FALSE(watch.lapsed_for(writer, Clock::now()).has_value()) << "svd did not come back";
+
+  // (2) stopped until the run ends: gone.
+  svd->signal(SIGSTOP);
+  const auto rc = run->wait(5s);
+  svd->signal(SIGCONT);
+  ASSERT_TRUE(rc.has_value()) << "cdlab run still running 5 s into a stall of svd";
+  EXPECT_EQ(*rc, 1);
+  EXPECT_TRUE(contains(slurp(dir / "cdlab.log"), "component svd is gone"))
+      << slurp(dir / "cdlab.log");
+  nodes.clear();
+  if (!testing::Test::HasFailure()) fs::remove_all(dir);  // kept for a look otherwise
+}
 
 // kill -9 of `cdlab run --attach` mid-arm: the attached components see the orchestrator's
 // Status lose liveliness and stop as by STOP (plant and identifier idle, the controller
