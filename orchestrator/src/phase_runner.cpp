@@ -254,8 +254,10 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   // The plant's refusal tallies come just before its "finished"; give them a moment more.
   tick(std::chrono::milliseconds(50));
   for (std::size_t i = failovers_before; i < loop_.failovers().size(); ++i) {
-    const std::string line = loop_.failovers()[i] + " died; hot standby " + arm.standby +
-                             " took over and the arm ran to its end";
+    const std::string line =
+        loop_.failovers()[i] +
+        (loop_.options().attach ? " is gone (its Status lost liveliness)" : " died") +
+        "; hot standby " + arm.standby + " took over and the arm ran to its end";
     const long long k = loop_.failover_samples()[i];
     recorder.event(
         {static_cast<long>(k), static_cast<double>(k) * s_.plant.sample_time, "failover", line});

@@ -143,6 +143,93 @@ TEST(IntegrationFailover, LockstepStandbyTakesOverBumplessly) {
   fs::remove_all(dir);
 }
 
+// The same with `cdlab run --attach` and components the test started (a compose or multi-host
+// run): the orchestrator sees the owner only through its Status liveliness, and a lapse that
+// lasts its grace is the failover, not the end of the run.
+TEST(IntegrationFailover, AttachedOwnerGoneStandbyTakesOver) {
+  const fs::path dir = fresh_dir("failover-attached");
+  const int domain = CDLAB_TEST_DOMAIN + 1;  // 92
+  const std::string partition = "failover-attached-" + std::to_string(::getpid());
+  const std::string toml = standby_scenario(100.0);  // 1000 samples
+  ASSERT_FALSE(toml.empty());
+  std::ofstream(dir / "failover.toml") << toml;
+  const auto s = cdlab::config::parse_scenario(toml, "failover.toml");
+  std::vector<std::unique_ptr<ChildProcess>> nodes;
+  const auto start = [&](const std::string& id, std::vector<std::string> argv) {
+    argv.insert(argv.end(), {"--domain", std::to_string(domain), "--partition", partition});
+    nodes.push_back(std::make_unique<ChildProcess>(id, argv, (dir / (id + ".log")).string()));
+    return nodes.back().get();
+  };
+  start("plant", {kBin + "/cdlab-plant"});
+  start("identifier", {kBin + "/cdlab-identifier"});
+  ChildProcess* owner = nullptr;
+  for (const auto& [name, spec] : s.controllers) {
+    ASSERT_FALSE(spec.external()) << name;
+    ChildProcess* c = start(name, {kBin + "/cdlab-controller", "--controller", spec.kind, "--id",
+                                   name, "--strength", std::to_string(spec.strength)});
+    if (name == "svd") owner = c;
+  }
+  ASSERT_NE(owner, nullptr);
+
+  cdlab::dds::Participant p(domain, partition);
+  cdlab::dds::Subscription<cdlab_msg_AppliedInput> applied(p);
+  cdlab::dds::WaitSet ws(p);
+  ws.attach(applied.condition(), 1);
+  ChildProcess run(
+      "cdlab",
+      {kBin + "/cdlab", "run", (dir / "failover.toml").string(), "--attach", "--out",
+       (dir / "run").string(), "--domain", std::to_string(domain), "--partition", partition},
+      (dir / "cdlab.log").string());
+  unsigned long long killed_after = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 180s;
+  while (killed_after == 0 && run.running() && std::chrono::steady_clock::now() < deadline) {
+    ws.wait(20ms);
+    while (applied.take())
+      if (killed_after == 0 && applied.sample().k >= 400) {
+        owner->signal(SIGKILL);
+        killed_after = applied.sample().k;
+      }
+  }
+  ASSERT_GT(killed_after, 0u) << slurp(dir / "cdlab.log");
+  const auto rc = run.wait(std::chrono::seconds(180));
+  ASSERT_TRUE(rc.has_value()) << slurp(dir / "cdlab.log");
+  const std::string log = slurp(dir / "cdlab.log");
+  ASSERT_EQ(*rc, 0) << log;
+
+  const fs::path db = dir / "run" / "run.sqlite";
+  const auto rows = applied_rows(db, "svd");
+  ASSERT_EQ(rows.size(), 1000u);
+  long long last_owner = -1;
+  for (const auto& r : rows) {
+    if (r.controller == "svd") last_owner = r.k;
+    EXPECT_TRUE(r.controller == "svd" || r.controller == "svd-standby") << r.controller;
+    EXPECT_FALSE(r.command.empty()) << "sample " << r.k << " held an input";
+  }
+  ASSERT_GE(last_owner, static_cast<long long>(killed_after)) << log;
+  ASSERT_LT(last_owner, 999);
+  for (long long k = last_owner + 1; k < 1000; ++k)
+    EXPECT_EQ(rows[static_cast<std::size_t>(k)].controller, "svd-standby") << "sample " << k;
+  std::printf("attached owner killed after sample %llu; standby applied from sample %lld\n",
+              killed_after, last_owner + 1);
+  // Lockstep: the arm equals the in-process run without a failure, bit for bit.
+  const auto in = cdlab::experiment::run_in_process(s, 1, false);
+  const json j = json::parse(slurp(dir / "run" / "summary.json"));
+  ASSERT_EQ(j["arms"].size(), 1u);
+  EXPECT_EQ(j["arms"][0]["sigma_final"].get<double>(), in.arms.at(0).sigma_final);
+  EXPECT_EQ(RunDb(db).number("SELECT count(*) FROM event WHERE kind = ?1", {"failover"}), 1);
+  EXPECT_NE(log.find("cdlab: summary: arm svd: failover: svd is gone (its Status lost "
+                     "liveliness); hot standby svd-standby"),
+            std::string::npos)
+      << log;
+  // The others are the user's: still up after the run.
+  for (auto& n : nodes)
+    if (n.get() != owner) {
+      EXPECT_TRUE(n->running()) << n->name();
+    }
+  nodes.clear();
+  fs::remove_all(dir);
+}
+
 // Real time: plant --realtime --speed 2 (one sample per 50 ms), the owner and the standby, the
 // test as orchestrator.
 TEST(IntegrationFailover, RealtimeGapIsWithinTheLivelinessLease) {
