@@ -25,6 +25,7 @@
 #include <set>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
@@ -109,6 +110,12 @@ class ControlChannel {
   /// Whether `component`'s Status writer lapsed (or was deleted) at least `grace` ago
   /// without regaining its liveliness: the process is gone, not merely starved for a while.
   bool lost(const std::string& component, std::chrono::milliseconds grace) const;
+  /// Whether the Control writer has matched a reader in the participant of each of
+  /// `components` (known from its Status), so that a Control sent now reaches it. Control is
+  /// volatile: a reader not yet matched on the writer's side never gets the sample, and a
+  /// component's Status arriving says only that the other direction matched (with DDS
+  /// Security the two directions finish their handshakes apart).
+  bool reaches(const std::vector<std::string>& components) const;
   /// Every component seen, by id.
   const std::map<std::string, Peer>& peers() const { return peers_; }
   /// Other orchestrators (another run id) whose Status came, by run id.

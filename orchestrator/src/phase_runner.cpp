@@ -105,12 +105,18 @@ void PhaseRunner::discover() {
     for (const auto& c : loop_.components())
       if (loop_.control().peer(c) == nullptr) missing.push_back(c);
     // A component found last may still be replaying its history: judge its latest state.
-    if (missing.empty() && !settling()) break;
+    // And the first Control must reach everyone: its Status coming says only that one
+    // direction matched.
+    if (missing.empty() && !settling() && loop_.control().reaches(loop_.components())) break;
     if (Clock::now() > deadline)
-      throw std::runtime_error("component(s) " + join(missing) + " never appeared on domain " +
-                               std::to_string(o.dds.domain) + ", partition " + o.dds.partition +
-                               " within " + seconds(o.discovery_timeout) +
-                               " (--discovery-timeout)");
+      throw std::runtime_error(
+          missing.empty()
+              ? "the Control writer did not match a reader of every component (" +
+                    join(loop_.components()) + ") within " + seconds(o.discovery_timeout) +
+                    " (--discovery-timeout)"
+              : "component(s) " + join(missing) + " never appeared on domain " +
+                    std::to_string(o.dds.domain) + ", partition " + o.dds.partition + " within " +
+                    seconds(o.discovery_timeout) + " (--discovery-timeout)");
   }
   loop_.watch_heartbeats();
   loop_.control().set_state("running", "components up: " + join(loop_.components()));
