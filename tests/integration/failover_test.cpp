@@ -9,8 +9,9 @@
 //              owner's), and the input does not jump at the hand-over.
 //   real time  cdlab-plant --realtime with both controllers, the test as orchestrator: the gap
 //              between the last owner-applied and the first standby-applied sample, from the
-//              plant's own AppliedInput source timestamps, is at most the liveliness lease
-//              (300 ms) plus a stated margin; printed.
+//              plant's own AppliedInput source timestamps, is at most what
+//              the issue allows (300 ms; the command lease is 200 ms) plus a stated margin
+//              for load; printed.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -313,10 +314,12 @@ TEST(IntegrationFailover, RealtimeGapIsWithinTheLivelinessLease) {
     EXPECT_EQ(seen[i].who, "svd-standby") << "sample " << seen[i].k;
   }
   const double gap_ms = static_cast<double>(seen[first_standby].at - seen[last_owner].at) / 1e6;
-  // The lease (300 ms) plus: the plant applies a command at its next tick (one period) and the
-  // standby answers the Profile after that (one more), plus 200 ms for scheduling on a loaded
-  // 2-core machine.
-  const double limit_ms = dds::kCommandLeaseMs + 2 * period_ms + 200.0;
+  // The issue allows 300 ms. By design: the lease (200 ms), the plant's next tick (one period)
+  // and the standby's answer to that Profile (one more), 300 ms at 50 ms per sample. Asserted
+  // with 200 ms for scheduling on a loaded 2-core machine.
+  constexpr double kIssueGapMs = 300.0;
+  ASSERT_LE(dds::kCommandLeaseMs + 2 * period_ms, kIssueGapMs);
+  const double limit_ms = kIssueGapMs + 200.0;
   std::printf("real-time failover gap: %.1f ms (samples %llu -> %llu; limit %.0f ms)\n", gap_ms,
               seen[last_owner].k, seen[first_standby].k, limit_ms);
   EXPECT_LE(gap_ms, limit_ms);

@@ -24,8 +24,11 @@ namespace cdlab::dds {
 
 enum class TopicKind { profile, command, applied, model, control, status, design, refusal };
 
-/// Liveliness lease of command writers, milliseconds.
-inline constexpr int kCommandLeaseMs = 300;
+/// Liveliness lease of command writers, milliseconds: a dead owner loses the command instance
+/// to its hot standby within it. 200 ms, so that in real time the whole gap (lease, the plant's
+/// next tick and the standby's answer: up to two periods of 50 ms) stays within the 300 ms
+/// the failover requirement allows; measured 350 ms with a 300 ms lease.
+inline constexpr int kCommandLeaseMs = 200;
 /// Liveliness lease of Status writers, milliseconds: how soon the orchestrator learns that an
 /// attached component died, and a component that its orchestrator died.
 inline constexpr int kStatusLeaseMs = 250;
