@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# System test: the docker compose testbed runs paper-5x5 end to end, and its summary.json
-# equals that of a local loopback run with the same seed (lockstep determinism across
-# containers and a docker bridge).
+# System test: the docker compose testbed runs paper-5x5 end to end, plain (compose.yaml) and
+# with DDS Security (compose.yaml + compose.secure.yaml), and both summary.json files equal that
+# of a local loopback run with the same seed (lockstep determinism across containers and a
+# docker bridge; the security layer changes no number).
 #   compose_test.sh SOURCE_DIR BIN_DIR
 # Exit 0 pass, 77 skipped (no docker CLI or engine; the reason is printed), other non-zero fail.
 # Steps: reach the engine (as root, start dockerd if none runs, and stop it again at the end),
 # make debian:bookworm-slim with docker/make-base-image.sh if missing, build the image, run
-# docker/compose.yaml under a unique project name, check, always `down -v`.
+# docker/compose.yaml under a unique project name, check, `down -v`; then `cdlab security init`
+# into the work folder and the same with compose.secure.yaml, checking also what each container
+# mounted (only the shared files and its role's folder, read-only; never ca/) and that it ran
+# with --security; always `down -v`. As root with tcpdump, both runs are captured on the compose
+# subnet: the plain capture must show the recorded profile values, the secure one none of them.
 # Environment: CDLAB_TEST_IMAGE (tag to build, default cdlab:compose-test), CDLAB_NET_PREFIX
 # (the compose /24; default the first free 172.30.X.0/24, X from 85).
 set -euo pipefail
@@ -40,14 +45,21 @@ command -v python3 >/dev/null || skip "python3 is needed to check summary.json"
 work="$(mktemp -d /tmp/cdlab-compose-test.XXXXXX)"
 project="cdlabtest$$$(date +%s)"
 dockerd_pid=""
+tcpdump_pid=""
 compose_up=0
-compose_file="$src/docker/compose.yaml"
+compose_files=(-f "$src/docker/compose.yaml")
+compose_down() {
+  "${compose[@]}" -p "$project" "${compose_files[@]}" down -v --remove-orphans \
+    >>"$work/down.log" 2>&1 || { echo "compose_test: down failed:"; cat "$work/down.log"; }
+  compose_up=0
+}
 cleanup() {
   local rc=$?
-  if ((compose_up)); then
-    "${compose[@]}" -p "$project" -f "$compose_file" down -v --remove-orphans \
-      >"$work/down.log" 2>&1 || { echo "compose_test: down failed:"; cat "$work/down.log"; }
+  if [[ -n "$tcpdump_pid" ]]; then
+    kill "$tcpdump_pid" 2>/dev/null || true
+    wait "$tcpdump_pid" 2>/dev/null || true
   fi
+  if ((compose_up)); then compose_down; fi
   if [[ -n "$dockerd_pid" ]]; then
     kill "$dockerd_pid" 2>/dev/null || true
     wait "$dockerd_pid" 2>/dev/null || true
@@ -113,28 +125,64 @@ if [[ -z "${CDLAB_NET_PREFIX:-}" ]]; then
 fi
 export CDLAB_NET_PREFIX
 
-# ---- the compose run (the orchestrator writes as the image's user unless we are not root)
-runs="$work/runs"
-mkdir -p "$runs"
-if [[ $(id -u) -eq 0 ]]; then
-  chown 10001:10001 "$runs"
+# ---- capturing the compose subnet (root and tcpdump only; the check is skipped otherwise)
+capture=0
+if [[ $(id -u) -eq 0 ]] && command -v tcpdump >/dev/null; then
+  capture=1
 else
+  echo "compose_test: not root or no tcpdump: the no-plaintext check is skipped"
+fi
+capture_start() { # NAME
+  ((capture)) || return 0
+  # -i any sees the bridge and the veths; only this test's subnet (nothing else uses it).
+  tcpdump -i any -s 0 -U -B 16384 -Z root -w "$work/$1.pcap" "udp and net $CDLAB_NET_PREFIX.0/24" \
+    >"$work/$1.tcpdump.log" 2>&1 &
+  tcpdump_pid=$!
+  for _ in $(seq 100); do
+    grep -q "listening on" "$work/$1.tcpdump.log" && return 0
+    sleep 0.2
+  done
+  cat "$work/$1.tcpdump.log"
+  fail "tcpdump did not start"
+}
+capture_stop() {
+  [[ -n "$tcpdump_pid" ]] || return 0
+  kill "$tcpdump_pid" 2>/dev/null || true
+  wait "$tcpdump_pid" 2>/dev/null || true
+  tcpdump_pid=""
+}
+
+# ---- the compose runs (the orchestrator writes as the image's user unless we are not root)
+if [[ $(id -u) -ne 0 ]]; then
   export CDLAB_UID CDLAB_GID
   CDLAB_UID=$(id -u)
   CDLAB_GID=$(id -g)
 fi
-export CDLAB_IMAGE="$image" CDLAB_RUNS_DIR="$runs" CDLAB_SCENARIO="$scenario" CDLAB_SEED="$seed"
-echo "compose_test: project $project on $CDLAB_NET_PREFIX.0/24"
-t0=$(now)
-rc=0
-compose_up=1
-timeout 900 "${compose[@]}" -p "$project" -f "$compose_file" up --no-build \
-  --abort-on-container-exit --exit-code-from orchestrator >"$work/compose.log" 2>&1 || rc=$?
-echo "compose_test: compose run took $(elapsed "$t0") s (exit code $rc)"
-if ((rc != 0)); then
-  tail -n 60 "$work/compose.log"
-  fail "docker-compose up exited with $rc"
-fi
+export CDLAB_IMAGE="$image" CDLAB_SCENARIO="$scenario" CDLAB_SEED="$seed"
+compose_run() { # NAME COMPOSE_FILE...: runs into $work/NAME-runs, logs in $work/NAME.log
+  local name=$1 f t0 rc=0
+  shift
+  compose_files=()
+  for f in "$@"; do compose_files+=(-f "$src/docker/$f"); done
+  export CDLAB_RUNS_DIR="$work/$name-runs"
+  mkdir -p "$CDLAB_RUNS_DIR"
+  if [[ $(id -u) -eq 0 ]]; then chown 10001:10001 "$CDLAB_RUNS_DIR"; fi
+  echo "compose_test: $name run of $* (project $project on $CDLAB_NET_PREFIX.0/24)"
+  capture_start "$name"
+  t0=$(now)
+  compose_up=1
+  timeout 900 "${compose[@]}" -p "$project" "${compose_files[@]}" up --no-build \
+    --abort-on-container-exit --exit-code-from orchestrator >"$work/$name.log" 2>&1 || rc=$?
+  echo "compose_test: $name compose run took $(elapsed "$t0") s (exit code $rc)"
+  capture_stop
+  if ((rc != 0)); then
+    tail -n 60 "$work/$name.log"
+    fail "$name: docker-compose up exited with $rc"
+  fi
+}
+
+compose_run plain compose.yaml
+compose_down
 
 # ---- the same run on loopback
 t0=$(now)
@@ -142,11 +190,12 @@ t0=$(now)
   { tail -n 30 "$work/local.log"; fail "local cdlab run"; }
 echo "compose_test: local loopback run took $(elapsed "$t0") s"
 
-# ---- checks
-python3 - "$runs/$scenario" "$work/local" "$scenario" "$seed" <<'EOF'
-import json, math, os, sys
+# ---- checks of a compose run's folder against the local run (and its capture)
+cat >"$work/check.py" <<'EOF'
+import array, json, math, os, sqlite3, struct, sys
 
-folder, local, scenario, seed = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+label, folder, local, scenario, seed, pcap, secure = sys.argv[1:8]
+seed, secure = int(seed), secure == "1"
 errors = []
 def check(ok, what):
     if not ok:
@@ -175,7 +224,7 @@ check(len(svgs) > 0, "no figures/*.svg (gnuplot in the image)")
 l = json.load(open(os.path.join(local, "summary.json")))
 def diff(a, b, path="summary"):
     if type(a) is not type(b):
-        return [f"{path}: {a!r} (compose) vs {b!r} (local)"]
+        return [f"{path}: {a!r} ({label}) vs {b!r} (local)"]
     if isinstance(a, dict):
         out = [f"{path}.{k}: only in one" for k in sorted(set(a) ^ set(b))]
         for k in sorted(set(a) & set(b)):
@@ -183,18 +232,102 @@ def diff(a, b, path="summary"):
         return out
     if isinstance(a, list):
         if len(a) != len(b):
-            return [f"{path}: length {len(a)} (compose) vs {len(b)} (local)"]
+            return [f"{path}: length {len(a)} ({label}) vs {len(b)} (local)"]
         return [e for i, (x, y) in enumerate(zip(a, b)) for e in diff(x, y, f"{path}[{i}]")]
-    return [] if a == b else [f"{path}: {a!r} (compose) vs {b!r} (local)"]
+    return [] if a == b else [f"{path}: {a!r} ({label}) vs {b!r} (local)"]
 errors += diff(s, l)
 
+# What crossed the bridge: every recorded profile value as the 8 little-endian bytes CDR sends
+# on x86-64. A plain run shows most of them (the search works); a secure one none.
+if pcap != "-":
+    db = sqlite3.connect(f"file:{os.path.join(folder, 'run.sqlite')}?mode=ro", uri=True)
+    values = {struct.unpack("<Q", struct.pack("<d", y))[0]
+              for (row,) in db.execute("SELECT y FROM profile") for y in json.loads(row) if y != 0.0}
+    data = open(pcap, "rb").read()
+    # Every 8-byte window of the capture, as little-endian words at each of the 8 offsets (one
+    # pass of set lookups per offset; a find() per value would take minutes on 40 MB).
+    hits = set()
+    for shift in range(8):
+        words = array.array("Q")
+        words.frombytes(memoryview(data)[shift:shift + (len(data) - shift) // 8 * 8])
+        hits |= values.intersection(words)
+    found = len(hits)
+    print(f"compose_test: {label}: {found} of {len(values)} distinct profile values in "
+          f"{len(data)} bytes captured on the compose subnet")
+    check(len(values) > 1000, f"only {len(values)} distinct profile values recorded")
+    check(len(data) > 100000, f"capture of {len(data)} bytes is too small")
+    if secure:
+        check(found == 0, f"{found} profile values crossed the bridge in the clear")
+    else:
+        check(found > len(values) // 2, f"only {found} of {len(values)} values found in the "
+              "plain capture: the search does not work")
+
 for a in arms:
-    print(f"compose_test: {a.get('name'):8s} sigma_initial {a.get('sigma_initial'):.4f} "
+    print(f"compose_test: {label}: {a.get('name'):8s} sigma_initial {a.get('sigma_initial'):.4f} "
           f"sigma_final {a.get('sigma_final'):.4f}")
-print(f"compose_test: svd mu {mu}")
+print(f"compose_test: {label}: svd mu {mu}")
 if errors:
-    print("compose_test: summary.json checks failed:\n  " + "\n  ".join(errors), file=sys.stderr)
+    print(f"compose_test: {label}: checks failed:\n  " + "\n  ".join(errors), file=sys.stderr)
     sys.exit(1)
-print("compose_test: summary.json of the compose run equals the local run's")
+print(f"compose_test: {label}: summary.json of the compose run equals the local run's")
 EOF
+check_run() { # NAME SECURE(0|1)
+  local pcap=-
+  ((capture)) && pcap="$work/$1.pcap"
+  python3 "$work/check.py" "$1" "$work/$1-runs/$scenario" "$work/local" "$scenario" "$seed" \
+    "$pcap" "$2" || fail "$1: checks"
+}
+check_run plain 0
+
+# ---- the secure variant: fresh identities, each container only its role's files
+sec="$work/security"
+"$bin/cdlab" security init "$sec" >"$work/security-init.log" 2>&1 ||
+  { cat "$work/security-init.log"; fail "cdlab security init"; }
+# The keys are 0600 and the containers run as CDLAB_UID (10001 as root, else ourselves).
+if [[ $(id -u) -eq 0 ]]; then
+  chown -R 10001:10001 "$sec"/{plant,identifier,controller,orchestrator}
+fi
+export CDLAB_SECURITY_DIR="$sec"
+compose_run secure compose.yaml compose.secure.yaml
+
+# What each container was given, from the engine; then its log's command line.
+for svc in plant identifier svd qpf loopshaping orchestrator; do
+  id=$("${compose[@]}" -p "$project" "${compose_files[@]}" ps -q "$svc")
+  [[ -n "$id" ]] || fail "secure: no container for $svc"
+  docker inspect "$id" >"$work/secure-$svc.inspect.json"
+  docker logs "$id" >"$work/secure-$svc.container.log" 2>&1
+  grep -q "^cdlab-env: .* --security /security" "$work/secure-$svc.container.log" ||
+    fail "secure: $svc did not run with --security /security (log in $work)"
+done
+python3 - "$work" "$(realpath "$sec")" "$(realpath "$work/secure-runs")" <<'EOF' ||
+import json, sys
+
+work, sec, runs = sys.argv[1:4]
+roles = {"plant": "plant", "identifier": "identifier", "svd": "controller", "qpf": "controller",
+         "loopshaping": "controller", "orchestrator": "orchestrator"}
+errors = []
+for svc, role in roles.items():
+    c = json.load(open(f"{work}/secure-{svc}.inspect.json"))[0]
+    got = sorted((m["Source"], m["Destination"], m["RW"]) for m in c["Mounts"])
+    want = [(f"{sec}/{f}", f"/security/{f}", False)
+            for f in ("identity_ca.pem", "permissions_ca.pem", "governance.p7s", role)]
+    if svc == "orchestrator":
+        want.append((runs, "/runs", True))
+    if got != sorted(want):
+        errors.append(f"{svc}: mounts {got}, expected {sorted(want)}")
+    if any(m["Source"].startswith(f"{sec}/ca") for m in c["Mounts"]):
+        errors.append(f"{svc}: mounts the CA keys")
+    cmd = c["Config"]["Cmd"]
+    if "--security" not in cmd or cmd[cmd.index("--security") + 1:][:1] != ["/security"]:
+        errors.append(f"{svc}: command {cmd} has no --security /security")
+    print(f"compose_test: secure: {svc:12s} mounts only the shared files and {role}/ "
+          f"(read-only), runs as {c['Config']['User']}")
+if errors:
+    print("compose_test: secure: container checks failed:\n  " + "\n  ".join(errors),
+          file=sys.stderr)
+    sys.exit(1)
+EOF
+  fail "secure: container checks"
+check_run secure 1
+compose_down
 echo "compose_test: PASSED"
