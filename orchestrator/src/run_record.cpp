@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string_view>
 #include <thread>
@@ -268,6 +270,26 @@ void RunRecord::close() {
   const int crc = sqlite3_close(db_);
   if (crc != SQLITE_OK) fail("closing", crc);
   release.db = nullptr;  // closed: sqlite3_close_v2(nullptr) is a no-op
+  if (out_of_wal) remove_stale_wal_files();
+}
+
+void RunRecord::remove_stale_wal_files() const {
+  // Out of WAL mode every frame is in the database and its header says "rollback journal"
+  // (bytes 18 and 19 are 1; 2 is WAL), so no connection opened from now on reads -wal or
+  // -shm. A reader that opened the file in the middle of the switch can still create them
+  // again beside it (seen once in CI: a reader polling every 5 ms, run 6 of 10); they hold
+  // nothing, and a finished run leaves no -wal behind. Only files that are plainly stale go:
+  // the header must say rollback mode.
+  char header[20] = {};
+  {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in.read(header, sizeof header)) return;
+  }
+  if (header[18] != 1 || header[19] != 1) return;
+  for (const char* suffix : {"-wal", "-shm"}) {
+    std::error_code ec;
+    std::filesystem::remove(path_ + suffix, ec);  // gone already, or not ours to remove: fine
+  }
 }
 
 namespace {

@@ -71,6 +71,7 @@ class RunRecord {
   void close();
 
  private:
+  void remove_stale_wal_files() const;
   void exec(const char* sql);
   /// The first column of the first row of `sql` ("" when it returns no row).
   std::string query_text(const char* sql);
