@@ -1,10 +1,14 @@
 #pragma once
 // SIGINT/SIGTERM for every cdlab process: a signal sets a flag and wakes the wait set whose
-// guard condition is registered, so a blocked loop returns at once. One copy for the nodes
+// guard condition is registered, so a blocked loop returns at once. The handler itself only
+// writes to a pipe; a thread of StopSignals sets the guard condition (no DDS call in a signal
+// handler: it can deadlock on a mutex the interrupted thread holds). One copy for the nodes
 // (dds::Component) and the orchestrator.
 
 #include <dds/dds.h>
 #include <signal.h>
+
+#include <thread>
 
 namespace cdlab::dds {
 
@@ -28,6 +32,8 @@ class StopSignals {
  private:
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
+  int pipe_[2] = {-1, -1};
+  std::thread waker_;
 };
 
 }  // namespace cdlab::dds
