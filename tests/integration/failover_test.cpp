@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -50,6 +51,45 @@ std::string standby_scenario(double duration) {
                               "constraint_set = \"CS-1\"\nstandby = \"svd-standby\"\n"});
 }
 
+/// Runs `cdlab run` on the scenario in `dir` (with `extra` arguments) to its end, calling
+/// `kill_owner()` once, when the plant has applied sample 400 (the middle of the arm). Sets
+/// `killed_after` to that sample and `log` to the run's output; asserts exit code 0.
+void run_killing_owner_mid_arm(const fs::path& dir, int domain, const std::string& partition,
+                               const std::vector<std::string>& extra,
+                               const std::function<void()>& kill_owner,
+                               unsigned long long& killed_after, std::string& log) {
+  cdlab::dds::Participant p(domain, partition);
+  cdlab::dds::Subscription<cdlab_msg_AppliedInput> applied(p);
+  cdlab::dds::WaitSet ws(p);
+  ws.attach(applied.condition(), 1);
+  std::vector<std::string> argv{kBin + "/cdlab",
+                                "run",
+                                (dir / "failover.toml").string(),
+                                "--out",
+                                (dir / "run").string(),
+                                "--domain",
+                                std::to_string(domain),
+                                "--partition",
+                                partition};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  ChildProcess run("cdlab", argv, (dir / "cdlab.log").string());
+  killed_after = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 180s;
+  while (killed_after == 0 && run.running() && std::chrono::steady_clock::now() < deadline) {
+    ws.wait(20ms);
+    while (applied.take())
+      if (killed_after == 0 && applied.sample().k >= 400) {
+        kill_owner();
+        killed_after = applied.sample().k;
+      }
+  }
+  ASSERT_GT(killed_after, 0u) << slurp(dir / "cdlab.log");
+  const auto rc = run.wait(std::chrono::seconds(180));
+  ASSERT_TRUE(rc.has_value()) << slurp(dir / "cdlab.log");
+  log = slurp(dir / "cdlab.log");
+  ASSERT_EQ(*rc, 0) << log;
+}
+
 }  // namespace
 
 TEST(IntegrationFailover, LockstepStandbyTakesOverBumplessly) {
@@ -63,32 +103,17 @@ TEST(IntegrationFailover, LockstepStandbyTakesOverBumplessly) {
   ASSERT_EQ(s.controller("svd-standby").strength, s.controller("svd").strength - 1);
 
   // The test watches the plant's AppliedInput to kill the owner in the middle of the arm.
-  cdlab::dds::Participant p(domain, partition);
-  cdlab::dds::Subscription<cdlab_msg_AppliedInput> applied(p);
-  cdlab::dds::WaitSet ws(p);
-  ws.attach(applied.condition(), 1);
-  ChildProcess run(
-      "cdlab",
-      {kBin + "/cdlab", "run", (dir / "failover.toml").string(), "--out", (dir / "run").string(),
-       "--domain", std::to_string(domain), "--partition", partition},
-      (dir / "cdlab.log").string());
   unsigned long long killed_after = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 180s;
-  while (killed_after == 0 && run.running() && std::chrono::steady_clock::now() < deadline) {
-    ws.wait(20ms);
-    while (applied.take())
-      if (killed_after == 0 && applied.sample().k >= 400) {
+  std::string log;
+  run_killing_owner_mid_arm(
+      dir, domain, partition, {},
+      [&] {
         const pid_t owner = started_pid(slurp(dir / "cdlab.log"), "svd");
         ASSERT_GT(owner, 0) << slurp(dir / "cdlab.log");
         ASSERT_EQ(::kill(owner, SIGKILL), 0);
-        killed_after = applied.sample().k;
-      }
-  }
-  ASSERT_GT(killed_after, 0u) << slurp(dir / "cdlab.log");
-  const auto rc = run.wait(std::chrono::seconds(180));
-  ASSERT_TRUE(rc.has_value()) << slurp(dir / "cdlab.log");
-  const std::string log = slurp(dir / "cdlab.log");
-  ASSERT_EQ(*rc, 0) << log;
+      },
+      killed_after, log);
+  if (HasFatalFailure()) return;
 
   // Every sample, the late ones from the standby.
   const fs::path db = dir / "run" / "run.sqlite";
@@ -172,30 +197,11 @@ TEST(IntegrationFailover, AttachedOwnerGoneStandbyTakesOver) {
   }
   ASSERT_NE(owner, nullptr);
 
-  cdlab::dds::Participant p(domain, partition);
-  cdlab::dds::Subscription<cdlab_msg_AppliedInput> applied(p);
-  cdlab::dds::WaitSet ws(p);
-  ws.attach(applied.condition(), 1);
-  ChildProcess run(
-      "cdlab",
-      {kBin + "/cdlab", "run", (dir / "failover.toml").string(), "--attach", "--out",
-       (dir / "run").string(), "--domain", std::to_string(domain), "--partition", partition},
-      (dir / "cdlab.log").string());
   unsigned long long killed_after = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 180s;
-  while (killed_after == 0 && run.running() && std::chrono::steady_clock::now() < deadline) {
-    ws.wait(20ms);
-    while (applied.take())
-      if (killed_after == 0 && applied.sample().k >= 400) {
-        owner->signal(SIGKILL);
-        killed_after = applied.sample().k;
-      }
-  }
-  ASSERT_GT(killed_after, 0u) << slurp(dir / "cdlab.log");
-  const auto rc = run.wait(std::chrono::seconds(180));
-  ASSERT_TRUE(rc.has_value()) << slurp(dir / "cdlab.log");
-  const std::string log = slurp(dir / "cdlab.log");
-  ASSERT_EQ(*rc, 0) << log;
+  std::string log;
+  run_killing_owner_mid_arm(
+      dir, domain, partition, {"--attach"}, [&] { owner->signal(SIGKILL); }, killed_after, log);
+  if (HasFatalFailure()) return;
 
   const fs::path db = dir / "run" / "run.sqlite";
   const auto rows = applied_rows(db, "svd");
