@@ -1,5 +1,5 @@
 # Scenario files: TOML -> validated plain structs (docs/DESIGN.md §7). Depends on core only.
-add_library(cdlab_config STATIC src/scenario.cpp src/controllers.cpp)
+add_library(cdlab_config STATIC src/scenario.cpp src/controllers.cpp src/true_model.cpp)
 target_include_directories(cdlab_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_config PUBLIC cdlab_core PRIVATE tomlplusplus::tomlplusplus cdlab_options)
 target_compile_definitions(cdlab_config PRIVATE

@@ -360,6 +360,14 @@ long long arm_samples(const Scenario& s) {
   return std::llround(s.run.duration / s.plant.sample_time);
 }
 
+long long min_arm_samples(const Scenario& s) {
+  return std::llround(s.run.min_duration / s.plant.sample_time);
+}
+
+long long settle_window_samples(const Scenario& s) {
+  return std::llround(s.run.settle_window / s.plant.sample_time);
+}
+
 long long swap_sample(const Scenario& s, const SwapSpec& swap) {
   // Bounded before the cast: at < duration, and duration / Ts is validated first.
   const double k = std::round(swap.at / s.plant.sample_time);
@@ -657,33 +665,72 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
   }
 
   // ---- run
+  // The keys the horizons came from, for the messages below.
+  std::string min_key = "run.duration", max_key = "run.duration";
   if (const auto* rt = table_at(root, "run", "", false)) {
-    only_keys(*rt, "run", {"duration", "settle_window", "closed_loop_noise", "seed"});
-    s.run.duration = get_double(*rt, "duration", "run", 60.0);
-    require(s.run.duration > 0, "run.duration", "must be > 0, got " + fmt(s.run.duration));
+    only_keys(*rt, "run",
+              {"duration", "min_duration", "max_duration", "settle_window", "settle_tolerance",
+               "closed_loop_noise", "seed"});
+    const bool fixed = rt->get("duration") != nullptr;
+    const bool has_min = rt->get("min_duration") != nullptr;
+    const bool has_max = rt->get("max_duration") != nullptr;
+    // `duration` is the fixed clock; with a min or max too, which one wins would be a guess.
+    require(!fixed || (!has_min && !has_max), "run.duration",
+            std::string("is the fixed clock (min_duration = max_duration = duration) and cannot "
+                        "be combined with ") +
+                (has_min ? "run.min_duration" : "run.max_duration") +
+                "; give either duration or min_duration/max_duration");
+    if (fixed) {
+      s.run.duration = get_double(*rt, "duration", "run", 60.0);
+      require(s.run.duration > 0, "run.duration", "must be > 0, got " + fmt(s.run.duration));
+      s.run.min_duration = s.run.duration;
+    } else {
+      min_key = "run.min_duration";
+      max_key = has_max ? "run.max_duration" : "run.min_duration";
+      s.run.min_duration = get_double(*rt, "min_duration", "run", 60.0);
+      require(s.run.min_duration > 0, "run.min_duration",
+              "must be > 0, got " + fmt(s.run.min_duration));
+      // Without a maximum the arm runs exactly its minimum (a fixed clock).
+      s.run.duration = get_double(*rt, "max_duration", "run", s.run.min_duration);
+      require(s.run.duration > 0, "run.max_duration", "must be > 0, got " + fmt(s.run.duration));
+      require(s.run.min_duration <= s.run.duration, "run.min_duration",
+              "must be <= run.max_duration (" + fmt(s.run.duration) + "), got " +
+                  fmt(s.run.min_duration) + (has_min ? "" : " (the default)"));
+    }
     s.run.settle_window = get_double(*rt, "settle_window", "run", 10.0);
-    require(s.run.settle_window > 0 && s.run.settle_window <= s.run.duration, "run.settle_window",
-            "must be in (0, run.duration], got " + fmt(s.run.settle_window));
+    require(s.run.settle_window > 0 && s.run.settle_window <= s.run.min_duration,
+            "run.settle_window",
+            "must be in (0, run.min_duration = " + fmt(s.run.min_duration) + "], got " +
+                fmt(s.run.settle_window));
+    // 0 is allowed: settled only when the two windows' sigmas are exactly equal.
+    s.run.settle_tolerance = get_double(*rt, "settle_tolerance", "run", 0.02);
+    require(s.run.settle_tolerance >= 0, "run.settle_tolerance",
+            "must be >= 0 (a relative change of sigma), got " + fmt(s.run.settle_tolerance));
     s.run.closed_loop_noise = get_bool(*rt, "closed_loop_noise", "run", false);
     s.run.seed = static_cast<std::uint64_t>(get_int(*rt, "seed", "run", 1, 0, LLONG_MAX));
   }
   {
     // Samples per arm, computed in double first: duration / Ts can be anything before the
-    // bound, and a cast of an out-of-range double is undefined.
+    // bound, and a cast of an out-of-range double is undefined. The maximum bounds memory and
+    // time; the minimum must still be a sample.
     const double samples = std::round(s.run.duration / p.sample_time);
-    require(samples >= 1, "run.duration",
+    require(samples >= 1, max_key,
             "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
                 fmt(s.run.duration));
-    require(samples <= static_cast<double>(limits::kMaxArmSamples), "run.duration",
+    require(samples <= static_cast<double>(limits::kMaxArmSamples), max_key,
             "duration / sample_time = " + fmt(samples) +
                 " samples per arm, more than the limit "
                 "of " +
                 std::to_string(limits::kMaxArmSamples));
+    require(std::round(s.run.min_duration / p.sample_time) >= 1, min_key,
+            "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+                fmt(s.run.min_duration));
     require(std::round(s.run.settle_window / p.sample_time) >= 1, "run.settle_window",
             "must span at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
                 fmt(s.run.settle_window));
   }
   const long long samples = arm_samples(s);
+  const long long min_samples = min_arm_samples(s);
   if (const auto* an = root.get("arms")) {
     const auto* arr = an->as_array();
     if (!arr) throw ScenarioError("arms", "must be an array of tables ([[arms]])");
@@ -694,7 +741,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
       const std::string w = "arms[" + std::to_string(i) + "]";
       const auto* t = (*arr)[i].as_table();
       if (!t) throw ScenarioError(w, "must be a table");
-      only_keys(*t, w, {"name", "controller", "constraint_set", "swaps", "standby"});
+      only_keys(*t, w, {"name", "controller", "constraint_set", "swaps", "standby", "model"});
       ArmSpec a;
       a.controller = get_string(*t, "controller", w, "", true);
       require_component_name(a.controller, w + ".controller");
@@ -723,20 +770,37 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
           sw.at = get_double(*st, "at", ws, 0, true);
           sw.to = get_string(*st, "to", ws, "", true);
           require_component_name(sw.to, ws + ".to");
-          require(sw.at > last && sw.at < s.run.duration, ws + ".at",
-                  "must increase and lie inside (0, run.duration), got " + fmt(sw.at));
+          // Inside the minimum: an arm may end (settled) at any check from min_duration on,
+          // and a swap must happen in every run of the scenario.
+          require(sw.at > last && sw.at < s.run.min_duration, ws + ".at",
+                  "must increase and lie inside (0, run.min_duration = " + fmt(s.run.min_duration) +
+                      "), got " + fmt(sw.at));
           // The hand-over happens at a sample: it must be one of the arm's, after sample 0
           // (where the arm's controller starts) and after the previous swap's.
           const long long k = swap_sample(s, sw);
-          require(k >= 1 && k < samples, ws + ".at",
-                  "lands on sample " + std::to_string(k) + ", outside the arm's samples 1.." +
-                      std::to_string(samples - 1) + " (sample_time " + fmt(p.sample_time) + ")");
+          require(k >= 1 && k < min_samples, ws + ".at",
+                  "lands on sample " + std::to_string(k) +
+                      ", outside the arm's guaranteed samples 1.." +
+                      std::to_string(min_samples - 1) + " (sample_time " + fmt(p.sample_time) +
+                      ")");
           require(k > last_k, ws + ".at",
                   "lands on sample " + std::to_string(k) + " like the swap before it");
           last = sw.at;
           last_k = k;
           a.swaps.push_back(sw);
         }
+      }
+      a.model = get_string(*t, "model", w, "identified");
+      if (a.model != "identified" && a.model != "true") {
+        // Quoted only when short and printable, so the message stays one readable line.
+        bool printable = a.model.size() <= 64;
+        for (const char c : a.model)
+          printable = printable && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+        throw ScenarioError(w + ".model",
+                            "must be \"identified\" or \"true\", got " +
+                                (printable ? "\"" + a.model + "\""
+                                           : "a string of " + std::to_string(a.model.size()) +
+                                                 " bytes that is neither"));
       }
       a.standby = get_string(*t, "standby", w, "");
       if (!a.standby.empty()) {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "cdlab/config/controllers.hpp"
+#include "cdlab/config/true_model.hpp"
 #include "cdlab/controllers/builtin.hpp"
 #include "cdlab/identifier/bump_test_runner.hpp"
 #include "cdlab/identifier/scenario_setup.hpp"
@@ -58,7 +59,9 @@ ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, b
   res.designs = design_reports(s, res.model);
 
   const Eigen::VectorXd d = plant::scenario_disturbance(s, seed);
-  const long samples = std::lround(s.run.duration / s.plant.sample_time);
+  // Each arm runs until its recorder says it is over (settled, or its maximum).
+  const SettleRule rule = settle_rule(s);
+  std::optional<core::ProcessModel> truth;  // computed at the first oracle arm
   for (const auto& arm : s.run.arms) {
     const plant::ArmSetup setup = plant::arm_setup(s, arm);
     plant::PlantSimulator plant(plant::scenario_plant_settings(s, setup.constraint_set));
@@ -66,26 +69,31 @@ ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, b
     // Every controller of the arm runs hot, as on the wire: each is built and designed for the
     // model; one not in charge waits and starts bumpless when a swap hands it the loop.
     std::map<std::string, std::unique_ptr<core::ControllerCore>> hot;
+    // An oracle arm (model = "true") designs for the plant's own model, as the nodes do on
+    // its RESET; its designs are kept beside the identified ones, never in their place.
+    const bool oracle = arm.model == "true";
+    if (oracle && !truth) truth = config::true_model(s);
     for (const auto& name : s.arm_controllers(arm)) {
       hot[name] = config::build_controller(registry, s, name, arm.constraint_set);
-      hot[name]->set_model(res.model);
+      hot[name]->set_model(oracle ? *truth : res.model);
+      if (oracle) res.arm_designs[arm.name][name] = hot[name]->design_report();
     }
     core::ControllerCore* active = hot.at(arm.controller).get();
     std::string active_name = arm.controller;
-    ArmRecorder rec(arm.name, arm.controller, s.constraint_set(arm.constraint_set), d,
-                    s.run.duration, s.run.settle_window, keep_series);
+    ArmRecorder rec(arm.name, arm.controller, s.constraint_set(arm.constraint_set), d, rule,
+                    keep_series);
     std::size_t next_swap = 0;
     Eigen::VectorXd command(s.plant.n);
     Eigen::VectorX<bool> limited = Eigen::VectorX<bool>::Zero(s.plant.n);
     active->start(plant.applied_input());
-    for (long k = 0; k < samples; ++k) {
+    for (long k = 0; !rec.done(); ++k) {
       if (next_swap < arm.swaps.size() &&
           k == std::lround(arm.swaps[next_swap].at / s.plant.sample_time)) {
         const std::string& to = arm.swaps[next_swap].to;
         core::ControllerCore* incoming = hot.at(to).get();
         if (incoming != active) {
           incoming->start(plant.applied_input());
-          rec.event({k, plant.time(), "swap", active_name + " -> " + to});
+          rec.event({k, plant.time(), "swap", active_name + " -> " + to, to});
           active = incoming;
           active_name = to;
         }
@@ -99,6 +107,7 @@ ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, b
       plant.advance();
     }
     res.arms.push_back(rec.metrics());
+    res.arms.back().model = arm.model;
     res.records.push_back(std::move(rec));
   }
   return res;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace cdlab::experiment {
 
@@ -9,27 +11,92 @@ double profile_sigma(const Eigen::VectorXd& y) {
   return y.size() == 0 ? 0.0 : std::sqrt(y.squaredNorm() / static_cast<double>(y.size()));
 }
 
+void SettleRule::validate() const {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("SettleRule: " + what);
+  };
+  if (min_samples < 1) fail("min_samples must be >= 1, got " + std::to_string(min_samples));
+  if (max_samples < min_samples)
+    fail("max_samples must be >= min_samples (" + std::to_string(min_samples) + "), got " +
+         std::to_string(max_samples));
+  if (window_samples < 1 || window_samples > min_samples)
+    fail("window_samples must be in 1..min_samples (" + std::to_string(min_samples) + "), got " +
+         std::to_string(window_samples));
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
+    fail("tolerance must be finite and >= 0, got " + std::to_string(tolerance));
+  if (!(sample_time > 0.0) || !std::isfinite(sample_time))
+    fail("sample_time must be finite and > 0, got " + std::to_string(sample_time));
+}
+
+SettleRule settle_rule(const config::Scenario& s) {
+  SettleRule r;
+  r.min_samples = config::min_arm_samples(s);
+  r.max_samples = config::arm_samples(s);
+  r.window_samples = config::settle_window_samples(s);
+  r.tolerance = s.run.settle_tolerance;
+  r.sample_time = s.plant.sample_time;
+  return r;
+}
+
+void ArmRecorder::Window::add(double sq, long long n, double sigma) {
+  sum_sq += sq;
+  values += n;
+  sigma_min = samples == 0 ? sigma : std::min(sigma_min, sigma);
+  sigma_max = samples == 0 ? sigma : std::max(sigma_max, sigma);
+  ++samples;
+}
+
+double ArmRecorder::Window::sigma() const {
+  return values > 0 ? std::sqrt(sum_sq / static_cast<double>(values)) : 0.0;
+}
+
 ArmRecorder::ArmRecorder(std::string name, std::string controller, core::ConstraintSet cs,
-                         Eigen::VectorXd disturbance, double duration, double settle_window,
-                         bool keep_series)
-    : cs_(std::move(cs)),
-      d_(std::move(disturbance)),
-      window_start_(duration - settle_window),
-      keep_(keep_series) {
+                         Eigen::VectorXd disturbance, const SettleRule& rule, bool keep_series)
+    : cs_(std::move(cs)), d_(std::move(disturbance)), rule_(rule), keep_(keep_series) {
+  rule_.validate();
   m_.name = std::move(name);
   m_.controller = std::move(controller);
   m_.constraint_set = cs_.name;
   m_.sigma_initial = profile_sigma(d_);
 }
 
+bool ArmRecorder::steady(const Window& before, const Window& last) const {
+  const double prev = before.sigma();
+  return std::abs(last.sigma() - prev) <= rule_.tolerance * prev;
+}
+
 void ArmRecorder::add(long k, double t, const Eigen::VectorXd& y_clean,
                       const Eigen::VectorXd& command, const Eigen::VectorXd& applied) {
   (void)k;
-  // A small tolerance keeps a sample that lands on the window edge by rounding inside it.
-  if (t >= window_start_ - 1e-9) {
-    sum_sq_ += y_clean.squaredNorm();
-    count_ += y_clean.size();
+  if (done()) return;
+  const double sq = y_clean.squaredNorm();
+  const auto n = static_cast<long long>(y_clean.size());
+  const double sigma = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0;
+  ++count_;  // sample k is the count_-th
+  const long long w = rule_.window_samples;
+  // Grid windows end at min_samples + j W, i.e. at counts = min_samples (mod W); the samples
+  // before the first such window's start belong to none.
+  const long long offset = rule_.min_samples % w;
+  if (count_ > offset) {
+    filling_.add(sq, n, sigma);
+    if ((count_ - offset) % w == 0) {
+      grid_before_ = grid_last_;
+      grid_last_ = filling_;
+      filling_ = Window{};
+      ++grid_complete_;
+      if (count_ >= rule_.min_samples && count_ < rule_.max_samples && grid_complete_ >= 2 &&
+          steady(grid_before_, grid_last_))
+        settled_ = true;
+    }
   }
+  const long long to_end = rule_.max_samples - count_;  // samples after this one, at most
+  if (to_end < w)
+    tail_last_.add(sq, n, sigma);
+  else if (to_end < 2 * w)
+    tail_before_.add(sq, n, sigma);
+  if (count_ == rule_.max_samples && rule_.max_samples >= 2 * w)
+    settled_ = steady(tail_before_, tail_last_);
+
   const auto check = core::check_constraints(applied, cs_);
   m_.max_abs_u = std::max(m_.max_abs_u, check.max_abs_u);
   m_.max_bending = std::max(m_.max_bending, check.max_abs_bending);
@@ -64,7 +131,18 @@ void ArmRecorder::thin_series() {
 
 ArmMetrics ArmRecorder::metrics() const {
   ArmMetrics m = m_;
-  m.sigma_final = count_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(count_)) : 0.0;
+  // The window before the end: the grid window the arm settled on, the tail when it ran to
+  // its maximum; an arm cut short (an error) reports its last complete grid window.
+  const Window& last = count_ >= rule_.max_samples ? tail_last_
+                       : grid_complete_ > 0        ? grid_last_
+                                                   : filling_;
+  m.sigma_final = last.sigma();
+  m.sigma_window_min = last.sigma_min;
+  m.sigma_window_max = last.sigma_max;
+  m.two_sigma_initial = 2.0 * m.sigma_initial;
+  m.two_sigma_final = 2.0 * m.sigma_final;
+  m.settled = settled_;
+  m.duration = static_cast<double>(count_) * rule_.sample_time;
   return m;
 }
 

@@ -1,6 +1,9 @@
 #include "design_collector.hpp"
 
 #include <stdexcept>
+#include <string_view>
+
+#include "cdlab/config/scenario.hpp"
 
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/convert.hpp"
@@ -33,6 +36,10 @@ void DesignCollector::drain() {
     d.kind = std::string(dds::text(msg.kind));
     d.model_version = msg.model_version;
     d.unchanged = msg.unchanged;
+    // Names of at most a scenario name's length; anything longer matches no arm anyway.
+    const std::string_view arm = dds::text(msg.arm), model = dds::text(msg.model);
+    if (arm.size() <= config::limits::kMaxNameLength) d.arm = std::string(arm);
+    if (model == "identified" || model == "true") d.model = std::string(model);
     try {
       d.report = dds::from_message(msg);
     } catch (const std::exception& e) {

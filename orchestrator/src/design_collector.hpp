@@ -20,6 +20,8 @@ struct ReceivedDesign {
   std::string kind;                 ///< the controller's kind
   unsigned long model_version = 0;  ///< the ProcessModel version it was designed for
   bool unchanged = false;           ///< no redesign: the model's content was the one in force
+  std::string arm;                  ///< the arm of the RESET it followed
+  std::string model;                ///< "identified", or "true" (an oracle arm's design)
   core::DesignReport report;
 };
 
@@ -40,7 +42,8 @@ class DesignCollector {
   const std::optional<core::ProcessModel>& model() const { return model_; }
   /// The true gains the identifier sent with the latest model (empty when unknown).
   const Eigen::VectorXd& true_gains() const { return true_gains_; }
-  /// The latest design of `instance`, or nullptr.
+  /// The latest design of `instance` (of any arm and model: callers check arm and model), or
+  /// nullptr.
   const ReceivedDesign* design(const std::string& instance) const;
 
  private:

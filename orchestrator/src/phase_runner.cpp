@@ -167,7 +167,8 @@ void PhaseRunner::collect_designs(experiment::ExperimentResult& res) {
     std::vector<std::string> missing;
     for (const auto& [name, spec] : s_.controllers) {
       const ReceivedDesign* d = loop_.designs().design(name);
-      if (d == nullptr || d->model_version < version) missing.push_back(name);
+      if (d == nullptr || d->model != "identified" || d->model_version < version)
+        missing.push_back(name);
     }
     if (missing.empty()) break;
     for (const auto& name : missing)
@@ -184,9 +185,49 @@ void PhaseRunner::collect_designs(experiment::ExperimentResult& res) {
     res.designs[name] = d.report;
     const nlohmann::json j = {{"controller", name},
                               {"kind", d.kind},
+                              {"model", d.model},
                               {"model_version", d.model_version},
                               {"facts", design_facts_json(d.report)}};
     loop_.event("design", j.dump());
+  }
+}
+
+void PhaseRunner::collect_arm_designs(const config::ArmSpec& arm,
+                                      experiment::ExperimentResult& res) {
+  const RunOptions& o = loop_.options();
+  const auto names = s_.arm_controllers(arm);
+  // This arm's design for the true model: an earlier oracle arm's (another constraint set) or
+  // the identified one must not pass for it.
+  const auto ours = [&](const ReceivedDesign* d) {
+    return d != nullptr && d->model == "true" && d->arm == arm.name;
+  };
+  const auto deadline = Clock::now() + o.design_timeout;
+  for (;;) {
+    std::vector<std::string> missing;
+    for (const auto& name : names)
+      if (!ours(loop_.designs().design(name))) missing.push_back(name);
+    if (missing.empty()) break;
+    for (const auto& name : missing)
+      if (const auto f = loop_.control().fault_of(name))
+        throw std::runtime_error("component " + name + " has no design for the true model of arm " +
+                                 arm.name + ": " + *f);
+    if (Clock::now() > deadline)
+      throw std::runtime_error("component(s) " + join(missing) +
+                               " published no ControllerDesign for the true model of arm " +
+                               arm.name + " within " + seconds(o.design_timeout) +
+                               " (--design-timeout)");
+    tick(std::chrono::milliseconds(20));
+  }
+  for (const auto& name : names) {
+    const ReceivedDesign& d = *loop_.designs().design(name);
+    res.arm_designs[arm.name][name] = d.report;
+    const nlohmann::json j = {{"controller", name},
+                              {"kind", d.kind},
+                              {"arm", arm.name},
+                              {"model", d.model},
+                              {"model_version", d.model_version},
+                              {"facts", design_facts_json(d.report)}};
+    loop_.record_event(arm.name, 0, 0.0, "design", j.dump());
   }
 }
 
@@ -194,7 +235,9 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   const RunOptions& o = loop_.options();
   const config::ArmSpec& arm = s_.run.arms.at(index);
   const plant::ArmSetup setup = plant::arm_setup(s_, arm);
-  const long long samples = std::lround(s_.run.duration / s_.plant.sample_time);
+  // At most: the arm ends earlier when its recorder sees it settled (docs/DESIGN.md "Steady
+  // state"); the plant's START says the maximum.
+  const long long samples = config::arm_samples(s_);
   std::fprintf(stderr, "cdlab: %s: arm %s (%s at %s)\n", s_.name.c_str(), arm.name.c_str(),
                arm.controller.c_str(), arm.constraint_set.c_str());
   swaps_.begin_arm(index);
@@ -207,9 +250,10 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
       throw std::runtime_error("component " + gone + " died in an earlier arm (failover); arm " +
                                arm.name + " needs it");
   loop_.call(reset_command(setup), present(), "RESET for arm " + arm.name);
+  if (arm.model == "true") collect_arm_designs(arm, res);
   experiment::ArmRecorder recorder(arm.name, arm.controller, s_.constraint_set(arm.constraint_set),
-                                   plant::scenario_disturbance(s_, o.seed), s_.run.duration,
-                                   s_.run.settle_window, true);
+                                   plant::scenario_disturbance(s_, o.seed),
+                                   experiment::settle_rule(s_), true);
   loop_.call({.verb = cdlab_msg_CONTROL_ACTIVATE, .target = arm.controller, .at_sample = 0},
              {arm.controller}, "ACTIVATE at sample 0 of arm " + arm.name);
   const std::size_t failovers_before = loop_.failovers().size();
@@ -256,7 +300,15 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
                                seconds(o.silence_timeout) + ", --silence-timeout)");
     }
   }
-  wait_plant_state("finished", "the end of arm " + arm.name);
+  if (joiner.ended_early()) {
+    end_plant_arm(arm, joiner.joined());
+  } else {
+    wait_plant_state("finished", "the end of arm " + arm.name);
+  }
+  std::fprintf(stderr, "cdlab: %s: arm %s %s after %s time units (%lld samples)\n", s_.name.c_str(),
+               arm.name.c_str(), recorder.settled() ? "settled" : "did NOT settle",
+               general(static_cast<double>(recorder.samples()) * s_.plant.sample_time, 6).c_str(),
+               recorder.samples());
   // The plant's refusal tallies come just before its "finished"; give them a moment more.
   tick(std::chrono::milliseconds(50));
   for (std::size_t i = failovers_before; i < loop_.failovers().size(); ++i) {
@@ -265,8 +317,11 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
         (loop_.options().attach ? " is gone (its Status lost liveliness)" : " died") +
         "; hot standby " + arm.standby + " took over and the arm ran to its end";
     const long long k = loop_.failover_samples()[i];
-    recorder.event(
-        {static_cast<long>(k), static_cast<double>(k) * s_.plant.sample_time, "failover", line});
+    recorder.event({static_cast<long>(k),
+                    static_cast<double>(k) * s_.plant.sample_time,
+                    "failover",
+                    line,
+                    {}});
     summary_.push_back("arm " + arm.name + ": failover: " + line);
   }
   for (std::size_t i = refusals_before; i < loop_.refusals().size(); ++i) {
@@ -274,13 +329,35 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
     const std::string line = "plant refused " + std::to_string(r.count) + " command(s) from '" +
                              r.controller + "' (none applied)";
     recorder.event({static_cast<long>(r.first_k),
-                    static_cast<double>(r.first_k) * s_.plant.sample_time, "refused", line});
+                    static_cast<double>(r.first_k) * s_.plant.sample_time,
+                    "refused",
+                    line,
+                    {}});
     summary_.push_back("arm " + arm.name + ": " + line);
   }
   swaps_.end_arm();
   loop_.samples().end_arm();
   res.arms.push_back(recorder.metrics());
+  res.arms.back().model = arm.model;
   res.records.push_back(std::move(recorder));
+}
+
+void PhaseRunner::end_plant_arm(const config::ArmSpec& arm, long long end) {
+  // The plant runs ahead of the joiner: it has produced samples past `end` already. STOP at
+  // `end` makes it "finished" where it is; those samples stay in the record, marked by the
+  // event below, and entered no metric.
+  const auto stop = loop_.send({.verb = cdlab_msg_CONTROL_STOP,
+                                .target = "plant",
+                                .at_sample = static_cast<unsigned long long>(end)});
+  const std::string what =
+      "STOP at sample " + std::to_string(end) + " (arm " + arm.name + " settled)";
+  const Reply r = loop_.await_reply(stop, "plant", what);
+  if (!r.ready) throw std::runtime_error("component plant refused " + what + ": " + r.detail);
+  const double t = static_cast<double>(end) * s_.plant.sample_time;
+  loop_.record_event(arm.name, end, t, "settled",
+                     "arm " + arm.name + " settled: it ends at sample " + std::to_string(end) +
+                         " (t = " + general(t, 6) +
+                         "); samples from there on are not part of it. Plant: " + r.detail);
 }
 
 std::vector<std::string> PhaseRunner::present() const {

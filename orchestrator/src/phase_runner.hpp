@@ -11,10 +11,14 @@
 //                     identifier publishes the model at RESET.
 //   collect_designs   every controller instance's ControllerDesign for that model
 //                     (design_timeout); recorded as "design" events
+//   collect_arm_designs  after the RESET of an oracle arm (model = "true"): the design each
+//                     of its controllers made for the true model with the arm's constraint set
+//                     (design_timeout), into res.arm_designs; "design" events with the arm
 //   run_arm           RESET * (the arm), ACTIVATE its controller at 0, the scheduled swaps,
-//                     START plant until the arm's samples; every sample joined into the arm's
-//                     recorder (progress_timeout, silence_timeout), then the plant reports
-//                     "finished"
+//                     START plant until the arm's maximum of samples; every sample joined
+//                     into the arm's recorder (progress_timeout, silence_timeout) until it is
+//                     done; then the plant reports "finished" by itself (maximum reached) or
+//                     after STOP at the sample the arm settled at (end_plant_arm)
 //   finish            STOP * (answers awaited); SHUTDOWN * and the children's exit when the
 //                     orchestrator started them
 //   abort             after an error: STOP * (best effort, short: answers awaited only from
@@ -41,6 +45,7 @@ class PhaseRunner {
   void identify(experiment::ExperimentResult& res);
   void collect_designs(experiment::ExperimentResult& res);
   void run_arm(std::size_t index, experiment::ExperimentResult& res);
+  void collect_arm_designs(const config::ArmSpec& arm, experiment::ExperimentResult& res);
   void finish();
   /// Never throws.
   void abort(const std::string& why) noexcept;
@@ -57,6 +62,9 @@ class PhaseRunner {
   std::vector<std::string> present() const;
   /// Waits until the plant's state word is `word` (progress_timeout).
   void wait_plant_state(const std::string& word, const std::string& what);
+  /// The arm settled after `end` samples: STOP plant at `end` (it finishes where it is) and
+  /// a "settled" event in the record.
+  void end_plant_arm(const config::ArmSpec& arm, long long end);
 
   const config::Scenario& s_;
   RunLoop& loop_;

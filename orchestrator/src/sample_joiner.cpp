@@ -17,6 +17,7 @@ void SampleJoiner::begin_phase(const std::string& label) {
   last_t_ = 0.0;
   repeats_ = 0;
   warned_past_end_ = false;
+  ended_ = false;
   pending_.clear();
   swaps_.clear();
   note_progress();
@@ -60,12 +61,13 @@ void SampleJoiner::on_profile(const cdlab_msg_Profile& p) {
   }
   last_k_ = k;
   last_t_ = p.t;
-  // Everything the plant publishes is recorded, also a sample past the arm's end (there
-  // should be none: START's until_sample ends the arm).
+  // Everything the plant publishes is recorded, also a sample past the arm's end: past its
+  // maximum there should be none (START's until_sample ends the arm); past an early end
+  // (settled) there are those the plant produced before the orchestrator's STOP reached it.
   record_.profile(label_, k, p.t, dds::view(p.y), dds::view(p.y_clean));
   if (samples_ == 0) return;  // identification: nothing is joined
   if (k >= samples_) return past_end("Profile", k);
-  if (recorder_ == nullptr || k < next_k_) return;  // joined already
+  if (recorder_ == nullptr || ended_ || k < next_k_) return;  // over, or joined already
   Pending& s = pending_[k];
   s.have_profile = true;
   s.t = p.t;
@@ -90,7 +92,7 @@ void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
   }
   if (samples_ == 0) return;
   if (k >= samples_) return past_end("AppliedInput", k);
-  if (recorder_ == nullptr || k < next_k_) return;
+  if (recorder_ == nullptr || ended_ || k < next_k_) return;
   Pending& s = pending_[k];
   s.have_applied = true;
   s.applied = u;
@@ -113,11 +115,17 @@ void SampleJoiner::flush() {
       const std::string detail = "to " + sw->second + " at k = " + std::to_string(next_k_) +
                                  ": sample applied from " + s.controller +
                                  (ok ? "" : " (NOT the incoming controller)");
-      recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail});
+      recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail, sw->second});
       record_.event(label_, next_k_, s.t, "swap-applied", detail);
     }
     pending_.erase(it);
     ++next_k_;
+    if (recorder_->done()) {
+      // The arm is over (settled or at its maximum): later samples enter no metric.
+      ended_ = true;
+      pending_.clear();
+      break;
+    }
   }
 }
 

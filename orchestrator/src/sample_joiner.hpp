@@ -2,9 +2,11 @@
 // The data path of the run as the orchestrator sees it: every Profile and AppliedInput of the
 // run goes into the run record as it arrives (labelled with the phase: "identification" or
 // the arm); in an arm, Profile k and AppliedInput k are joined and handed to the arm's
-// experiment::ArmRecorder in sample order 0, 1, ..., samples - 1, whatever order the two
-// topics deliver them in. A swap expected at sample K is checked against the writer whose
-// command the plant applied at K and recorded as an event.
+// experiment::ArmRecorder in sample order 0, 1, ..., whatever order the two topics deliver
+// them in, until the recorder is done (the arm settled, or ran its maximum of samples). A
+// sample the plant published after that (it runs ahead of the orchestrator until it is
+// stopped) is recorded but enters no metric. A swap expected at sample K is checked against the
+// writer whose command the plant applied at K and recorded as an event.
 //
 // Progress for the phase runner: the last Profile (k, t), when a new sample last arrived, the
 // number of re-published Profiles (repeat = true) since the last new AppliedInput.
@@ -33,7 +35,8 @@ class SampleJoiner {
 
   /// Samples from now on belong to phase `label`; nothing is joined (identification).
   void begin_phase(const std::string& label);
-  /// Samples from now on belong to arm `label`: 0 .. samples - 1 go into `recorder` in order.
+  /// Samples from now on belong to arm `label` of at most `samples` samples: 0, 1, ... go into
+  /// `recorder` in order until it is done().
   void begin_arm(const std::string& label, long long samples, experiment::ArmRecorder& recorder);
   /// The arm's recorder is no longer fed (it is about to be moved or destroyed); samples keep
   /// going into the run record under the arm's label.
@@ -45,8 +48,10 @@ class SampleJoiner {
 
   void drain();
 
-  /// Every sample of the arm was joined.
-  bool complete() const { return samples_ > 0 && next_k_ >= samples_; }
+  /// Every sample of the arm was joined: its recorder is done.
+  bool complete() const { return samples_ > 0 && (next_k_ >= samples_ || ended_); }
+  /// The arm ended before its maximum (it settled at sample joined()).
+  bool ended_early() const { return ended_ && next_k_ < samples_; }
   const std::string& label() const { return label_; }
   /// Last new Profile of the phase (-1: none yet) and its time.
   long long last_k() const { return last_k_; }
@@ -86,6 +91,7 @@ class SampleJoiner {
   double last_t_ = 0.0;
   int repeats_ = 0;
   bool warned_past_end_ = false;
+  bool ended_ = false;  // the recorder is done: nothing more is joined
   Clock::time_point last_progress_{};
   Clock::time_point last_applied_progress_{};
   std::map<long long, Pending> pending_;

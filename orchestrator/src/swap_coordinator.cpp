@@ -154,6 +154,10 @@ SwapCoordinator::Outcome SwapCoordinator::handle(const SwapRequest& r) {
     return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where +
                   " (samples 0.." + std::to_string(samples - 1) + "; the arm ends there)");
   const bool live = index == current_ && running_;
+  // The arm is over for the metrics (settled, or at its maximum) while the plant is stopped.
+  if (live && loop_.samples().complete())
+    return refuse("arm " + where + " is over (it ended after sample " +
+                  std::to_string(loop_.samples().joined() - 1) + ")");
   if (!live) {
     // A later arm, or this one before its plant starts: sent with the arm's scheduled swaps.
     const long long k =

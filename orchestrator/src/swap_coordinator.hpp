@@ -13,7 +13,8 @@
 //               then RESUME plant.
 // Every request is answered with Status READY (k = K, "swap to X at sample K of arm A") or
 // FAULT (why: not an instance of the scenario, an unknown or finished arm, a sample outside
-// the arm or one that has passed).
+// the arm or one that has passed). "Outside the arm" is past its maximum; a swap accepted for
+// a sample after min_duration does not happen when the arm settles before it.
 
 #include <map>
 #include <string>

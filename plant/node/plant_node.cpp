@@ -576,7 +576,33 @@ Answer PlantNode::on_set_constraints(const cdlab_msg_Control& c) {
   return Answer::ready("constraint set " + name);
 }
 
-Answer PlantNode::on_stop(const cdlab_msg_Control&) {
+Answer PlantNode::end_arm(unsigned long long end) {
+  const auto k = static_cast<unsigned long long>(plant_->sample());
+  if (mode_ == Mode::finished)
+    return Answer::ready("finished already after sample " + std::to_string(applied_->k) +
+                         " (STOP at sample " + std::to_string(end) + ")");
+  if (k < end) {
+    // Sample end - 1 is not applied yet: the arm runs on to it, as START's until_sample would.
+    if (until_ == 0 || end < until_) until_ = end;
+    return Answer::ready("will finish after sample " + std::to_string(end - 1) + " (at sample " +
+                         std::to_string(k) + ")");
+  }
+  // Samples end .. k - 1 were applied already: they are past the arm's end, and nothing more
+  // is produced. The arm's state is kept (finished, not idle) until the next RESET.
+  mode_ = Mode::finished;
+  paused_ = false;
+  pause_at_ = 0;
+  pending_ = false;
+  holding_ = false;
+  report_refusals();
+  return Answer::ready("arm ended at sample " + std::to_string(end) + " (STOP at sample " +
+                       std::to_string(end) + "); the plant was at sample " + std::to_string(k));
+}
+
+Answer PlantNode::on_stop(const cdlab_msg_Control& c) {
+  // STOP with at_sample E: the orchestrator ends a running arm early (it settled).
+  if (c.at_sample > 0 && plant_ && !failed_ && mode_ != Mode::idle && mode_ != Mode::armed)
+    return end_arm(c.at_sample);
   report_refusals();
   const bool was = mode_ != Mode::idle;
   mode_ = Mode::idle;

@@ -162,6 +162,9 @@ class PlantNode : public dds::Component {
   void refuse_source(const char* who, unsigned long long command_k);
   /// One CommandRefusal per counted id (end of an arm), and a Status INFO saying so.
   void report_refusals();
+  /// STOP at sample `end` of a running arm: finished after sample end - 1 (now, when the plant
+  /// is past it; else when it gets there).
+  dds::Answer end_arm(unsigned long long end);
   /// Status INFO when the applied command comes from another source than before.
   void note_source(const char* who);
 

@@ -1,3 +1,3 @@
-add_executable(cdlab_config_tests test_scenario.cpp test_hardening.cpp)
+add_executable(cdlab_config_tests test_scenario.cpp test_hardening.cpp test_oracle.cpp)
 target_link_libraries(cdlab_config_tests PRIVATE cdlab_config cdlab_controllers GTest::gtest_main cdlab_options)
 gtest_discover_tests(cdlab_config_tests)

@@ -13,7 +13,12 @@ TEST(ConfigScenario, ShippedScenariosLoadWithDesignNumbers) {
   EXPECT_DOUBLE_EQ(a.plant.noise_variance, 0.04);
   EXPECT_DOUBLE_EQ(a.disturbance.rho, 0.8);
   EXPECT_DOUBLE_EQ(a.disturbance.sigma, 0.12);
-  EXPECT_EQ(a.run.arms.size(), 4u);  // svd, qpf-cs1, qpf-cs2, loopshaping
+  // svd, qpf-cs1, qpf-cs2, loopshaping (the paper's, identified model), then the oracle arms
+  // qpf-cs1-true, qpf-cs2-true (model = "true").
+  ASSERT_EQ(a.run.arms.size(), 6u);
+  for (std::size_t i = 0; i < a.run.arms.size(); ++i)
+    EXPECT_EQ(a.run.arms[i].model, i < 4 ? "identified" : "true") << a.run.arms[i].name;
+  EXPECT_EQ(a.run.arms[5].constraint_set, "CS-2");
   EXPECT_EQ(a.controller("svd").strength, 20);
   EXPECT_EQ(a.controller("loopshaping").kind, "loopshaping");
   EXPECT_DOUBLE_EQ(a.constraint_set("CS-2").u_max, 10.0);
@@ -22,6 +27,9 @@ TEST(ConfigScenario, ShippedScenariosLoadWithDesignNumbers) {
   ASSERT_EQ(b.plant.parameters.size(), 7);
   for (int j = 0; j < 7; ++j) EXPECT_NEAR(b.plant.parameters(j), std::exp(-(j * j) / 8.0), 1e-15);
   EXPECT_EQ(b.identification.actuators, (std::vector<int>{0, 15, 30}));
+  ASSERT_EQ(b.run.arms.size(), 6u);
+  EXPECT_EQ(b.run.arms[4].name, "qpf-cs1-true");
+  EXPECT_EQ(b.run.arms[4].model, "true");
   const Scenario c = load_scenario("paper-5x5-table1");
   EXPECT_EQ(c.identification.mode, "given");
   EXPECT_EQ(c.identification.gain_radius.size(), cdlab::core::distinct_gain_count(5));
@@ -128,4 +136,80 @@ TEST(ConfigScenario, ControllerSettingsValidatedByTheCores) {
   EXPECT_NO_THROW(validate_controllers(
       cdlab::controllers::builtin_controllers(),
       parse_scenario(with_arm("[controllers.pi]\ncommand = \"pi\"\nkp = 1.0\n"), "t.toml")));
+}
+
+// [run]: the fixed clock `duration` (min = max), or min_duration / max_duration with the
+// settle window and tolerance (docs/DESIGN.md "Steady state").
+TEST(ConfigScenario, RunHorizonsAndSettleRule) {
+  const auto run = [](const std::string& keys) { return with_arm("[run]\n" + keys); };
+  // Defaults: a fixed 60 with a 10 window, tolerance 0.02.
+  const Scenario d = parse_scenario(with_arm(), "test.toml");
+  EXPECT_DOUBLE_EQ(d.run.min_duration, 60.0);
+  EXPECT_DOUBLE_EQ(d.run.duration, 60.0);
+  EXPECT_DOUBLE_EQ(d.run.settle_tolerance, 0.02);
+  EXPECT_EQ(arm_samples(d), 600);
+  EXPECT_EQ(min_arm_samples(d), 600);
+  EXPECT_EQ(settle_window_samples(d), 100);
+  // duration = D is min = max = D.
+  const Scenario fixed = parse_scenario(run("duration = 25.0\nsettle_window = 5.0\n"), "t");
+  EXPECT_DOUBLE_EQ(fixed.run.min_duration, 25.0);
+  EXPECT_DOUBLE_EQ(fixed.run.duration, 25.0);
+  EXPECT_EQ(settle_window_samples(fixed), 50);
+  // min / max / tolerance.
+  const Scenario s = parse_scenario(
+      run("min_duration = 60.0\nmax_duration = 600.0\nsettle_tolerance = 0.015\n"), "t");
+  EXPECT_DOUBLE_EQ(s.run.min_duration, 60.0);
+  EXPECT_DOUBLE_EQ(s.run.duration, 600.0);
+  EXPECT_DOUBLE_EQ(s.run.settle_tolerance, 0.015);
+  EXPECT_EQ(min_arm_samples(s), 600);
+  EXPECT_EQ(arm_samples(s), 6000);
+  // Only a minimum: the maximum is the minimum (a fixed clock at min_duration).
+  const Scenario only_min = parse_scenario(run("min_duration = 30.0\n"), "t");
+  EXPECT_DOUBLE_EQ(only_min.run.duration, 30.0);
+  // Tolerance 0 is allowed (settled only when exactly equal).
+  EXPECT_DOUBLE_EQ(parse_scenario(run("settle_tolerance = 0.0\n"), "t").run.settle_tolerance, 0.0);
+
+  // duration together with min_/max_duration is refused, naming duration and the other key.
+  for (const char* other : {"min_duration", "max_duration"}) {
+    try {
+      parse_scenario(run("duration = 60.0\n" + std::string(other) + " = 60.0\n"), "t");
+      ADD_FAILURE() << "duration with " << other << " accepted";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.key(), "run.duration");
+      EXPECT_NE(std::string(e.what()).find(std::string("run.") + other), std::string::npos)
+          << e.what();
+    }
+  }
+  expect_error(run("min_duration = 100.0\nmax_duration = 50.0\n"), "run.min_duration");
+  // The default minimum (60) above an explicit maximum.
+  expect_error(run("max_duration = 30.0\n"), "run.min_duration");
+  expect_error(run("min_duration = 0.0\n"), "run.min_duration");
+  expect_error(run("min_duration = 10.0\nmax_duration = -1.0\n"), "run.max_duration");
+  expect_error(run("min_duration = 20.0\nmax_duration = 100.0\nsettle_window = 25.0\n"),
+               "run.settle_window");
+  expect_error(run("settle_tolerance = -0.01\n"), "run.settle_tolerance");
+  expect_error(run("settle_tolerance = inf\n"), "run.settle_tolerance");
+  expect_error(run("settle_tolerance = nan\n"), "run.settle_tolerance");
+  expect_error(run("settle_tolerance = \"2%\"\n"), "run.settle_tolerance");
+  // The sample bounds hold for the maximum (limits::kMaxArmSamples) and the minimum.
+  expect_error(run("min_duration = 10.0\nmax_duration = 1e7\n"), "run.max_duration");
+  EXPECT_NO_THROW(parse_scenario(run("min_duration = 10.0\nmax_duration = 1e6\n"), "t"));
+  expect_error(run("min_duration = 0.01\nmax_duration = 10.0\nsettle_window = 0.01\n"),
+               "run.min_duration");
+  expect_error(run("min_durration = 10.0\n"), "run.min_durration");
+
+  // Swaps lie inside the minimum: they happen in every run.
+  const std::string swaps_text = base() +
+                                 "[run]\nmin_duration = 20.0\nmax_duration = 100.0\n"
+                                 "[[arms]]\ncontroller = \"svd\"\nswaps = [{ at = AT, to = "
+                                 "\"qpf\" }]\n";
+  const auto swap_at = [&](const std::string& at) {
+    std::string t = swaps_text;
+    return t.replace(t.find("AT"), 2, at);
+  };
+  EXPECT_NO_THROW(parse_scenario(swap_at("19.8"), "t"));
+  expect_error(swap_at("20.0"), "arms[0].swaps[0].at");
+  expect_error(swap_at("50.0"), "arms[0].swaps[0].at");
+  // 19.97 is below min_duration but rounds to sample 200, the first one the arm may lack.
+  expect_error(swap_at("19.97"), "arms[0].swaps[0].at");
 }

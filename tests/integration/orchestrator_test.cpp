@@ -28,18 +28,54 @@ namespace {
 
 const int kDomain = CDLAB_TEST_DOMAIN;
 
-/// Every arm of the run published exactly `samples` Profiles and AppliedInputs, k = 0 ..
-/// samples - 1, none past the end.
-void expect_exact_samples(const fs::path& db, const cdlab::config::Scenario& s) {
-  const long long samples = std::lround(s.run.duration / s.plant.sample_time);
-  for (const auto& arm : s.run.arms)
+/// Every arm of the run published each of its samples k = 0 .. E - 1 exactly once, E = the
+/// samples it ran (summary.json's duration / Ts: it ends settled or at its maximum,
+/// docs/DESIGN.md "Steady state"). An arm that ran to its maximum has nothing past it (the
+/// plant stops by itself); one that settled before has a "settled" event at E, and past E
+/// only the gap-free run of samples the plant made before the STOP reached it.
+void expect_exact_samples(const fs::path& db, const cdlab::config::Scenario& s,
+                          const json& summary) {
+  const long long max = cdlab::config::arm_samples(s);
+  std::map<std::string, long long> ran;
+  for (const auto& a : summary["arms"])
+    ran[a["name"].get<std::string>()] =
+        std::llround(a["duration"].get<double>() / s.plant.sample_time);
+  const RunDb run(db);
+  for (const auto& arm : s.run.arms) {
+    ASSERT_TRUE(ran.count(arm.name)) << arm.name;
+    const long long e = ran[arm.name];
+    ASSERT_GE(e, cdlab::config::min_arm_samples(s)) << arm.name;
+    ASSERT_LE(e, max) << arm.name;
+    const auto settled_events =
+        run.query("SELECT count(*) FROM event WHERE arm = ?1 AND kind = 'settled' AND k = " +
+                      std::to_string(e),
+                  {arm.name});
+    ASSERT_TRUE(settled_events.has_value());
+    EXPECT_EQ((*settled_events)[0][0], e < max ? "1" : "0") << arm.name;
     for (const char* table : {"profile", "applied"}) {
-      const ArmRows r = rows_of(db, table, arm.name);
-      EXPECT_EQ(r.count, samples) << table << " of arm " << arm.name;
-      EXPECT_EQ(r.distinct_k, samples) << table << " of arm " << arm.name;
-      EXPECT_EQ(r.min_k, 0) << table << " of arm " << arm.name;
-      EXPECT_EQ(r.max_k, samples - 1) << table << " of arm " << arm.name;
+      const auto in =
+          run.query("SELECT count(*), count(DISTINCT k), min(k), max(k) FROM " +
+                        std::string(table) + " WHERE arm = ?1 AND k < " + std::to_string(e),
+                    {arm.name});
+      ASSERT_TRUE(in.has_value()) << table;
+      EXPECT_EQ((*in)[0], (std::vector<std::string>{std::to_string(e), std::to_string(e), "0",
+                                                    std::to_string(e - 1)}))
+          << table << " of arm " << arm.name;
+      const auto past =
+          run.query("SELECT count(*), count(DISTINCT k), coalesce(max(k), -1) FROM " +
+                        std::string(table) + " WHERE arm = ?1 AND k >= " + std::to_string(e),
+                    {arm.name});
+      ASSERT_TRUE(past.has_value()) << table;
+      const long long n = std::stoll((*past)[0][0]);
+      if (e == max) {
+        EXPECT_EQ(n, 0) << table << " of arm " << arm.name << " past its maximum";
+      }
+      EXPECT_EQ((*past)[0][1], (*past)[0][0]) << table << " of arm " << arm.name;
+      if (n > 0) {
+        EXPECT_EQ(std::stoll((*past)[0][2]), e + n - 1) << table << " of arm " << arm.name;
+      }
     }
+  }
 }
 
 /// summary.json's design facts of one instance equal the in-process design report's.
@@ -74,7 +110,8 @@ std::unique_ptr<ChildProcess> start_component(const std::string& id, std::vector
 
 // paper-5x5-table1: the paper's mu, the ordering SVD < QPF CS-1 < QPF CS-2, QPF within its
 // limits, the DDS numbers and designs equal the in-process cores' bit for bit (lockstep
-// determinism), and every arm has exactly its samples (the plant stops by itself).
+// determinism), and every arm has exactly its samples (the plant stops by itself at the
+// maximum, or by STOP where the arm settled).
 TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
   const fs::path dir = fresh_dir("table1");
   const int domain = kDomain;
@@ -103,6 +140,11 @@ TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
     EXPECT_EQ(arm[a.name]["sigma_final"].get<double>(), a.sigma_final) << a.name;
     EXPECT_EQ(arm[a.name]["sigma_initial"].get<double>(), a.sigma_initial) << a.name;
     EXPECT_EQ(arm[a.name]["max_abs_u"].get<double>(), a.max_abs_u) << a.name;
+    EXPECT_EQ(arm[a.name]["settled"].get<bool>(), a.settled) << a.name;
+    EXPECT_EQ(arm[a.name]["duration"].get<double>(), a.duration) << a.name;
+    EXPECT_EQ(arm[a.name]["sigma_window_min"].get<double>(), a.sigma_window_min) << a.name;
+    EXPECT_EQ(arm[a.name]["sigma_window_max"].get<double>(), a.sigma_window_max) << a.name;
+    EXPECT_EQ(arm[a.name]["two_sigma_final"].get<double>(), a.two_sigma_final) << a.name;
   }
   // Every instance's design over DDS is the in-process design.
   ASSERT_EQ(j["designs"].size(), s.controllers.size());
@@ -110,13 +152,70 @@ TEST(IntegrationOrchestrator, Table1EndToEndMatchesPaperAndInProcess) {
     ASSERT_TRUE(j["designs"].contains(instance)) << instance;
     expect_same_design(j["designs"][instance], report, instance);
   }
-  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  expect_exact_samples(dir / "run" / "run.sqlite", s, j);
   const std::string report = slurp(dir / "run" / "report.md");
   EXPECT_TRUE(contains(report, "## Controller designs")) << report;
   EXPECT_TRUE(contains(report, "| mu_total | 0.5416 | 1 | 0.5416 |")) << report;
   EXPECT_TRUE(fs::exists(dir / "run" / "run.sqlite"));
   EXPECT_TRUE(fs::exists(dir / "run" / "figures" / "final_profiles.gp"));
   EXPECT_FALSE(any_process_on_domain(domain));
+  fs::remove_all(dir);
+}
+
+// Steady state over DDS (docs/DESIGN.md "Steady state"): min 20, max 33, a 10-unit window at
+// 1%. Arms that settle at a check before 33 end there (the orchestrator STOPs the plant that
+// ran ahead; those samples enter no metric), an arm that does not runs to its off-grid maximum
+// and is unsettled; every number, flag and length equals the in-process run's bit for bit.
+TEST(IntegrationOrchestrator, SettledArmsEndEarlyAndEqualInProcess) {
+  const fs::path dir = fresh_dir("settle");
+  std::string toml = table1_with({.duration = 20.0, .settle_window = 10.0});
+  ASSERT_FALSE(toml.empty());
+  const std::string fixed = "[run]\nduration = ";
+  const auto at = toml.find(fixed);
+  ASSERT_NE(at, std::string::npos);
+  toml.replace(at, fixed.size(),
+               "[run]\nmax_duration = 33.0\nsettle_tolerance = 0.01\nmin_duration = ");
+  std::ofstream(dir / "settle.toml") << toml;
+  const auto s = cdlab::config::load_scenario((dir / "settle.toml").string());
+  ASSERT_DOUBLE_EQ(s.run.min_duration, 20.0);
+  ASSERT_DOUBLE_EQ(s.run.duration, 33.0);
+  // The in-process run decides what the DDS run must show; this scenario has both kinds.
+  const auto in = cdlab::experiment::run_in_process(s, 1, false);
+  int early = 0, unsettled = 0;
+  for (const auto& a : in.arms) {
+    early += a.settled && a.duration < 33.0 - 1e-9;
+    unsettled += !a.settled;
+  }
+  ASSERT_GT(early, 0) << "no arm of the scenario settles before its maximum";
+  ASSERT_GT(unsettled, 0) << "every arm of the scenario settles";
+  ASSERT_EQ(run_cdlab({"run", (dir / "settle.toml").string(), "--seed", "1", "--out",
+                       (dir / "run").string(), "--domain", "188"},
+                      dir / "cdlab.log", 600),
+            0)
+      << slurp(dir / "cdlab.log");
+  const json j = json::parse(slurp(dir / "run" / "summary.json"));
+  std::map<std::string, json> arm;
+  for (const auto& a : j["arms"]) arm[a["name"]] = a;
+  ASSERT_EQ(arm.size(), in.arms.size());
+  for (const auto& a : in.arms) {
+    ASSERT_TRUE(arm.count(a.name)) << a.name;
+    const json& d = arm[a.name];
+    EXPECT_EQ(d["settled"].get<bool>(), a.settled) << a.name;
+    EXPECT_EQ(d["duration"].get<double>(), a.duration) << a.name;
+    EXPECT_EQ(d["sigma_final"].get<double>(), a.sigma_final) << a.name;
+    EXPECT_EQ(d["two_sigma_final"].get<double>(), a.two_sigma_final) << a.name;
+    EXPECT_EQ(d["sigma_window_min"].get<double>(), a.sigma_window_min) << a.name;
+    EXPECT_EQ(d["sigma_window_max"].get<double>(), a.sigma_window_max) << a.name;
+    EXPECT_EQ(d["max_abs_u"].get<double>(), a.max_abs_u) << a.name;
+    EXPECT_EQ(d["max_bending"].get<double>(), a.max_bending) << a.name;
+    EXPECT_EQ(d["constraint_violations"].get<int>(), a.constraint_violations) << a.name;
+  }
+  expect_exact_samples(dir / "run" / "run.sqlite", s, j);
+  const std::string log = slurp(dir / "cdlab.log");
+  for (const auto& a : in.arms)
+    EXPECT_TRUE(contains(log, "arm " + a.name + (a.settled ? " settled" : " did NOT settle")))
+        << log;
+  EXPECT_FALSE(any_process_on_domain(188));
   fs::remove_all(dir);
 }
 
@@ -261,7 +360,8 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   for (const auto& r : rows2) EXPECT_EQ(r.controller, r.k < 100 ? "qpf" : "svd") << r.k;
   const std::string report = slurp(dir / "run" / "report.md");
   EXPECT_TRUE(contains(report, "to qpf at k = " + std::to_string(K))) << report;
-  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  expect_exact_samples(dir / "run" / "run.sqlite", s,
+                       json::parse(slurp(dir / "run" / "summary.json")));
   fs::remove_all(dir);
 }
 
@@ -305,7 +405,8 @@ TEST(IntegrationOrchestrator, AttachedComponentsStayIdleAfterTheRun) {
       EXPECT_TRUE(contains(line, " idle ")) << line;
     }
   EXPECT_TRUE(plant_seen) << status;
-  expect_exact_samples(dir / "run" / "run.sqlite", s);
+  expect_exact_samples(dir / "run" / "run.sqlite", s,
+                       json::parse(slurp(dir / "run" / "summary.json")));
   nodes.clear();
   fs::remove_all(dir);
 }

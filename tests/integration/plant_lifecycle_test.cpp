@@ -1,5 +1,6 @@
 // cdlab-plant's lifecycle verbs (docs/PROTOCOL.md "Verbs", "Control handling"): START with
-// until_sample ends the arm by itself ("finished"), STOP returns the plant to idle, PAUSE /
+// until_sample ends the arm by itself ("finished"), STOP returns the plant to idle (STOP with
+// at_sample ends a running arm "finished"), PAUSE /
 // RESUME hold the lockstep before a sample, a duplicated Control is answered twice but
 // executed once, an exception in a handler is a FAULT while the node stays up, and Controls of
 // another run or verbs the plant does not implement are refused or ignored as the target says.
@@ -110,6 +111,55 @@ TEST(PlantLifecycle, StopReturnsThePlantToIdle) {
   const auto p0 = h.next_profile();
   ASSERT_TRUE(p0.has_value());
   EXPECT_EQ(p0->k, 0u);
+}
+
+// (b2) STOP with at_sample E (the orchestrator ends a settled arm, docs/PROTOCOL.md): a plant
+// past E - 1 stops where it is and is "finished", not idle; one before it runs on to E - 1 as
+// if until_sample were E; a plant whose clock does not run takes it as a plain STOP.
+TEST(PlantLifecycle, StopAtSampleEndsTheArmFinished) {
+  PlantHarness h;
+  const auto stop_at = [&](unsigned long long e) {
+    return h.control(cdlab_msg_CONTROL_STOP, "plant",
+                     [&](cdlab_msg_Control& c) { c.at_sample = e; });
+  };
+  // Past the end: Profile 10 is out when STOP at 8 comes.
+  ASSERT_EQ(h.reset("stop-at", 4, kArm)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.start(100)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.closed_loop(0, 10).size(), 10u);
+  ASSERT_TRUE(h.profile(10).has_value());
+  const auto ended = stop_at(8);
+  ASSERT_TRUE(ended.has_value());
+  ASSERT_EQ(ended->kind, cdlab_msg_STATUS_READY) << ended->detail;
+  EXPECT_EQ(ended->state, "finished");
+  EXPECT_TRUE(contains(ended->detail, "arm ended at sample 8")) << ended->detail;
+  EXPECT_TRUE(contains(ended->detail, "at sample 10")) << ended->detail;
+  // No repeat of Profile 10, and a command for it moves nothing.
+  EXPECT_TRUE(h.stays_quiet(1s));
+  h.command(10, Eigen::VectorXd::Constant(5, 0.2));
+  EXPECT_TRUE(h.stays_quiet(300ms));
+  EXPECT_TRUE(h.data_faults().empty());
+  EXPECT_EQ(stop_at(8)->state, "finished");  // again: nothing changes
+  // Before the end: at sample 5, STOP at 8 lets samples 5..7 run, then the plant finishes.
+  ASSERT_EQ(h.reset("stop-at-2", 4, kArm)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.start(100)->kind, cdlab_msg_STATUS_READY);
+  ASSERT_EQ(h.closed_loop(0, 5).size(), 5u);
+  const auto later = stop_at(8);
+  ASSERT_TRUE(later.has_value());
+  ASSERT_EQ(later->kind, cdlab_msg_STATUS_READY) << later->detail;
+  EXPECT_TRUE(contains(later->detail, "will finish after sample 7")) << later->detail;
+  const std::size_t before = h.status_count();
+  ASSERT_EQ(h.closed_loop(5, 8).size(), 3u);
+  const auto finished = h.wait_status(
+      [](const StatusRecord& s) {
+        return s.kind == cdlab_msg_STATUS_HEARTBEAT && s.state == "finished";
+      },
+      3s, before);
+  ASSERT_TRUE(finished.has_value()) << "no finished Status";
+  EXPECT_TRUE(contains(finished->detail, "after sample 7")) << finished->detail;
+  EXPECT_TRUE(h.stays_quiet(1s)) << "the plant went on past sample 7";
+  // Armed, clock not started: a plain STOP.
+  ASSERT_EQ(h.reset("stop-at-3", 4, kArm)->kind, cdlab_msg_STATUS_READY);
+  EXPECT_EQ(stop_at(8)->state, "idle");
 }
 
 // (c) A Control written twice with the same (run, seq) gets the first answer twice and is

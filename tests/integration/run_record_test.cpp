@@ -8,9 +8,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,6 +26,19 @@ using cdlab::orchestrator::ChildProcess;
 using cdlab::orchestrator::RunRecord;
 using namespace cdlab::test;
 using namespace std::chrono_literals;
+
+namespace {
+
+/// The samples arm `arm` ran, from the summary.json in `run_dir`: an arm ends settled or at its
+/// maximum (docs/DESIGN.md "Steady state"); -1 when the summary has no such arm.
+long long arm_samples_run(const std::filesystem::path& run_dir, const std::string& arm) {
+  const auto j = nlohmann::json::parse(slurp(run_dir / "summary.json"));
+  for (const auto& a : j["arms"])
+    if (a["name"] == arm) return std::llround(a["duration"].get<double>() / 0.1);  // Ts = 0.1
+  return -1;
+}
+
+}  // namespace
 
 namespace {
 
@@ -277,7 +292,12 @@ TEST(IntegrationRunRecord, KilledOrchestratorLeavesAConsistentPrefix) {
       << slurp(dir / "again.log");
   RunDb r(db);
   EXPECT_EQ(r.number("SELECT count(*) FROM profile WHERE arm = 'long'"), 0);
-  EXPECT_EQ(rows_of(r, "profile", "svd").distinct_k, 600);
+  // Every sample of the arm, gap-free (a settled arm has the plant's few past its end too).
+  const ArmRows svd = rows_of(r, "profile", "svd");
+  EXPECT_EQ(svd.min_k, 0);
+  EXPECT_EQ(svd.distinct_k, svd.max_k + 1);
+  EXPECT_GE(svd.distinct_k, arm_samples_run(dir / "run", "svd"));
+  EXPECT_GT(arm_samples_run(dir / "run", "svd"), 0);
   EXPECT_FALSE(leftovers(db));
   fs::remove_all(dir);
 }
@@ -295,7 +315,13 @@ TEST(IntegrationRunRecord, FinishedRunLeavesNoWalBehind) {
   RunDb r(db);
   EXPECT_EQ(r.text("PRAGMA journal_mode"), "delete");
   EXPECT_EQ(r.text("PRAGMA integrity_check"), "ok");
-  for (const char* arm : {"svd", "qpf-cs1", "qpf-cs2", "loopshaping"})
-    EXPECT_EQ(rows_of(r, "applied", arm).distinct_k, 600) << arm;
+  for (const char* arm : {"svd", "qpf-cs1", "qpf-cs2", "loopshaping"}) {
+    const ArmRows rows = rows_of(r, "applied", arm);
+    const long long ran = arm_samples_run(dir / "run", arm);
+    EXPECT_GT(ran, 0) << arm;
+    EXPECT_EQ(rows.min_k, 0) << arm;
+    EXPECT_EQ(rows.distinct_k, rows.max_k + 1) << arm;
+    EXPECT_GE(rows.distinct_k, ran) << arm;
+  }
   fs::remove_all(dir);
 }

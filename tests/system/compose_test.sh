@@ -205,14 +205,18 @@ s = json.load(open(os.path.join(folder, "summary.json")))
 check(s.get("scenario") == scenario, f"scenario is {s.get('scenario')!r}, expected {scenario!r}")
 check(s.get("seed") == seed, f"seed is {s.get('seed')!r}, expected {seed}")
 arms = s.get("arms", [])
-check(len(arms) == 4, f"{len(arms)} arms, expected 4")
-kinds = sorted((a.get("controller"), a.get("constraint_set")) for a in arms)
-check(kinds == [("loopshaping", "CS-1"), ("qpf", "CS-1"), ("qpf", "CS-2"), ("svd", "CS-1")],
-      f"arms (controller, constraint set) are {kinds}")
+check(len(arms) == 6, f"{len(arms)} arms, expected 6 (4 identified, 2 oracle)")
+kinds = sorted((a.get("controller"), a.get("constraint_set"), a.get("model")) for a in arms)
+check(kinds == [("loopshaping", "CS-1", "identified"), ("qpf", "CS-1", "identified"),
+                ("qpf", "CS-1", "true"), ("qpf", "CS-2", "identified"), ("qpf", "CS-2", "true"),
+                ("svd", "CS-1", "identified")],
+      f"arms (controller, constraint set, model) are {kinds}")
 for a in arms:
     for key in ("sigma_initial", "sigma_final"):
         v = a.get(key)
-        check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0,
+        # QPF on the true model without closed-loop noise may cancel the disturbance to rounding.
+        zero_ok = key == "sigma_final" and a.get("model") == "true"
+        check(isinstance(v, (int, float)) and math.isfinite(v) and (v >= 0 if zero_ok else v > 0),
               f"arm {a.get('name')}: {key} = {v!r} is not a finite positive number")
 mu = s.get("designs", {}).get("svd", {}).get("mu_total")
 check(isinstance(mu, (int, float)) and 0 < mu < 1, f"designs.svd.mu_total = {mu!r} is not in (0, 1)")

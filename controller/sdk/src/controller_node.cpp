@@ -7,13 +7,17 @@
 //
 //   RESET          parse the scenario, build a fresh core for [controllers.ID] with the arm's
 //                  constraint set, design on the run's model when it is known; standby.
+//                  An oracle arm (the RESET's arm has model = "true") designs at once on
+//                  config::true_model of the RESET's scenario and keeps it for the whole arm;
+//                  the next RESET of an identified arm goes back to the run's model.
 //                  After a RESET of everyone, Profiles count from k = 0 on (older ones of the
 //                  same run belong to the previous arm); a RESET of this node alone (a
 //                  restarted controller joining a running plant) takes samples as they come.
 //   ProcessModel   every new model (run, version) of the current run: set_model and a
 //                  ControllerDesign sample; a model equal in content to the one in force is
 //                  reported unchanged, not redesigned (no restart mid-run). An unusable one:
-//                  Status FAULT, the previous design stays.
+//                  Status FAULT, the previous design stays. In an oracle arm it is only kept
+//                  for the arms after it.
 //   ACTIVATE K     own the commands from sample K on (dds::CommandWriter's timeline).
 //   DEACTIVATE K   own none from K on; the instance is given up right after K - 1.
 //   Profile k      remembered always (hot standby); when owned and not yet answered: step
@@ -28,9 +32,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/config/true_model.hpp"
 #include "cdlab/dds/cli_options.hpp"
 #include "cdlab/dds/command_writer.hpp"
 #include "cdlab/dds/component.hpp"
@@ -80,6 +86,7 @@ class ControllerNode : public dds::Component {
   Answer on_reset(const cdlab_msg_Control& c) override {
     core_.reset();
     in_force_.reset();
+    oracle_ = false;  // until this RESET's arm says otherwise
     scenario_.reset();
     seen_ = false;
     warned_ = false;
@@ -95,12 +102,25 @@ class ControllerNode : public dds::Component {
     std::string cs(dds::text(c.constraint_set));
     if (cs.empty()) cs = s.identification.constraint_set;
     core_ = config::build_controller(registry_, s, id(), cs);
+    // Echoed in every ControllerDesign: kept only when it is a name a scenario could have.
+    const std::string_view arm = dds::text(c.arm);
+    arm_ = arm.size() <= config::limits::kMaxNameLength ? std::string(arm) : std::string();
+    for (const auto& a : s.run.arms)
+      if (a.name == arm_) oracle_ = a.model == "true";
     const int n = s.plant.n;
     y_.setZero(n);
     u_applied_.setZero(n);
     u_next_.setZero(n);
     limited_.setZero(n);
     commands_.reset(run_id(), n);
+    if (oracle_) {
+      // The plant's own model, from the scenario just parsed and validated: the same bits the
+      // in-process experiment designs on (docs/DESIGN.md "Oracle arms").
+      apply_model(config::true_model(s));
+      scenario_ = std::move(s);
+      if (!in_force_) return Answer::refuse("the true model of arm " + arm_ + " is unusable");
+      return Answer::ready("standby, designed for the true model (arm " + arm_ + ")");
+    }
     scenario_ = std::move(s);
     // The run's model, if it came already (it is transient-local and may precede the RESET).
     if (latest_ && latest_run_ == run_id()) apply_model(*latest_);
@@ -143,7 +163,11 @@ class ControllerNode : public dds::Component {
   void on_model(const cdlab_msg_ProcessModel& msg) {
     const std::string run(dds::text(msg.run_id));
     const bool current = run == run_id();
-    if (current && in_force_ && in_force_->version == msg.version && latest_run_ == run) return;
+    // A repeat of the model we have (in an oracle arm the identified one is only kept).
+    if (current && latest_run_ == run &&
+        (oracle_ ? latest_ && latest_->version == msg.version
+                 : in_force_ && in_force_->version == msg.version))
+      return;
     core::ProcessModel m;
     try {
       m = dds::from_message(msg);
@@ -155,7 +179,7 @@ class ControllerNode : public dds::Component {
     }
     latest_ = m;
     latest_run_ = run;
-    if (current && core_) apply_model(m);
+    if (current && core_ && !oracle_) apply_model(m);
   }
 
   void apply_model(const core::ProcessModel& m) {
@@ -180,6 +204,8 @@ class ControllerNode : public dds::Component {
     dds::assign_string(design_->run_id, run_id());
     design_->model_version = in_force_ ? in_force_->version : 0;
     design_->unchanged = unchanged;
+    dds::assign_string(design_->arm, arm_);
+    dds::assign_string(design_->model, oracle_ ? "true" : "identified");
     dds::to_message(core_->design_report(), *design_);
     designs_.write(design_);
   }
@@ -247,6 +273,8 @@ class ControllerNode : public dds::Component {
   std::optional<core::ProcessModel> latest_;  // latest usable model received, any run
   std::string latest_run_;
   std::optional<core::ProcessModel> in_force_;  // the model the core is designed for
+  std::string arm_;                             // the arm of the last RESET
+  bool oracle_ = false;  // that arm designs for the true model, not the identified one
   // Out: the designs.
   dds::Writer<cdlab_msg_ControllerDesign> designs_;
   dds::Sample<cdlab_msg_ControllerDesign> design_;

@@ -133,11 +133,23 @@ struct ArmSpec {
   /// Hot-standby instance of `controller` (empty: none): same kind and settings, lower
   /// ownership strength, activated with the owner; takes over when the owner dies.
   std::string standby;
+  /// The model the arm's controllers design for: "identified" (the identification's, as in
+  /// the paper) or "true" (the plant's own parameters, gain radii 0: an oracle arm that
+  /// isolates what a correct model buys).
+  std::string model = "identified";
 };
 
 struct RunSection {
-  double duration = 60.0;          ///< closed-loop time per arm
-  double settle_window = 10.0;     ///< sigma_final averages the last window
+  /// Maximum closed-loop time per arm (TOML `max_duration`, or `duration` for a fixed clock:
+  /// min_duration = max_duration = duration).
+  double duration = 60.0;
+  double min_duration = 60.0;   ///< an arm runs at least this long (TOML `min_duration`)
+  double settle_window = 10.0;  ///< sigma_final averages the last window; <= min_duration
+  /// Settled: |sigma(last window) - sigma(window before)| <= settle_tolerance * sigma(window
+  /// before), checked in whole samples after min_duration, min_duration + settle_window, ...
+  /// and at max_duration (docs/DESIGN.md "Steady state"). 0: settled only when the two are
+  /// exactly equal.
+  double settle_tolerance = 0.02;
   bool closed_loop_noise = false;  ///< measurement noise in the closed-loop arms
   std::uint64_t seed = 1;          ///< default seed (overridden by --seed)
   std::vector<ArmSpec> arms;
@@ -179,8 +191,13 @@ struct Scenario {
 /// The true distinct gains (circulant: by spatial frequency; otherwise signed pseudo-SVD).
 Eigen::VectorXd true_gains(const Scenario& s);
 
-/// Samples of every arm: round(run.duration / plant.sample_time), 1..limits::kMaxArmSamples.
+/// Samples of every arm at most: round(run.duration / plant.sample_time) (run.duration is
+/// the maximum horizon), 1..limits::kMaxArmSamples.
 long long arm_samples(const Scenario& s);
+/// Samples every arm runs at least: round(run.min_duration / plant.sample_time), 1..arm_samples.
+long long min_arm_samples(const Scenario& s);
+/// Samples of the settle window: round(run.settle_window / plant.sample_time), 1..min_arm_samples.
+long long settle_window_samples(const Scenario& s);
 /// The sample of its arm a scheduled swap takes effect at: round(at / plant.sample_time).
 long long swap_sample(const Scenario& s, const SwapSpec& swap);
 

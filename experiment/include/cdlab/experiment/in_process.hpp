@@ -24,6 +24,10 @@ struct ExperimentResult {
   std::optional<ident::IdentificationResult> identification;  ///< bump mode only
   /// The design each controller instance reports for the model, by instance name.
   std::map<std::string, core::DesignReport> designs;
+  /// Oracle arms (model = "true") only: by arm name, then instance, the design each of the
+  /// arm's controllers reports for the true model (config::true_model) with the arm's
+  /// constraint set. `designs` stays the identified model's.
+  std::map<std::string, std::map<std::string, core::DesignReport>> arm_designs;
   std::vector<ArmMetrics> arms;
   std::vector<ArmRecorder> records;  ///< with time series when keep_series
 };

@@ -2,8 +2,15 @@
 // Figures of merit of one closed-loop arm (docs/DESIGN.md §7, the paper's Tables 2 and 3).
 //   sigma(y) = sqrt(mean_i y_i^2)
 //   sigma_initial = sigma(d), the disturbance
-//   sigma_final   = RMS of the noise-free output x + d over the samples of the last
-//                   settle_window time units (sqrt of the mean of y_i(t_k)^2 over i and k)
+//   sigma_final   = RMS of the noise-free output x + d over the last settle window before
+//                   the arm's end (sqrt of the mean of y_i(t_k)^2 over i and k)
+//   settled       = the steady-state rule (docs/DESIGN.md "Steady state"): in whole samples,
+//                   with W = window, checks after c = min, min + W, ... samples and after
+//                   max, each once two whole windows exist (c >= 2W):
+//                   |sigma[c-W, c) - sigma[c-2W, c-W)| <= tolerance * sigma[c-2W, c-W);
+//                   the arm ends at the first check that holds, or at max (unsettled unless
+//                   the check there holds)
+//   sigma_window_min/max = min/max over the last window's samples of sigma(y(t_k))
 //   max_abs_u, max_bending: over the applied inputs of the arm
 //   constraint_violations: samples whose COMMAND (before the plant enforced anything)
 //                   broke a min-max or bending row by more than 1e-4
@@ -13,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "cdlab/config/scenario.hpp"
 #include "cdlab/core/constraints.hpp"
 
 namespace cdlab::experiment {
@@ -25,6 +33,16 @@ struct ArmMetrics {
   std::string constraint_set;
   double sigma_initial = 0.0;
   double sigma_final = 0.0;
+  /// 2-sigma, the figure mills quote: 2 * sigma_initial, 2 * sigma_final.
+  double two_sigma_initial = 0.0;
+  double two_sigma_final = 0.0;
+  /// Steady state (docs/DESIGN.md): whether the arm ended settled, the time it ran, and the
+  /// range of the per-sample profile sigma over its last settle window.
+  bool settled = true;
+  double duration = 0.0;
+  double sigma_window_min = 0.0;
+  double sigma_window_max = 0.0;
+  std::string model = "identified";  ///< the model its controllers designed for
   double max_abs_u = 0.0;
   double max_bending = 0.0;
   int constraint_violations = 0;
@@ -35,7 +53,24 @@ struct Event {
   double t = 0.0;
   std::string kind;  ///< "swap", "fault", ...
   std::string detail;
+  /// "swap": the controller instance that drives the plant from sample k on (scheduled or
+  /// live, whichever path recorded it), so reports need not read `detail`.
+  std::string to;
 };
+
+/// How long an arm runs, in whole samples (config::min_arm_samples and friends).
+struct SettleRule {
+  long long min_samples = 1;     ///< the arm runs at least this many samples
+  long long max_samples = 1;     ///< and at most this many
+  long long window_samples = 1;  ///< W, in 1..min_samples
+  double tolerance = 0.0;        ///< relative change of sigma allowed, >= 0
+  double sample_time = 1.0;      ///< Ts: ArmMetrics::duration = samples run x Ts
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// The rule of a scenario's [run] section.
+SettleRule settle_rule(const config::Scenario& s);
 
 /// Accumulates one arm's samples; keeps the time series when asked (reports, figures).
 ///
@@ -47,12 +82,19 @@ class ArmRecorder {
  public:
   static constexpr std::size_t kMaxSeriesSamples = 16384;
 
+  /// Throws std::invalid_argument for a rule that does not validate.
   ArmRecorder(std::string name, std::string controller, core::ConstraintSet cs,
-              Eigen::VectorXd disturbance, double duration, double settle_window, bool keep_series);
-  /// Sample k: noise-free output at t_k, the command answering k and the input applied on
-  /// [t_k, t_{k+1}).
+              Eigen::VectorXd disturbance, const SettleRule& rule, bool keep_series);
+  /// Sample k (the arm's samples come in order 0, 1, ...): noise-free output at t_k, the
+  /// command answering k and the input applied on [t_k, t_{k+1}). Ignored once done(): a
+  /// sample after the arm's end never enters its metrics.
   void add(long k, double t, const Eigen::VectorXd& y_clean, const Eigen::VectorXd& command,
            const Eigen::VectorXd& applied);
+  /// The arm is over: it settled at a check, or ran max_samples.
+  bool done() const { return settled_ || count_ >= rule_.max_samples; }
+  bool settled() const { return settled_; }
+  /// Samples added (the arm's length once done()).
+  long long samples() const { return count_; }
   void event(Event e) { events_.push_back(std::move(e)); }
   ArmMetrics metrics() const;
 
@@ -67,14 +109,32 @@ class ArmRecorder {
   const Eigen::VectorXd& final_input() const { return last_u_; }
 
  private:
+  /// Sum of y^2 over a run of samples, its value count and the range of per-sample sigma.
+  struct Window {
+    double sum_sq = 0.0;
+    long long values = 0;
+    long long samples = 0;
+    double sigma_min = 0.0, sigma_max = 0.0;
+    void add(double sq, long long n, double sigma);
+    double sigma() const;
+  };
   void thin_series();
+  /// The settle rule for the window [c - W, c) against [c - 2W, c - W).
+  bool steady(const Window& before, const Window& last) const;
 
   ArmMetrics m_;
   core::ConstraintSet cs_;
   Eigen::VectorXd d_;
-  double window_start_;
-  double sum_sq_ = 0.0;
-  long count_ = 0;
+  SettleRule rule_;
+  long long count_ = 0;
+  bool settled_ = false;
+  // Windows on the check grid (they end at min_samples + j W): the one filling, the last two
+  // complete ones.
+  Window filling_, grid_last_, grid_before_;
+  long long grid_complete_ = 0;  // complete grid windows so far
+  // The two windows before max_samples, [max - 2W, max - W) and [max - W, max): the final
+  // check when max is off the grid, and the final window of an arm that ran to max.
+  Window tail_before_, tail_last_;
   bool keep_;
   long stride_ = 1;
   long seen_ = 0;  // samples added (kept or not)
