@@ -9,6 +9,11 @@ add_library(cdlab_orchestrator STATIC
   src/text_format.cpp
   src/run_record.cpp
   src/report.cpp
+  src/report_summary.cpp
+  src/report_spectrum.cpp
+  src/report_maps.cpp
+  src/report_diagnosis.cpp
+  src/spectrum.cpp
   src/components.cpp
   src/control_channel.cpp
   src/sample_joiner.cpp
@@ -18,7 +23,8 @@ add_library(cdlab_orchestrator STATIC
   src/phase_runner.cpp
   src/dds_run.cpp
   src/remote.cpp
-  src/security_init.cpp)
+  src/security_init.cpp
+  src/sweep_figure.cpp)
 target_include_directories(cdlab_orchestrator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_orchestrator PUBLIC cdlab_experiment cdlab_dds cdlab_process
                       nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads

@@ -13,28 +13,23 @@
 #include <sstream>
 
 #include "cdlab/orchestrator/child_process.hpp"
+#include "report_diagnosis.hpp"
+#include "report_parts.hpp"
 #include "text_format.hpp"
 
 namespace cdlab::orchestrator {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
+using report_detail::table_cell;
+using report_detail::write_file;
 
-/// A markdown table cell: "—" when empty, '|' escaped.
-std::string table_cell(const std::string& text) {
-  if (text.empty()) return "—";
-  std::string out;
-  for (char c : text) {
-    if (c == '|') out += '\\';
-    out += c;
-  }
-  return out;
-}
+namespace {
 
 /// The sigma table's row label of an arm.
 std::string arm_label(const experiment::ArmMetrics& a) {
-  return a.name + " (" + a.controller + " at " + a.constraint_set + ")";
+  return a.name + " (" + a.controller + " at " + a.constraint_set +
+         (a.model == "true" ? ", true model" : "") + ")";
 }
 
 json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
@@ -42,12 +37,6 @@ json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data
 std::string paper_sigma(const config::Scenario& s, const std::string& key) {
   const auto it = s.paper.sigma.find(key);
   return it == s.paper.sigma.end() ? "—" : fixed(it->second);
-}
-
-void write_file(const fs::path& p, const std::string& text) {
-  std::ofstream out(p);
-  if (!out) throw std::runtime_error("cannot write " + p.string());
-  out << text;
 }
 
 /// gnuplot's path on PATH, or empty (looked up here: no shell runs anywhere in cdlab).
@@ -82,6 +71,25 @@ std::string gnuplot_string(const std::string& text) {
   return out + "'";
 }
 
+bool draw_gnuplot(const std::string& dir, const std::vector<std::string>& scripts,
+                  const std::string& what) {
+  const std::string gnuplot = find_gnuplot();
+  if (gnuplot.empty()) {
+    std::fprintf(stderr, "cdlab: gnuplot not found; the %s's .dat and .gp files are in %s\n",
+                 what.c_str(), dir.c_str());
+    return false;
+  }
+  bool ok = true;
+  for (const auto& script : scripts) {
+    ChildProcess plot("gnuplot", {gnuplot, script}, (fs::path(dir) / "gnuplot.log").string(), dir);
+    const auto rc = plot.wait(std::chrono::seconds(60));
+    if (!rc || *rc != 0) ok = false;
+  }
+  if (!ok)
+    std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", dir.c_str());
+  return ok;
+}
+
 json model_json(const core::ProcessModel& m) {
   json j;
   j["params"] = vec(m.parameters);
@@ -111,7 +119,10 @@ json design_facts_json(const core::DesignReport& report) {
   return facts;
 }
 
-json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r) {
+namespace {
+
+json summary_with(const config::Scenario& s, const experiment::ExperimentResult& r,
+                  const std::vector<report_detail::ArmSpectrum>& spectra) {
   json j;
   j["scenario"] = s.name;
   j["seed"] = r.seed;
@@ -123,17 +134,41 @@ json summary_json(const config::Scenario& s, const experiment::ExperimentResult&
   for (const auto& [instance, report] : r.designs) designs[instance] = design_facts_json(report);
   j["designs"] = designs;
   json arms = json::array();
-  for (const auto& a : r.arms)
-    arms.push_back({{"name", a.name},
-                    {"controller", a.controller},
-                    {"constraint_set", a.constraint_set},
-                    {"sigma_initial", a.sigma_initial},
-                    {"sigma_final", a.sigma_final},
-                    {"max_abs_u", a.max_abs_u},
-                    {"max_bending", a.max_bending},
-                    {"constraint_violations", a.constraint_violations}});
+  for (const auto& a : r.arms) {
+    const auto limits = report_detail::limit_use(s, a);
+    json arm = {{"name", a.name},
+                {"controller", a.controller},
+                {"constraint_set", a.constraint_set},
+                {"model", a.model},
+                {"sigma_initial", a.sigma_initial},
+                {"sigma_final", a.sigma_final},
+                {"two_sigma_initial", a.two_sigma_initial},
+                {"two_sigma_final", a.two_sigma_final},
+                {"settled", a.settled},
+                {"duration", a.duration},
+                {"sigma_window_min", a.sigma_window_min},
+                {"sigma_window_max", a.sigma_window_max},
+                {"max_abs_u", a.max_abs_u},
+                {"max_bending", a.max_bending},
+                {"constraint_violations", a.constraint_violations},
+                {"limit_use",
+                 {{"u", limits.u},
+                  {"bending", limits.bending},
+                  {"near_u", limits.near_u},
+                  {"near_bending", limits.near_bending}}}};
+    for (const auto& sp : spectra)
+      if (sp.arm == a.name) arm["spectrum"] = report_detail::spectrum_json(sp);
+    arms.push_back(std::move(arm));
+  }
+  add_diagnosis(arms, s, r);  // per-direction closed-loop diagnosis (report_diagnosis.hpp)
   j["arms"] = arms;
   return j;
+}
+
+}  // namespace
+
+json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r) {
+  return summary_with(s, r, report_detail::arm_spectra(s, r));
 }
 
 std::string sigma_table(const config::Scenario& s, const experiment::ExperimentResult& r) {
@@ -142,13 +177,32 @@ std::string sigma_table(const config::Scenario& s, const experiment::ExperimentR
   std::size_t width = std::string("initial disturbance").size();
   for (const auto& a : r.arms) width = std::max(width, arm_label(a).size());
   const int w = static_cast<int>(width);
-  o << "  " << std::string(width, ' ') << "  cdlab     paper\n";
-  if (!r.arms.empty())
+  // Columns: sigma and 2-sigma of ours, then the paper's sigma and its double.
+  const auto paper2 = [&](const std::string& key) {
+    const auto it = s.paper.sigma.find(key);
+    return it == s.paper.sigma.end() ? std::string("—") : fixed(2.0 * it->second);
+  };
+  const auto cell = [](const std::string& text) {
+    std::ostringstream c;
+    c << std::left << std::setw(8) << text;
+    return c.str();
+  };
+  o << "  " << std::string(width, ' ') << "  " << cell("sigma") << "  " << cell("2-sigma") << "  "
+    << cell("paper") << "  " << cell("paper 2s") << "\n";
+  if (!r.arms.empty()) {
+    const auto& a0 = r.arms.front();
     o << "  " << std::left << std::setw(w) << "initial disturbance"
-      << "  " << fixed(r.arms.front().sigma_initial) << "    " << paper_sigma(s, "initial") << "\n";
+      << "  " << cell(fixed(a0.sigma_initial)) << "  " << cell(fixed(a0.two_sigma_initial)) << "  "
+      << cell(paper_sigma(s, "initial")) << "  " << paper2("initial") << "\n";
+  }
   for (const auto& a : r.arms) {
-    o << "  " << std::left << std::setw(w) << arm_label(a) << "  " << fixed(a.sigma_final) << "    "
-      << paper_sigma(s, a.name) << "\n";
+    o << "  " << std::left << std::setw(w) << arm_label(a) << "  " << cell(fixed(a.sigma_final))
+      << "  " << cell(fixed(a.two_sigma_final)) << "  " << cell(paper_sigma(s, a.name)) << "  "
+      << cell(paper2(a.name));
+    if (!a.settled)
+      o << "  UNSETTLED after " << fixed(a.duration, 1) << ": sigma " << fixed(a.sigma_window_min)
+        << ".." << fixed(a.sigma_window_max) << " over the last window";
+    o << "\n";
   }
   return o.str();
 }
@@ -158,7 +212,9 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
   const fs::path dir(dir_name);
   const fs::path figs = dir / "figures";
   fs::create_directories(figs);
-  write_file(dir / "summary.json", summary_json(s, r).dump(2) + "\n");
+  // The spectra feed summary.json, their figures and report.md: computed once.
+  const auto spectra = report_detail::arm_spectra(s, r);
+  write_file(dir / "summary.json", summary_with(s, r, spectra).dump(2) + "\n");
 
   // ---- figure 6 / 12: gains with 95% intervals and true values
   {
@@ -268,11 +324,16 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
         "unset multiplot\n";
     write_file(figs / ("time_" + name + ".gp"), gp);
   }
+  // ---- spatial spectra and time x position maps per arm (report_spectrum.cpp, report_maps.cpp)
+  for (const auto& sp : spectra) report_detail::write_spectrum_figure(figs, s, sp);
+  for (const auto& rec : r.records) report_detail::write_map_figure(figs, s, rec);
 
   // ---- report.md
   {
     std::ostringstream md;
-    md << "# cdlab report: " << s.name << "\n\n" << s.description << "\n\n";
+    md << "# cdlab report: " << s.name << "\n\n";
+    md << report_detail::ten_second_summary(s, r);
+    md << s.description << "\n\n";
     md << "Seed " << r.seed << " (every random draw derives from it; rerun with `cdlab run "
        << s.name << " --seed " << r.seed << "`).\n\n";
     md << "## Identification (paper Table 1, Figure " << (s.plant.n == 5 ? "6" : "12") << ")\n\n";
@@ -348,13 +409,28 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
       md << "\n";
     }
     md << "## Closed loop (paper Table " << (s.plant.n == 5 ? "2" : "3") << ")\n\n";
-    md << "| arm | controller | constraint set | sigma initial | sigma final | paper | max abs u | "
-          "max bending | commands breaking a limit |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& a : r.arms)
-      md << "| " << a.name << " | " << a.controller << " | " << a.constraint_set << " | "
-         << fixed(a.sigma_initial) << " | " << fixed(a.sigma_final) << " | "
-         << paper_sigma(s, a.name) << " | " << fixed(a.max_abs_u) << " | " << fixed(a.max_bending)
+    md << "| arm | controller | constraint set | model | sigma initial | 2-sigma initial | "
+          "sigma final | 2-sigma final | paper sigma | settled | duration | max abs u | "
+          "max bending | commands breaking a limit |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& a : r.arms) {
+      const auto limits = report_detail::limit_use(s, a);
+      const auto near = [](double value, bool is_near) {
+        return is_near ? "**" + fixed(value) + "**" : fixed(value);
+      };
+      md << "| " << table_cell(a.name) << " | " << table_cell(a.controller) << " | "
+         << table_cell(a.constraint_set) << " | " << table_cell(a.model) << " | "
+         << fixed(a.sigma_initial) << " | " << fixed(a.two_sigma_initial) << " | "
+         << report_detail::sigma_final_cell(a, false) << " | "
+         << report_detail::sigma_final_cell(a, true) << " | " << paper_sigma(s, a.name) << " | "
+         << (a.settled ? "yes" : "**no**") << " | " << fixed(a.duration, 1) << " | "
+         << near(a.max_abs_u, limits.near_u) << " | " << near(a.max_bending, limits.near_bending)
          << " | " << a.constraint_violations << " |\n";
+    }
+    md << "\nAn unsettled arm shows the range of its profile's sigma (2-sigma) over its last "
+          "settle window. Bold max abs u / max bending: at or within "
+       << fixed(100.0 * (1.0 - report_detail::kNearLimit), 0)
+       << "% of the constraint set's limit (max(|u_min|, |u_max|), l_b).\n";
     md << "\nPaper initial disturbance sigma: " << paper_sigma(s, "initial")
        << ". A single run matches the paper in kind (ordering, ratios), not digit for digit: "
           "disturbance and noise are random.\n\n";
@@ -366,28 +442,18 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
         md << "- event at t = " << fixed(e.t, 1) << " (k = " << e.k << "): " << e.kind << " "
            << e.detail << "\n";
     }
+    md << report_detail::spectrum_markdown(spectra);
+    md << report_detail::maps_markdown(r);
+    md << diagnosis_section(figs, s, r);  // report_diagnosis.hpp
     write_file(dir / "report.md", md.str());
   }
 
-  const std::string gnuplot = find_gnuplot();
-  if (gnuplot.empty()) {
-    std::fprintf(stderr, "cdlab: gnuplot not found; figure data and .gp scripts are in %s\n",
-                 figs.c_str());
-    return false;
-  }
-  bool ok = true;
+  // The scripts name their files relative to the figures folder.
+  std::vector<std::string> scripts;
   for (const auto& e : fs::directory_iterator(figs))
-    if (e.path().extension() == ".gp") {
-      // An argument vector, run in the figures folder (the scripts name their files
-      // relative to it); its output goes to gnuplot.log there.
-      ChildProcess plot("gnuplot", {gnuplot, e.path().filename().string()},
-                        (figs / "gnuplot.log").string(), figs.string());
-      const auto rc = plot.wait(std::chrono::seconds(60));
-      if (!rc || *rc != 0) ok = false;
-    }
-  if (!ok)
-    std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", figs.c_str());
-  return ok;
+    if (e.path().extension() == ".gp") scripts.push_back(e.path().filename().string());
+  std::sort(scripts.begin(), scripts.end());
+  return draw_gnuplot(figs.string(), scripts, "run folder");
 }
 
 }  // namespace cdlab::orchestrator

@@ -70,6 +70,9 @@ core::DesignReport QpfController::design_report() const {
   r.add("initial_weight", {settings_.initial_weight});
   r.add_text("constraint_set", constraints_->name);
   r.add("rows", {static_cast<double>(rows_.b.size())});
+  // The QP moves the whole actuator profile: every spatial direction (the report's spectrum
+  // splits the profile by the directions a controller manipulates).
+  r.add_text("manipulated_directions", "all");
   return r;
 }
 

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/core/design_report.hpp"
@@ -26,6 +27,13 @@ nlohmann::json design_facts_json(const core::DesignReport& report);
 /// (a line break would end the command) turned into spaces. Every string a .gp script gets
 /// from a scenario goes through it.
 std::string gnuplot_string(const std::string& text);
+
+/// Runs gnuplot on each script in `dir` (file names relative to it, as the scripts name their
+/// data), from an argument vector with `dir` as working directory; gnuplot's messages go to
+/// dir/gnuplot.log. Returns false, with a warning on stderr naming `what`, when gnuplot is not
+/// on PATH or a script fails (the .dat and .gp files stay either way).
+bool draw_gnuplot(const std::string& dir, const std::vector<std::string>& scripts,
+                  const std::string& what);
 
 nlohmann::json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r);
 /// The sigma table (initial and final per arm, ours and the paper's) as plain text.

@@ -1,0 +1,12 @@
+# Unit tests of the orchestrator's report writer: the spatial spectrum against closed forms,
+# summary.json and report.md of in-process results (no DDS).
+add_executable(cdlab_orchestrator_tests test_spectrum.cpp test_report.cpp)
+target_link_libraries(cdlab_orchestrator_tests PRIVATE cdlab_orchestrator GTest::gtest_main
+                                                       cdlab_options)
+gtest_discover_tests(cdlab_orchestrator_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)
+
+# The per-direction diagnosis in the run folder (report_diagnosis.cpp).
+add_executable(cdlab_report_diagnosis_tests test_report_diagnosis.cpp)
+target_link_libraries(cdlab_report_diagnosis_tests PRIVATE cdlab_orchestrator GTest::gtest_main
+                                                           cdlab_options)
+gtest_discover_tests(cdlab_report_diagnosis_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)
