@@ -14,6 +14,7 @@ packages=(
   libslicot-dev
   gnuplot-nox iproute2 procps clang-format python3
   openssl tcpdump
+  parallel                       # GNU parallel: the sharding example of docs/STUDIES.md
 )
 if [[ "${1:-}" == "--system" ]]; then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.

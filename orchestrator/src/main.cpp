@@ -13,13 +13,16 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/cli_options.hpp"
+#include "cdlab/experiment/merge.hpp"
 #include "cdlab/experiment/montecarlo.hpp"
+#include "cdlab/experiment/sweep.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/orchestrator/components.hpp"
 #include "cdlab/orchestrator/dds_run.hpp"
 #include "cdlab/orchestrator/remote.hpp"
 #include "cdlab/orchestrator/report.hpp"
 #include "cdlab/orchestrator/security_init.hpp"
+#include "cdlab/orchestrator/sweep_figure.hpp"
 
 namespace fs = std::filesystem;
 using namespace cdlab;
@@ -47,6 +50,86 @@ void add_timeout(CLI::App& app, const std::string& flag, orchestrator::Timeout& 
       ->check(CLI::Range(0.0, 1e6))
       ->type_name("SECONDS")
       ->default_str(seconds_text(field));
+}
+
+/// The seed options every study takes (montecarlo, sweep).
+void add_study_options(CLI::App& app, experiment::MonteCarloOptions& o, std::string& shard,
+                       std::string& out, bool& quiet, const std::string& out_help) {
+  // Bounded: every seed's result is kept until the end, and each job is a thread.
+  app.add_option("--runs", o.runs, "number of seeds")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--jobs", o.jobs, "worker threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--first-seed", o.first_seed, "seeds first..first+runs-1")
+      ->check(dds::UnsignedInteger)
+      ->capture_default_str();
+  app.add_option("--shard", shard,
+                 "run only shard K of N (1-based; contiguous blocks of the seeds) and write a "
+                 "shard file for `cdlab merge` (docs/STUDIES.md)")
+      ->type_name("K/N");
+  app.add_option("--out", out, out_help);
+  app.add_flag("--quiet", quiet, "no progress bar");
+}
+
+/// Exactly the bytes `cdlab merge` writes for the same study.
+void write_json(const fs::path& p, const nlohmann::json& j) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+}
+
+std::string shard_file_name(const std::string& kind, const experiment::Shard& sh) {
+  return kind + "-shard-" + std::to_string(sh.index) + "-of-" + std::to_string(sh.count) + ".json";
+}
+
+std::string median_text(const nlohmann::json& v) {
+  if (!v.is_number()) return "nan";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", v.get<double>());
+  return buf;
+}
+
+/// The medians of sweep.json as a table on stdout: one row per combination, per arm
+/// "median [q25, q75]" of sigma_final and the settled share when not all settled.
+void print_sweep(const nlohmann::json& sw) {
+  std::printf("%s: sigma_final median [q25, q75] over %lld seeds (%s)\n",
+              sw["scenario"].get<std::string>().c_str(), sw["runs"].get<long long>(),
+              sw["seeds"].get<std::string>().c_str());
+  for (const auto& p : sw["points"]) {
+    std::string label;
+    for (const auto& [k, v] : p["values"].items())
+      label += (label.empty() ? "" : ", ") + k + "=" + v.dump();
+    std::printf("  %s\n", label.c_str());
+    for (const auto& a : p["arms"]) {
+      std::printf("    %-14s %s [%s, %s]", a["name"].get<std::string>().c_str(),
+                  median_text(a["sigma_final_median"]).c_str(),
+                  median_text(a["sigma_final_q25"]).c_str(),
+                  median_text(a["sigma_final_q75"]).c_str());
+      const double settled = a["settled_share"].get<double>();
+      if (settled < 1.0) std::printf("  settled in %.0f%%", 100 * settled);
+      std::printf("\n");
+    }
+  }
+}
+
+void write_sweep(const fs::path& dir, const nlohmann::json& sw) {
+  fs::create_directories(dir);
+  write_json(dir / "sweep.json", sw);
+  print_sweep(sw);
+  const auto figs = orchestrator::write_sweep_figures(dir.string(), sw);
+  std::string names;
+  for (const auto& f : figs.svg) names += " " + f;
+  std::cout << "written to " << (dir / "sweep.json").string()
+            << (figs.drawn ? " and" : "; data for") << names << "\n";
+}
+
+void write_montecarlo(const fs::path& dir, const nlohmann::json& j) {
+  fs::create_directories(dir);
+  write_json(dir / "montecarlo.json", j);
+  std::cout << j.dump(2) << "\n"
+            << "written to " << (dir / "montecarlo.json").string() << "\n";
 }
 
 }  // namespace
@@ -101,19 +184,42 @@ int main(int argc, char** argv) {
   std::string mc_scenario, mc_out;
   experiment::MonteCarloOptions mo;
   mc->add_option("scenario", mc_scenario, "shipped scenario name or TOML path")->required();
-  // Bounded: every seed's result is kept until the end, and each job is a thread.
-  mc->add_option("--runs", mo.runs, "number of seeds")
-      ->check(CLI::Range(1, 1000000))
-      ->capture_default_str();
-  mc->add_option("--jobs", mo.jobs, "worker threads")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-  mc->add_option("--first-seed", mo.first_seed, "seeds first..first+runs-1")
-      ->check(dds::UnsignedInteger)
-      ->capture_default_str();
-  mc->add_option("--out", mc_out, "folder for montecarlo.json (default runs/<scenario>-mc)");
+  std::string mc_shard;
   bool quiet = false;
-  mc->add_flag("--quiet", quiet, "no progress bar");
+  add_study_options(*mc, mo, mc_shard, mc_out, quiet,
+                    "folder for montecarlo.json or the shard file (default runs/<scenario>-mc)");
+
+  // ---- sweep
+  auto* sweep = app.add_subcommand(
+      "sweep", "a Monte Carlo study at every value of numeric scenario settings (docs/STUDIES.md)");
+  std::string sw_scenario, sw_out, sw_shard;
+  std::vector<std::string> sw_sets;
+  experiment::MonteCarloOptions so;
+  bool sw_quiet = false;
+  sweep->add_option("scenario", sw_scenario, "shipped scenario name or TOML path")->required();
+  sweep
+      ->add_option("--set", sw_sets,
+                   "KEY=V1,V2,...: the scenario's TOML key (controllers.qpf.alpha, "
+                   "plant.noise_variance, identification.tests, constraint_sets.CS-1.u_max, "
+                   "run.max_duration) and its values; several --set: every combination")
+      ->required()
+      ->expected(1)
+      ->take_all()
+      ->type_name("KEY=V1,V2,...");
+  so.runs = 20;
+  add_study_options(*sweep, so, sw_shard, sw_out, sw_quiet,
+                    "folder for sweep.json and sweep.svg, or the shard file (default "
+                    "runs/<scenario>-sweep)");
+
+  // ---- merge
+  auto* merge = app.add_subcommand(
+      "merge", "combine the shard files of one study into the JSON an unsharded run writes");
+  std::vector<std::string> merge_files;
+  std::string merge_out;
+  merge->add_option("shards", merge_files, "every shard file of the study (any order)")->required();
+  merge->add_option("--out", merge_out,
+                    "folder for montecarlo.json or sweep.json and its figures (default "
+                    "runs/<scenario>-mc or runs/<scenario>-sweep)");
 
   // ---- swap
   auto* swap = app.add_subcommand("swap", "hand the loop of a running run to another controller");
@@ -210,21 +316,65 @@ int main(int argc, char** argv) {
                   seconds_text(listen_for).c_str());
       return 0;
     }
-    if (*mc) {
-      // The seeds first..first+runs-1 must not wrap around.
-      if (mo.first_seed > UINT64_MAX - static_cast<std::uint64_t>(mo.runs - 1)) {
-        std::fprintf(stderr, "cdlab montecarlo: --first-seed %llu + --runs %d passes 2^64 - 1\n",
-                     static_cast<unsigned long long>(mo.first_seed), mo.runs);
+    if (*mc || *sweep) {
+      const bool is_mc = mc->parsed();
+      experiment::MonteCarloOptions& o = is_mc ? mo : so;
+      const std::string& shard = is_mc ? mc_shard : sw_shard;
+      const char* sub = is_mc ? "montecarlo" : "sweep";
+      o.progress = !(is_mc ? quiet : sw_quiet);
+      const auto s = config::load_scenario(is_mc ? mc_scenario : sw_scenario);
+      std::optional<experiment::Sweep> study;
+      try {
+        if (!shard.empty()) o.shard = experiment::parse_shard(shard);
+        o.validate();
+        if (!is_mc) {
+          std::vector<experiment::SweepSetting> sets;
+          for (const auto& a : sw_sets) sets.push_back(experiment::parse_set(a));
+          study.emplace(s, std::move(sets));
+        }
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "cdlab %s: %s\n", sub, e.what());
         return 2;
       }
-      const auto s = config::load_scenario(mc_scenario);
-      mo.progress = !quiet;
-      const auto j = experiment::run_montecarlo(s, mo);
-      const fs::path dir = mc_out.empty() ? fs::path("runs") / (s.name + "-mc") : fs::path(mc_out);
-      fs::create_directories(dir);
-      std::ofstream(dir / "montecarlo.json") << j.dump(2) << "\n";
-      std::cout << j.dump(2) << "\n"
-                << "written to " << (dir / "montecarlo.json").string() << "\n";
+      const std::string& out_opt = is_mc ? mc_out : sw_out;
+      const fs::path dir = out_opt.empty()
+                               ? fs::path("runs") / (s.name + (is_mc ? "-mc" : "-sweep"))
+                               : fs::path(out_opt);
+      if (o.shard.sharded()) {
+        const auto j =
+            is_mc ? experiment::run_montecarlo_shard(s, o) : experiment::run_sweep_shard(*study, o);
+        fs::create_directories(dir);
+        const fs::path file = dir / shard_file_name(sub, o.shard);
+        write_json(file, j);
+        const auto [begin, end] = experiment::shard_range(o.runs, o.shard);
+        std::cout << "shard " << o.shard.index << "/" << o.shard.count << " (seeds "
+                  << o.first_seed + static_cast<std::uint64_t>(begin) << ".."
+                  << o.first_seed + static_cast<std::uint64_t>(end) - 1 << ") written to "
+                  << file.string() << "; combine all " << o.shard.count << " with cdlab merge\n";
+        return 0;
+      }
+      if (is_mc)
+        write_montecarlo(dir, experiment::run_montecarlo(s, o));
+      else
+        write_sweep(dir, experiment::run_sweep(*study, o));
+      return 0;
+    }
+    if (*merge) {
+      experiment::MergedStudy m;
+      try {
+        m = experiment::merge_shard_files(merge_files);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "cdlab merge: %s\n", e.what());
+        return 2;
+      }
+      const bool is_mc = m.kind == "montecarlo";
+      const fs::path dir = merge_out.empty()
+                               ? fs::path("runs") / (m.scenario + (is_mc ? "-mc" : "-sweep"))
+                               : fs::path(merge_out);
+      if (is_mc)
+        write_montecarlo(dir, m.document);
+      else
+        write_sweep(dir, m.document);
       return 0;
     }
     // run: validate every scenario (and its controllers) before starting anything.
@@ -258,7 +408,8 @@ int main(int argc, char** argv) {
       tables += table + "  run folder: " + ro.out_dir + "\n\n";
     }
     std::cout
-        << "\nStandard deviation sigma of the profile (initial disturbance, final per arm)\n\n"
+        << "\nStandard deviation sigma and 2-sigma of the profile (initial disturbance, final per "
+           "arm)\n\n"
         << tables;
     return 0;
   } catch (const config::ScenarioError& e) {

@@ -13,7 +13,9 @@ using namespace cdlab;
 // (sd = sqrt(0.57 * 0.43 / 400) = 0.025). Interval coverage 0.95 within 4 standard errors
 // (0.011) for every gain.
 TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
-  const auto s = config::load_scenario("paper-5x5");
+  auto s = config::load_scenario("paper-5x5");
+  // The gains are the study; one arm keeps the closed-loop share of the time small.
+  s.run.arms.resize(1);
   experiment::MonteCarloOptions o;
   o.runs = 400;
   o.jobs = 2;
@@ -29,7 +31,13 @@ TEST(ExperimentMonteCarlo, Paper5x5SignProbabilityAndCoverage) {
 // QPF reading (docs/DESIGN.md §6) it is NOT a majority (see the issue notes), so it is reported,
 // not asserted.
 TEST(ExperimentMonteCarlo, BlownFilmQpfWorseUnderWeakerConstraints) {
-  const auto s = config::load_scenario("blown-film-45");
+  auto s = config::load_scenario("blown-film-45");
+  // The arms the claim compares (svd for the printed share); the oracle and loop-shaping arms
+  // are not part of it.
+  std::erase_if(s.run.arms, [](const config::ArmSpec& a) {
+    return a.name != "svd" && a.name != "qpf-cs1" && a.name != "qpf-cs2";
+  });
+  ASSERT_EQ(s.run.arms.size(), 3u);
   experiment::MonteCarloOptions o;
   o.runs = 50;
   o.jobs = 2;

@@ -80,3 +80,15 @@ add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab
 cdlab_integration_test(integration_supervision 80 supervision_test.cpp)
 target_link_libraries(integration_supervision PRIVATE cdlab_dds SQLite::SQLite3)
 add_dependencies(integration_supervision cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
+# ---- oracle arms (domain ids 191-195): controllers design for the true model on an oracle
+# arm's RESET; `cdlab run` equals run_in_process bit for bit.
+cdlab_integration_test(integration_oracle 191 oracle_test.cpp)
+target_link_libraries(integration_oracle PRIVATE cdlab_experiment cdlab_config SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_oracle cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
+# ---- studies (no DDS: sweep, montecarlo --shard and merge run in-process; the domain argument
+# is unused): the real cdlab executable, merged shards equal the unsharded JSON byte for byte.
+cdlab_integration_test(integration_studies_cli 0 studies_cli_test.cpp)
+add_dependencies(integration_studies_cli cdlab)
