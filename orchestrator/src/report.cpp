@@ -372,7 +372,7 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     }
     md << "\n"
        << unsure << " of " << r.model.gains.size() << " distinct gains are not known with "
-       << "confidence; " << wrong << " have the wrong sign.\n\n";
+       << "confidence; " << wrong << (wrong == 1 ? " has" : " have") << " the wrong sign.\n\n";
     md << "![gains](figures/gains.svg)\n\n";
     md << "## Controller designs\n\n";
     md << "Each controller instance's design for the identified model, as it reports it";
