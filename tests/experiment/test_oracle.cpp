@@ -167,3 +167,48 @@ TEST(ExperimentOracle, Paper5x5TrueModelQpfGainsFromWeakerConstraints) {
   EXPECT_GE(wrong_worse, 0.9 * wrong);
   EXPECT_LE(right_worse, 0.1 * (kSeeds - wrong));
 }
+
+// The other half of the paper's 5x5 claim, where it does hold over all seeds: with the paper's
+// identified model of Table 1 (third gain of the wrong sign, scenario paper-5x5-table1) QPF at
+// CS-2 ends worse than at CS-1 in every seed (only the disturbance changes with the seed), and
+// the same QPF designed for the true model ends no worse at CS-2 (the paper: "if the QPF
+// controller was based on a model that accurately identified the signs of all the gains ...
+// weaker constraints would result in improved disturbance rejection").
+TEST(ExperimentOracle, Paper5x5Table1ModelCs2WorseInEverySeedTrueModelNot) {
+  config::Scenario s = config::load_scenario("paper-5x5-table1");
+  s.run.arms = {{.name = "qpf-cs1",
+                 .controller = "qpf",
+                 .constraint_set = "CS-1",
+                 .swaps = {},
+                 .standby = {}},
+                {.name = "qpf-cs2",
+                 .controller = "qpf",
+                 .constraint_set = "CS-2",
+                 .swaps = {},
+                 .standby = {}},
+                {.name = "qpf-cs1-true",
+                 .controller = "qpf",
+                 .constraint_set = "CS-1",
+                 .swaps = {},
+                 .standby = {},
+                 .model = "true"},
+                {.name = "qpf-cs2-true",
+                 .controller = "qpf",
+                 .constraint_set = "CS-2",
+                 .swaps = {},
+                 .standby = {},
+                 .model = "true"}};
+  constexpr int kSeeds = 50;
+  int identified_worse = 0, true_not_worse = 0;
+  for (int i = 1; i <= kSeeds; ++i) {
+    const auto r = experiment::run_in_process(s, static_cast<std::uint64_t>(i), false);
+    ASSERT_EQ(r.arms.size(), 4u);
+    identified_worse += r.arms[1].sigma_final > r.arms[0].sigma_final + 1e-6;
+    true_not_worse += r.arms[3].sigma_final <= r.arms[2].sigma_final + 1e-6;
+  }
+  std::printf(
+      "paper-5x5-table1, %d seeds: identified CS-2 worse in %d, true model CS-2 not worse in %d\n",
+      kSeeds, identified_worse, true_not_worse);
+  EXPECT_EQ(identified_worse, kSeeds);
+  EXPECT_GE(true_not_worse, (95 * kSeeds + 99) / 100);
+}
