@@ -10,9 +10,9 @@
 #include <stdexcept>
 
 #include "cdlab/config/controllers.hpp"
+#include "cdlab/config/true_model.hpp"
 #include "cdlab/controllers/builtin.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
-#include "cdlab/identifier/scenario_setup.hpp"
 #include "cdlab/loopshaping/design.hpp"
 #include "cdlab/loopshaping/loopshaping_controller.hpp"
 #include "cdlab/qpf/qpf_controller.hpp"
@@ -396,8 +396,7 @@ ArmDiagnosis diagnose_arm_with(const config::Scenario& s, const config::ArmSpec&
                  "': its law is not known in-process, not diagnosed";
       return out;
     }
-    const core::ProcessModel model =
-        arm.model == "true" ? ident::scenario_true_model(s) : identified;
+    const core::ProcessModel model = arm.model == "true" ? config::true_model(s) : identified;
     auto core = config::build_controller(registry, s, arm.controller, arm.constraint_set);
     core->set_model(model);
     const TruePlant own = plant ? TruePlant{} : true_plant(s);

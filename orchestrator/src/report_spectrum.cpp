@@ -156,15 +156,11 @@ std::vector<ArmSpectrum> arm_spectra(const config::Scenario& s,
       } else {
         const bool oracle = spec->model == "true";
         if (oracle && !true_model) true_model = config::true_model(s);
-        // An oracle arm's designs are those for the true model (the result keeps them per
-        // arm); computed here when a path did not keep them.
-        std::map<std::string, core::DesignReport> oracle_designs;
-        if (oracle) {
-          const auto it = r.arm_designs.find(spec->name);
-          oracle_designs =
-              it != r.arm_designs.end() ? it->second : experiment::design_reports(s, *true_model);
-        }
-        const auto& designs = oracle ? oracle_designs : r.designs;
+        // An oracle arm's designs are those for the true model, which both paths keep per arm.
+        static const std::map<std::string, core::DesignReport> kNone;
+        const auto kept = oracle ? r.arm_designs.find(spec->name) : r.arm_designs.end();
+        const auto& designs =
+            !oracle ? r.designs : (kept != r.arm_designs.end() ? kept->second : kNone);
         const core::ProcessModel& model = oracle ? *true_model : r.model;
         const auto d = designs.find(a.controller);
         if (d == designs.end() || d->second.empty())

@@ -13,6 +13,7 @@
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/config/true_model.hpp"
 #include "cdlab/controllers/builtin.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/structure.hpp"
@@ -377,7 +378,7 @@ TEST(Diagnosis, ExternalControllerIsNotDiagnosed) {
 TEST(Diagnosis, ToeplitzUsesPseudoSvdDirections) {
   auto s = config::load_scenario("paper-5x5");
   s.plant.structure = core::StructureKind::toeplitz;
-  const auto truth = ident::scenario_true_model(s);
+  const auto truth = config::true_model(s);
   const auto plant = experiment::true_plant(s);
   const auto& registry = controllers::builtin_controllers();
   for (const std::string name : {"qpf", "svd"}) {

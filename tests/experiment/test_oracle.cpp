@@ -33,6 +33,32 @@ Quartiles quartiles(std::vector<double> x) {
   return {at(0.25), at(0.5), at(0.75)};
 }
 
+/// QPF at CS-1 and CS-2, designed for the identified model and for the true one (oracle).
+std::vector<config::ArmSpec> qpf_arms_identified_and_true() {
+  return {{.name = "qpf-cs1",
+           .controller = "qpf",
+           .constraint_set = "CS-1",
+           .swaps = {},
+           .standby = {}},
+          {.name = "qpf-cs2",
+           .controller = "qpf",
+           .constraint_set = "CS-2",
+           .swaps = {},
+           .standby = {}},
+          {.name = "qpf-cs1-true",
+           .controller = "qpf",
+           .constraint_set = "CS-1",
+           .swaps = {},
+           .standby = {},
+           .model = "true"},
+          {.name = "qpf-cs2-true",
+           .controller = "qpf",
+           .constraint_set = "CS-2",
+           .swaps = {},
+           .standby = {},
+           .model = "true"}};
+}
+
 }  // namespace
 
 TEST(ExperimentOracle, OracleArmDesignsForTheTrueModel) {
@@ -67,28 +93,7 @@ TEST(ExperimentOracle, OracleArmDesignsForTheTrueModel) {
 // outcome.
 TEST(ExperimentOracle, Paper5x5TrueModelQpfGainsFromWeakerConstraints) {
   config::Scenario s = config::load_scenario("paper-5x5");
-  s.run.arms = {{.name = "qpf-cs1",
-                 .controller = "qpf",
-                 .constraint_set = "CS-1",
-                 .swaps = {},
-                 .standby = {}},
-                {.name = "qpf-cs2",
-                 .controller = "qpf",
-                 .constraint_set = "CS-2",
-                 .swaps = {},
-                 .standby = {}},
-                {.name = "qpf-cs1-true",
-                 .controller = "qpf",
-                 .constraint_set = "CS-1",
-                 .swaps = {},
-                 .standby = {},
-                 .model = "true"},
-                {.name = "qpf-cs2-true",
-                 .controller = "qpf",
-                 .constraint_set = "CS-2",
-                 .swaps = {},
-                 .standby = {},
-                 .model = "true"}};
+  s.run.arms = qpf_arms_identified_and_true();
   constexpr int kSeeds = 50;
   constexpr double kTolerance = 1e-6;
   std::vector<std::vector<double>> sigma(kSeeds);
@@ -176,28 +181,7 @@ TEST(ExperimentOracle, Paper5x5TrueModelQpfGainsFromWeakerConstraints) {
 // weaker constraints would result in improved disturbance rejection").
 TEST(ExperimentOracle, Paper5x5Table1ModelCs2WorseInEverySeedTrueModelNot) {
   config::Scenario s = config::load_scenario("paper-5x5-table1");
-  s.run.arms = {{.name = "qpf-cs1",
-                 .controller = "qpf",
-                 .constraint_set = "CS-1",
-                 .swaps = {},
-                 .standby = {}},
-                {.name = "qpf-cs2",
-                 .controller = "qpf",
-                 .constraint_set = "CS-2",
-                 .swaps = {},
-                 .standby = {}},
-                {.name = "qpf-cs1-true",
-                 .controller = "qpf",
-                 .constraint_set = "CS-1",
-                 .swaps = {},
-                 .standby = {},
-                 .model = "true"},
-                {.name = "qpf-cs2-true",
-                 .controller = "qpf",
-                 .constraint_set = "CS-2",
-                 .swaps = {},
-                 .standby = {},
-                 .model = "true"}};
+  s.run.arms = qpf_arms_identified_and_true();
   constexpr int kSeeds = 50;
   int identified_worse = 0, true_not_worse = 0;
   for (int i = 1; i <= kSeeds; ++i) {

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "cdlab/config/true_model.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
 
 namespace cdlab::ident {
@@ -61,7 +60,5 @@ core::ProcessModel scenario_given_model(const config::Scenario& s) {
   m.validate();
   return m;
 }
-
-core::ProcessModel scenario_true_model(const config::Scenario& s) { return config::true_model(s); }
 
 }  // namespace cdlab::ident

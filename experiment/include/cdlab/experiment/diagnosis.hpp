@@ -186,7 +186,7 @@ ArmDiagnosis diagnose_controller(const core::ControllerCore& designed,
                                  const core::ProcessModel& model, const TruePlant& plant);
 
 /// One arm: builds the arm's controller (config::build_controller, the nodes' glue), designs it
-/// for the arm's model (`identified`, or ident::scenario_true_model(s) when arm.model is
+/// for the arm's model (`identified`, or config::true_model(s) when arm.model is
 /// "true") and diagnoses it. External controllers: diagnosed = false, with a note. Never throws
 /// for a problem of the diagnosis itself: it becomes the note.
 ArmDiagnosis diagnose_arm(const config::Scenario& s, const config::ArmSpec& arm,

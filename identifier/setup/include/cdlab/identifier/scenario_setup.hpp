@@ -16,8 +16,5 @@ BumpPlan scenario_bump_plan(const config::Scenario& s);
 IdentifierSettings scenario_identifier_settings(const config::Scenario& s);
 /// identification.mode = "given": the model of the scenario (e.g. the paper's Table 1).
 core::ProcessModel scenario_given_model(const config::Scenario& s);
-/// The plant's own model (an oracle arm's, `model = "true"`): config::true_model, which the
-/// controller nodes call themselves (they link no identifier code).
-core::ProcessModel scenario_true_model(const config::Scenario& s);
 
 }  // namespace cdlab::ident
