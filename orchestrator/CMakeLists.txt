@@ -16,6 +16,7 @@ add_library(cdlab_orchestrator STATIC
   src/spectrum.cpp
   src/components.cpp
   src/control_channel.cpp
+  src/reader_census.cpp
   src/sample_joiner.cpp
   src/design_collector.cpp
   src/run_loop.cpp

@@ -14,6 +14,7 @@ packages=(
   libslicot-dev
   gnuplot-nox iproute2 procps clang-format python3
   openssl tcpdump
+  libfastrtps-dev fastddsgen     # a second DDS implementation: tests/interop (ctest -R interop)
   parallel                       # GNU parallel: the sharding example of docs/STUDIES.md
 )
 if [[ "${1:-}" == "--system" ]]; then

@@ -673,7 +673,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
   if (const auto* rt = table_at(root, "run", "", false)) {
     only_keys(*rt, "run",
               {"duration", "min_duration", "max_duration", "settle_window", "settle_tolerance",
-               "closed_loop_noise", "seed"});
+               "closed_loop_noise", "seed", "wait_readers", "wait_readers_timeout"});
     const bool fixed = rt->get("duration") != nullptr;
     const bool has_min = rt->get("min_duration") != nullptr;
     const bool has_max = rt->get("max_duration") != nullptr;
@@ -711,6 +711,12 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
             "must be >= 0 (a relative change of sigma), got " + fmt(s.run.settle_tolerance));
     s.run.closed_loop_noise = get_bool(*rt, "closed_loop_noise", "run", false);
     s.run.seed = static_cast<std::uint64_t>(get_int(*rt, "seed", "run", 1, 0, LLONG_MAX));
+    s.run.wait_readers = static_cast<int>(
+        get_int(*rt, "wait_readers", "run", 0, 0, limits::kMaxWaitReaders));
+    s.run.wait_readers_timeout = get_double(*rt, "wait_readers_timeout", "run", 30.0);
+    require(s.run.wait_readers_timeout > 0 && s.run.wait_readers_timeout <= 1e6,
+            "run.wait_readers_timeout",
+            "must be in (0, 1e6] seconds, got " + fmt(s.run.wait_readers_timeout));
   }
   {
     // Samples per arm, computed in double first: duration / Ts can be anything before the

@@ -54,7 +54,10 @@ class IdentifierNode : public dds::Component {
   IdentifierNode(const std::string& id, const dds::DdsOptions& options)
       : Component(id, options),
         commands_(participant(), id, kOwnershipStrength),
-        models_(participant()) {}
+        models_(participant()) {
+    count_published(commands_.writer());
+    count_published(models_);
+  }
 
  protected:
   std::string state() const override {

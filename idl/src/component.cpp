@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
 
 #include "cdlab/dds/error.hpp"
 
@@ -52,7 +54,7 @@ Component::Component(std::string id, const DdsOptions& options)
                                "dds_create_readcondition");
   waitset_.attach(controls_.condition(), kControlToken);
   attach(statuses_condition_.get());
-  assign_string(status_sample_->component, id_);
+  assign_string(status_sample_->component_id, id_);
   stop_control_->command = cdlab_msg_CONTROL_STOP;
   assign_string(stop_control_->target, id_);
 }
@@ -72,8 +74,36 @@ void Component::status(cdlab_msg_StatusKind kind, const std::string& state,
   status_sample_->k = k_;
   assign_string(status_sample_->state, state);
   assign_string(status_sample_->detail, detail);
+  fill_published();
   status_writer_.write(status_sample_);
   last_heartbeat_ = std::chrono::steady_clock::now();
+}
+
+void Component::count_published(const char* topic, const std::uint64_t& counter,
+                                dds_entity_t writer) {
+  if (counted_size_ == counted_.size())
+    throw std::logic_error(std::string("count_published(") + topic + "): more than " +
+                           std::to_string(kMaxPublished) + " writers counted");
+  if (std::strlen(topic) > 64)
+    throw std::logic_error(std::string("count_published: topic name longer than 64: ") + topic);
+  auto& seq = status_sample_->published;
+  reserve(seq, static_cast<std::uint32_t>(kMaxPublished));
+  std::snprintf(seq._buffer[counted_size_].topic, sizeof seq._buffer[counted_size_].topic, "%s",
+                topic);
+  counted_[counted_size_++] = {&counter, counter, writer};
+}
+
+void Component::fill_published() {
+  auto& seq = status_sample_->published;
+  for (std::size_t i = 0; i < counted_size_; ++i) {
+    seq._buffer[i].count = *counted_[i].counter - counted_[i].at_reset;
+    dds_publication_matched_status_t st{};
+    seq._buffer[i].readers =
+        dds_get_publication_matched_status(counted_[i].writer, &st) == DDS_RETCODE_OK
+            ? st.current_count
+            : 0;
+  }
+  seq._length = static_cast<std::uint32_t>(counted_size_);
 }
 
 void Component::fault(const std::string& detail, unsigned long long control_seq) {
@@ -151,6 +181,7 @@ void Component::handle_control(const cdlab_msg_Control& c) {
     run_id_ = std::string(run);
     k_ = 0;
     stopped_ = false;
+    for (std::size_t i = 0; i < counted_size_; ++i) counted_[i].at_reset = *counted_[i].counter;
     // The orchestrator's Status may have come before its RESET.
     orchestrator_seen_ = false;
     if (orchestrator_alive_ && orchestrator_run_ == run_id_) orchestrator_found();
@@ -179,7 +210,7 @@ void Component::watch_orchestrator() {
     if (check(dds_take(statuses_.reader(), &buffer, &info, 1, 1), "dds_take") <= 0) break;
     const cdlab_msg_Status& st = *status_in_;
     // Invalid samples (instance state changes) carry the key, so this holds for both.
-    if (text(st.component) != kOrchestrator) continue;
+    if (text(st.component_id) != kOrchestrator) continue;
     orchestrator_alive_ = info.instance_state == DDS_IST_ALIVE;
     if (!info.valid_data) continue;
     orchestrator_run_.assign(text(st.run_id));

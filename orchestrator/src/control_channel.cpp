@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/error.hpp"
@@ -27,7 +28,7 @@ ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id
       liveliness_topic_(participant),
       liveliness_(participant, liveliness_topic_, 1),
       status_writer_(participant) {
-  dds::assign_string(status_out_->component, kSelf);
+  dds::assign_string(status_out_->component_id, kSelf);
   dds::assign_string(status_out_->run_id, run_id_);
 }
 
@@ -98,7 +99,7 @@ void ControlChannel::drain(const EventSink& events) {
   while (statuses_.take(info)) {
     const cdlab_msg_Status& st = statuses_.sample();
     // Samples without data (instance state changes) carry the key, the component id.
-    const std::string component(dds::text(st.component));
+    const std::string component(dds::text(st.component_id));
     const bool alive = info.instance_state == DDS_IST_ALIVE;
     if (component == kSelf) {
       // Our own Status comes back too; another run id is another orchestrator (its instance
@@ -128,9 +129,23 @@ void ControlChannel::drain(const EventSink& events) {
     if (p.writer != info.publication_handle) {
       if (p.writer != 0) liveliness_.forget(p.writer);
       p.writer = info.publication_handle;
+      p.participant = {};
+      if (dds_builtintopic_endpoint_t* ep =
+              dds_get_matched_publication_data(statuses_.reader().get(), p.writer)) {
+        p.participant = guid_of(ep->participant_key);
+        dds_builtintopic_free_endpoint(ep);  // also frees ep
+      }
     }
     p.state = std::string(dds::text(st.state));
     p.run_id = std::string(dds::text(st.run_id));
+    // Before the run's RESET too: the start gate reads the plant's matched readers.
+    p.published.clear();
+    // Bounded by the IDL (8) and checked again: any process may write Status.
+    for (std::uint32_t i = 0; i < st.published._length && i < 8; ++i) {
+      const cdlab_msg_TopicCount& c = st.published._buffer[i];
+      p.published.push_back(
+          {std::string(c.topic, ::strnlen(c.topic, sizeof c.topic)), c.count, c.readers});
+    }
     if (p.run_id != run_id_) continue;
     const std::string detail(dds::text(st.detail));
     if (st.kind == cdlab_msg_STATUS_HEARTBEAT) {

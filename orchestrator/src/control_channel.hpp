@@ -30,6 +30,7 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/dds/waitset.hpp"
+#include "reader_census.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -53,6 +54,13 @@ struct Reply {
   std::string detail;  ///< what was done, or why it was refused
 };
 
+/// One entry of Status.published: samples a component wrote on a topic since its RESET.
+struct PublishedCount {
+  std::string topic;
+  unsigned long long count = 0;
+  std::uint32_t readers = 0;  ///< readers its writer had matched when it wrote that Status
+};
+
 /// What is known of a component from its Status.
 struct Peer {
   Clock::time_point last_seen{};
@@ -66,6 +74,10 @@ struct Peer {
   /// Its latest heartbeat of this run carried the state word "fault": it stopped for good.
   bool failed = false;
   std::string failure;  ///< why (that heartbeat's detail, else its first FAULT's)
+  /// The participant of `writer` (all zero until Cyclone has its publication data).
+  Guid participant{};
+  /// Status.published of its latest Status of this run (at most 8 topics).
+  std::vector<PublishedCount> published;
 };
 
 /// Another orchestrator seen on the domain and partition.

@@ -28,6 +28,13 @@ void RunOptions::validate() const {
                                   std::to_string(t.count()) + " ms");
   if (swap_lead < 1)
     throw std::invalid_argument("--swap-lead: must be >= 1, got " + std::to_string(swap_lead));
+  if (wait_readers && (*wait_readers < 0 || *wait_readers > config::limits::kMaxWaitReaders))
+    throw std::invalid_argument("--wait-readers: must be in 0.." +
+                                std::to_string(config::limits::kMaxWaitReaders) + ", got " +
+                                std::to_string(*wait_readers));
+  if (wait_readers_timeout && wait_readers_timeout->count() <= 0)
+    throw std::invalid_argument("--wait-readers-timeout: must be > 0 (at least 1 ms), got " +
+                                std::to_string(wait_readers_timeout->count()) + " ms");
 }
 
 namespace {
@@ -66,6 +73,7 @@ experiment::ExperimentResult run_over_dds(const config::Scenario& s, const RunOp
     phases.listen();
     loop.start_children();
     phases.discover();
+    phases.wait_readers();
     phases.identify(res);
     phases.collect_designs(res);
     for (std::size_t i = 0; i < s.run.arms.size(); ++i) phases.run_arm(i, res);

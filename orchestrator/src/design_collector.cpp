@@ -31,7 +31,7 @@ void DesignCollector::drain() {
   while (designs_.take()) {
     const cdlab_msg_ControllerDesign& msg = designs_.sample();
     if (dds::text(msg.run_id) != run_id_) continue;
-    const std::string instance(dds::text(msg.component));
+    const std::string instance(dds::text(msg.component_id));
     ReceivedDesign d;
     d.kind = std::string(dds::text(msg.kind));
     d.model_version = msg.model_version;

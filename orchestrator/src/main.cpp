@@ -174,6 +174,21 @@ int main(int argc, char** argv) {
               "how long the controller in charge may leave the plant's samples unanswered");
   add_timeout(*run, "--heartbeat-timeout", ro.heartbeat_timeout,
               "with --attach: how long a component may send no Status before the run fails");
+  run->add_option_function<int>(
+         "--wait-readers", [&ro](int n) { ro.wait_readers = n; },
+         "start gate: before the first phase, wait until N readers outside the run's own "
+         "components (observers, another DDS implementation) matched Profile and AppliedInput "
+         "(default: the scenario's run.wait_readers, 0 = no gate)")
+      ->check(CLI::Range(0, static_cast<int>(config::limits::kMaxWaitReaders)))
+      ->type_name("N");
+  run->add_option_function<double>(
+         "--wait-readers-timeout",
+         [&ro](double s) { ro.wait_readers_timeout = from_seconds(s); },
+         "how long the start gate waits before the run fails (seconds, fractions allowed; "
+         "default: the scenario's run.wait_readers_timeout, 30)")
+      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.0, 1e6))
+      ->type_name("SECONDS");
   run->add_option("--swap-lead", ro.swap_lead,
                   "live swaps take effect this many samples after the request")
       ->check(CLI::PositiveNumber)

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <stdexcept>
 
 #include "cdlab/orchestrator/report.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "reader_census.hpp"
 #include "text_format.hpp"
 
 namespace cdlab::orchestrator {
@@ -122,6 +124,82 @@ void PhaseRunner::discover() {
   loop_.control().set_state("running", "components up: " + join(loop_.components()));
 }
 
+void PhaseRunner::wait_readers() {
+  const RunOptions& o = loop_.options();
+  const int wanted = o.wait_readers.value_or(s_.run.wait_readers);
+  if (wanted <= 0) return;
+  const Timeout timeout = o.wait_readers_timeout.value_or(
+      Timeout(static_cast<long long>(std::llround(s_.run.wait_readers_timeout * 1000.0))));
+  const ReaderCensus census(loop_.participant());
+  const std::string profile = dds::TopicTraits<cdlab_msg_Profile>::name;
+  const std::string applied = dds::TopicTraits<cdlab_msg_AppliedInput>::name;
+  std::fprintf(stderr, "cdlab: waiting for %d reader(s) of %s and %s outside the run (at most %s)\n",
+               wanted, profile.c_str(), applied.c_str(), seconds(timeout).c_str());
+  const auto deadline = Clock::now() + timeout;
+  for (;;) {
+    tick(std::chrono::milliseconds(50));
+    check_alone();
+    // The run's own readers: the orchestrator's and those of every participant that wrote
+    // the Status of a component of the run. A participant not known yet would count as an
+    // observer, so every component's must be.
+    std::set<Guid> own;
+    bool all_known = true;
+    for (const auto& c : loop_.components()) {
+      const Peer* p = loop_.control().peer(c);
+      if (p == nullptr || p->participant == Guid{}) {
+        all_known = false;
+        continue;
+      }
+      own.insert(p->participant);
+    }
+    const std::uint32_t on_profile = all_known ? census.foreign_readers(profile, own) : 0;
+    const std::uint32_t on_applied = all_known ? census.foreign_readers(applied, own) : 0;
+    // Seen here is not matched at the plant: each participant discovers the observer on its
+    // own. The gate opens once the plant's Status says its writers matched every reader this
+    // orchestrator knows of (Status.published[].readers).
+    const auto plant_matched = [&](const std::string& topic) -> std::uint32_t {
+      const Peer* p = loop_.control().peer("plant");
+      if (p == nullptr) return 0;
+      for (const auto& c : p->published)
+        if (c.topic == topic) return c.readers;
+      return 0;
+    };
+    const std::uint32_t all_profile = census.all_readers(profile);
+    const std::uint32_t all_applied = census.all_readers(applied);
+    const bool plant_caught_up =
+        plant_matched(profile) >= all_profile && plant_matched(applied) >= all_applied;
+    if (all_known && on_profile >= static_cast<std::uint32_t>(wanted) &&
+        on_applied >= static_cast<std::uint32_t>(wanted) && plant_caught_up) {
+      const std::string line = std::to_string(on_profile) + " reader(s) of " + profile + ", " +
+                               std::to_string(on_applied) + " of " + applied +
+                               " outside the run";
+      std::fprintf(stderr, "cdlab: start gate open: %s\n", line.c_str());
+      loop_.event("observers", line);
+      return;
+    }
+    if (Clock::now() > deadline)
+      throw std::runtime_error(
+          "start gate: " + std::to_string(on_profile) + " reader(s) of " + profile + " and " +
+          std::to_string(on_applied) + " of " + applied + " outside the run's components on " +
+          "domain " + std::to_string(o.dds.domain) + ", partition " + o.dds.partition +
+          " after " + seconds(timeout) + "; " + std::to_string(wanted) +
+          " wanted (--wait-readers, run.wait_readers; --wait-readers-timeout)" +
+          (plant_caught_up ? std::string()
+                           : "; the plant matched " + std::to_string(plant_matched(profile)) +
+                                 " of the " + std::to_string(all_profile) + " readers of " +
+                                 profile + " seen, " + std::to_string(plant_matched(applied)) +
+                                 " of " + std::to_string(all_applied) + " of " + applied));
+  }
+}
+
+void PhaseRunner::record_published(const std::string& phase) {
+  // The plant's latest Status of this run: once it finished (or answered STOP) its counts
+  // are final for the phase.
+  const Peer* p = loop_.control().peer("plant");
+  if (p == nullptr) return;
+  for (const auto& c : p->published) loop_.record_published(phase, "plant", c.topic, c.count);
+}
+
 void PhaseRunner::identify(experiment::ExperimentResult& res) {
   const RunOptions& o = loop_.options();
   const plant::ArmSetup setup = plant::identification_setup(s_);
@@ -154,6 +232,7 @@ void PhaseRunner::identify(experiment::ExperimentResult& res) {
   if (bump)
     loop_.call({.verb = cdlab_msg_CONTROL_STOP, .target = "plant"}, {"plant"},
                "STOP after identification");
+  record_published(setup.arm);
   res.model = *loop_.designs().model();
   if (loop_.designs().true_gains().size() == res.model.gains.size())
     res.true_gains = loop_.designs().true_gains();
@@ -305,6 +384,7 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   } else {
     wait_plant_state("finished", "the end of arm " + arm.name);
   }
+  record_published(arm.name);
   std::fprintf(stderr, "cdlab: %s: arm %s %s after %s time units (%lld samples)\n", s_.name.c_str(),
                arm.name.c_str(), recorder.settled() ? "settled" : "did NOT settle",
                general(static_cast<double>(recorder.samples()) * s_.plant.sample_time, 6).c_str(),

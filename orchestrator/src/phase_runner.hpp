@@ -5,6 +5,9 @@
 //                     the domain and partition (check_alone); throws naming it
 //   discover          every component of the run has sent a Status (discovery_timeout),
 //                     still refusing another run
+//   wait_readers      the start gate (--wait-readers N, run.wait_readers): until N readers
+//                     outside the run's own participants matched Profile and AppliedInput
+//                     (ReaderCensus), at most wait_readers_timeout; then an "observers" event
 //   identify          RESET * (arm "identification"); mode "bump": IDENTIFY identifier at 0,
 //                     START plant (no end); the run's ProcessModel and Status DONE of the
 //                     identifier (progress_timeout), then STOP plant. Mode "given": the
@@ -42,6 +45,7 @@ class PhaseRunner {
 
   void listen();
   void discover();
+  void wait_readers();
   void identify(experiment::ExperimentResult& res);
   void collect_designs(experiment::ExperimentResult& res);
   void run_arm(std::size_t index, experiment::ExperimentResult& res);
@@ -65,6 +69,9 @@ class PhaseRunner {
   /// The arm settled after `end` samples: STOP plant at `end` (it finishes where it is) and
   /// a "settled" event in the record.
   void end_plant_arm(const config::ArmSpec& arm, long long end);
+  /// The plant's Status.published at the end of phase `phase` into the run record (table
+  /// `published`): what it wrote, so an observer can tell a loss from a short run.
+  void record_published(const std::string& phase);
 
   const config::Scenario& s_;
   RunLoop& loop_;

@@ -28,7 +28,7 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
   // The orchestrator's Status is transient-local: its latest sample names the run.
   while (run_id.empty()) {
     while (status.take())
-      if (dds::text(st.component) == "orchestrator") run_id = std::string(dds::text(st.run_id));
+      if (dds::text(st.component_id) == "orchestrator") run_id = std::string(dds::text(st.run_id));
     if (!run_id.empty()) break;
     if (Clock::now() > deadline)
       throw std::runtime_error("no cdlab run found on domain " + std::to_string(o.domain) +
@@ -51,7 +51,7 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
   control.write(c);
   while (Clock::now() < deadline) {
     while (status.take()) {
-      if (dds::text(st.component) != "orchestrator" || st.control_seq != c->seq ||
+      if (dds::text(st.component_id) != "orchestrator" || st.control_seq != c->seq ||
           dds::text(st.run_id) != run_id)
         continue;
       if (st.kind != cdlab_msg_STATUS_READY && st.kind != cdlab_msg_STATUS_FAULT) continue;
@@ -77,7 +77,7 @@ BusSnapshot listen(const dds::DdsOptions& o, Timeout duration) {
   auto drain_status = [&] {
     while (status.take()) {
       const cdlab_msg_Status& st = status.sample();
-      const std::string id(dds::text(st.component));
+      const std::string id(dds::text(st.component_id));
       seen[id] = {id, std::string(dds::text(st.run_id)), std::string(dds::text(st.state))};
     }
   };

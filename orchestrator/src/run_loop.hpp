@@ -41,6 +41,7 @@ class RunLoop {
   /// The component ids of the run (plant, identifier, controller instances).
   const std::vector<std::string>& components() const { return components_; }
   ControlChannel& control() { return control_; }
+  const dds::Participant& participant() const { return participant_; }
   SampleJoiner& samples() { return samples_; }
   DesignCollector& designs() { return designs_; }
 
@@ -101,6 +102,11 @@ class RunLoop {
   void record_event(const std::string& phase, long long k, double t, const std::string& kind,
                     const std::string& detail) {
     record_.event(phase, k, t, kind, detail);
+  }
+  /// A row of the run record's table `published`.
+  void record_published(const std::string& phase, const std::string& component,
+                        const std::string& topic, unsigned long long count) {
+    record_.published(phase, component, topic, count);
   }
 
  private:

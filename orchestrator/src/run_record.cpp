@@ -85,6 +85,8 @@ RunRecord::RunRecord(const std::string& path) : path_(path) {
     exec(
         "CREATE TABLE event(arm TEXT, k INTEGER, t REAL, kind TEXT, detail TEXT, wall_unix "
         "REAL)");
+    // What the plant wrote per phase (its Status.published when the phase ended).
+    exec("CREATE TABLE published(arm TEXT, component TEXT, topic TEXT, count INTEGER)");
     commit();
     if (query_text("PRAGMA auto_vacuum") != "1") {
       // A record written before auto_vacuum (or by hand): its tables are empty now, so this
@@ -361,6 +363,18 @@ void RunRecord::refused(const RefusedCommands& r) {
   try {
     immediate(st, r.arm, r.controller, static_cast<sqlite3_int64>(r.count),
               static_cast<sqlite3_int64>(r.first_k), static_cast<sqlite3_int64>(r.last_k));
+  } catch (...) {
+    sqlite3_finalize(st);
+    throw;
+  }
+  if (const int rc = sqlite3_finalize(st); rc != SQLITE_OK) fail("finalizing a statement", rc);
+}
+
+void RunRecord::published(const std::string& arm, const std::string& component,
+                          const std::string& topic, unsigned long long count) {
+  sqlite3_stmt* st = prepare("INSERT INTO published VALUES(?,?,?,?)");
+  try {
+    immediate(st, arm, component, topic, static_cast<sqlite3_int64>(count));
   } catch (...) {
     sqlite3_finalize(st);
     throw;

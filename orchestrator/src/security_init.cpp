@@ -169,8 +169,8 @@ std::string permissions_xml(std::string_view role, const std::string& not_before
   <permissions>
     <grant name="cdlab_)" +
          r + R"(">
-      <subject_name>O=cdlab,CN=)" +
-         r + R"(</subject_name>
+      <subject_name>CN=)" +
+         r + R"(,O=cdlab</subject_name>
       <validity><not_before>)" +
          not_before + "</not_before><not_after>" + not_after + R"(</not_after></validity>
       <allow_rule>

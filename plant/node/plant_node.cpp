@@ -115,6 +115,9 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
   attach(commands_.condition());
+  count_published(profile_writer_);
+  count_published(applied_writer_);
+  count_published(refusal_writer_);
 }
 
 std::string PlantNode::state() const {

@@ -207,6 +207,19 @@ TEST(ConfigScenario, RunHorizonsAndSettleRule) {
                "run.min_duration");
   expect_error(run("min_durration = 10.0\n"), "run.min_durration");
 
+  // The start gate (docs/INTEROP.md): off by default, bounded, with a positive timeout.
+  EXPECT_EQ(d.run.wait_readers, 0);
+  EXPECT_DOUBLE_EQ(d.run.wait_readers_timeout, 30.0);
+  const Scenario gate = parse_scenario(run("wait_readers = 2\nwait_readers_timeout = 5.5\n"), "t");
+  EXPECT_EQ(gate.run.wait_readers, 2);
+  EXPECT_DOUBLE_EQ(gate.run.wait_readers_timeout, 5.5);
+  expect_error(run("wait_readers = -1\n"), "run.wait_readers");
+  expect_error(run("wait_readers = 65\n"), "run.wait_readers");
+  expect_error(run("wait_readers = 1.5\n"), "run.wait_readers");
+  expect_error(run("wait_readers_timeout = 0.0\n"), "run.wait_readers_timeout");
+  expect_error(run("wait_readers_timeout = nan\n"), "run.wait_readers_timeout");
+  expect_error(run("wait_readers_timeout = 1e7\n"), "run.wait_readers_timeout");
+
   // Swaps lie inside the minimum: they happen in every run.
   const std::string swaps_text = base() +
                                  "[run]\nmin_duration = 20.0\nmax_duration = 100.0\n"

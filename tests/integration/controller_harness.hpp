@@ -316,7 +316,7 @@ class Harness {
     while (status_.take()) {
       const cdlab_msg_Status& st = status_.sample();
       StatusRecord r;
-      r.component = str(st.component);
+      r.component = str(st.component_id);
       r.run_id = str(st.run_id);
       r.state = str(st.state);
       r.detail = str(st.detail);
@@ -357,7 +357,7 @@ class Harness {
       const cdlab_msg_ControllerDesign& msg = designs_.sample();
       if (str(msg.run_id) != run_id_) continue;
       DesignRecord d;
-      d.component = str(msg.component);
+      d.component = str(msg.component_id);
       d.kind = str(msg.kind);
       d.model_version = msg.model_version;
       d.unchanged = msg.unchanged;

@@ -107,6 +107,7 @@ class PlantHarness {
   }
 
   cdlab::dds::Participant& participant() { return p_; }
+  const std::string& partition() const { return partition_; }
   cdlab::dds::Writer<cdlab_msg_ActuatorCommand>& commands() { return *commands_; }
   void drop_command_writer() { commands_.reset(); }
   cdlab::orchestrator::ChildProcess& process() { return *plant_; }
@@ -199,7 +200,7 @@ class PlantHarness {
     while (status_.take()) {
       StatusRecord r;
       r.kind = msg.kind;
-      r.component = msg.component ? msg.component : "";
+      r.component = msg.component_id ? msg.component_id : "";
       r.run_id = msg.run_id ? msg.run_id : "";
       r.state = msg.state ? msg.state : "";
       r.detail = msg.detail ? msg.detail : "";

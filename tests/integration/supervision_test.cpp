@@ -114,7 +114,7 @@ class StatusWatch {
   void poll() {
     while (statuses_.take()) {
       const auto& st = statuses_.sample();
-      if (st.component != nullptr && st.state != nullptr) state_[st.component] = st.state;
+      if (st.component_id != nullptr && st.state != nullptr) state_[st.component_id] = st.state;
     }
   }
   std::string state(const std::string& component) const {
@@ -267,7 +267,7 @@ TEST(Supervision, AttachedComponentStalledPastItsLeaseIsForgivenButNotForever) {
     dds_sample_info_t info;
     void* buffer = st.get();
     if (dds_take(watch.reader(), &buffer, &info, 1, 1) > 0) {
-      if (info.valid_data && st->component != nullptr && std::string(st->component) == "svd")
+      if (info.valid_data && st->component_id != nullptr && std::string(st->component_id) == "svd")
         writer = info.publication_handle;
     } else {
       std::this_thread::sleep_for(5ms);

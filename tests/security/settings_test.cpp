@@ -104,7 +104,7 @@ TEST(Permissions, EachRoleWritesOnlyItsTopics) {
   const std::string observer = cdlab::orchestrator::permissions_xml(
       "observer", "2020-01-01T00:00:00", "2030-01-01T00:00:00");
   EXPECT_EQ(observer.find("<publish>"), std::string::npos);
-  EXPECT_NE(observer.find("<subject_name>O=cdlab,CN=observer</subject_name>"), std::string::npos);
+  EXPECT_NE(observer.find("<subject_name>CN=observer,O=cdlab</subject_name>"), std::string::npos);
   EXPECT_NE(observer.find("<default>DENY</default>"), std::string::npos);
   const std::string gov = cdlab::orchestrator::governance_xml();
   EXPECT_NE(gov.find("<allow_unauthenticated_participants>false"), std::string::npos);

@@ -73,7 +73,9 @@ class ControllerNode : public dds::Component {
         commands_(participant(), id, strength) {
     attach(profiles_.condition());
     attach(models_.condition());
-    dds::assign_string(design_->component, id);
+    count_published(commands_.writer());
+    count_published(designs_);
+    dds::assign_string(design_->component_id, id);
     dds::assign_string(design_->kind, kind_);
   }
 

@@ -48,6 +48,7 @@ inline constexpr std::size_t kMaxSwapsPerArm = 64;  ///< arms[i].swaps
 inline constexpr std::size_t kMaxControllers = 32;  ///< controller instances (one process each)
 inline constexpr std::size_t kMaxConstraintSets = 32;
 inline constexpr std::size_t kMaxNameLength = 64;  ///< scenario, arm and constraint set names
+inline constexpr long long kMaxWaitReaders = 64;    ///< run.wait_readers, --wait-readers
 }  // namespace limits
 
 /// Whether parse_scenario may read the file plant.matrix_file names (docs/DESIGN.md §7).
@@ -155,6 +156,10 @@ struct RunSection {
   double settle_tolerance = 0.02;
   bool closed_loop_noise = false;  ///< measurement noise in the closed-loop arms
   std::uint64_t seed = 1;          ///< default seed (overridden by --seed)
+  /// `cdlab run` starts its first phase only once this many readers outside the run's own
+  /// components matched Profile and AppliedInput (observers; --wait-readers overrides).
+  int wait_readers = 0;
+  double wait_readers_timeout = 30.0;  ///< seconds the start gate waits (then the run fails)
   std::vector<ArmSpec> arms;
 };
 

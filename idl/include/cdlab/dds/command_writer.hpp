@@ -59,6 +59,7 @@ class CommandWriter {
   void release();
 
   std::uint32_t matched_readers() const { return writer_.matched_readers(); }
+  const Writer<cdlab_msg_ActuatorCommand>& writer() const { return writer_; }
 
  private:
   struct Switch {

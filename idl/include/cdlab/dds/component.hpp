@@ -14,7 +14,7 @@
 //              refused when addressed to it alone and answered READY "nothing to do" when
 //              addressed to "*".
 //   errors     an exception in a hook becomes Status FAULT "<call>: <what>" (the component
-//              is Status.component) and the node stays up (ros2_control's
+//              is Status.component_id) and the node stays up (ros2_control's
 //              deactivate-on-failure); DDS calls that keep failing (20 loop iterations in
 //              a row) end run() with exit code 1.
 //   orchestrator   the component reads the Status of "orchestrator": once it has seen the
@@ -26,6 +26,7 @@
 //              on_stop() as if STOP had come and says so with Status INFO: an attached
 //              component whose orchestrator was killed is idle, ready for the next run.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <optional>
@@ -108,6 +109,14 @@ class Component {
   /// Status FAULT (state "fault") with the current sample; also printed on stderr.
   void fault(const std::string& detail, unsigned long long control_seq = 0);
   void info(const std::string& detail) { status(cdlab_msg_STATUS_INFO, state(), detail); }
+  /// Reports `writer`'s samples since the last RESET on every Status (Status.published), so
+  /// an observer can tell a loss from a short run. At most kMaxPublished writers; the writer
+  /// must outlive the component's loop.
+  template <class T>
+  void count_published(const Writer<T>& writer) {
+    count_published(TopicTraits<T>::name, writer.written(), writer.get());
+  }
+  static constexpr std::size_t kMaxPublished = 8;  // the IDL bound of Status.published
   void set_sample(unsigned long long k) { k_ = k; }
   /// Takes a run id as a RESET would (a component armed from its command line).
   void adopt_run(const std::string& run_id) { run_id_ = run_id; }
@@ -135,6 +144,9 @@ class Component {
   Answer dispatch(const cdlab_msg_Control& c);
   void answer(const Answer& a, const cdlab_msg_Control& c);
   void heartbeat_if_due();
+  void count_published(const char* topic, const std::uint64_t& counter, dds_entity_t writer);
+  /// Status.published from the counters, relative to the last RESET.
+  void fill_published();
   /// Takes the Status samples that came; runs orchestrator_lost() when the run's
   /// orchestrator is gone.
   void watch_orchestrator();
@@ -153,6 +165,13 @@ class Component {
   Sample<cdlab_msg_Status> status_in_;
   WaitSet waitset_;
   Sample<cdlab_msg_Status> status_sample_;
+  struct Counted {
+    const std::uint64_t* counter;
+    std::uint64_t at_reset;
+    dds_entity_t writer;
+  };
+  std::array<Counted, kMaxPublished> counted_{};
+  std::size_t counted_size_ = 0;
   std::string run_id_;
   unsigned long long k_ = 0;
   std::chrono::steady_clock::time_point last_heartbeat_{};

@@ -72,12 +72,17 @@ class Writer {
          std::int32_t ownership_strength = 0) {
     create(participant, topic, ownership_strength);
   }
-  void write(const T& sample) { check(dds_write(writer_.get(), &sample), "dds_write"); }
+  void write(const T& sample) {
+    check(dds_write(writer_.get(), &sample), "dds_write");
+    ++written_;
+  }
   void write(const Sample<T>& sample) { write(*sample); }
   /// Gives up the instance (ownership passes to the next strongest live writer at once).
   void unregister(const T& key_holder) {
     check(dds_unregister_instance(writer_.get(), &key_holder), "dds_unregister_instance");
   }
+  /// Samples written since construction (Status.published counts them).
+  const std::uint64_t& written() const { return written_; }
   /// Number of matched readers now.
   std::uint32_t matched_readers() const { return kPublicationMatched.count(writer_.get()); }
   /// Waits until at least `count` readers matched; false on timeout.
@@ -95,6 +100,7 @@ class Writer {
   }
   std::optional<Topic<T>> own_topic_;  // declared first: deleted after the writer
   Entity writer_;
+  std::uint64_t written_ = 0;
 };
 
 template <class T>

@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "cdlab/config/scenario.hpp"
@@ -41,6 +42,10 @@ struct RunOptions {
   Timeout heartbeat_timeout{5000};   ///< --attach: a component sent no Status this long
                                      ///< (--heartbeat-timeout)
   int swap_lead = 20;                ///< live swaps take effect this many samples ahead
+  /// The start gate (--wait-readers, --wait-readers-timeout): unset, the scenario's
+  /// run.wait_readers and run.wait_readers_timeout.
+  std::optional<int> wait_readers;
+  std::optional<Timeout> wait_readers_timeout;
   bool shutdown_components = true;   ///< SHUTDOWN the children at the end (never in attach)
 
   /// Throws std::invalid_argument naming the option of a timeout that is not > 0 or a

@@ -59,6 +59,10 @@ class RunRecord {
   void refused(const RefusedCommands& r);
   void event(const std::string& arm, long long k, double t, const std::string& kind,
              const std::string& detail);
+  /// One row of table `published`: samples `component` wrote on `topic` in phase `arm`
+  /// (committed at once).
+  void published(const std::string& arm, const std::string& component, const std::string& topic,
+                 unsigned long long count);
 
   /// Commits the open batch if it is kBatchAge old (the run loop calls this on every pump).
   void commit_if_due();

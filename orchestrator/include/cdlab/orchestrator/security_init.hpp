@@ -34,8 +34,10 @@ std::vector<std::string> publish_topics(std::string_view role);
 /// read/write access controlled.
 std::string governance_xml();
 
-/// The permissions document of `role` (subject O=cdlab,CN=ROLE) valid from `not_before` to
-/// `not_after` (UTC, "YYYY-MM-DDTHH:MM:SS").
+/// The permissions document of `role` valid from `not_before` to `not_after` (UTC,
+/// "YYYY-MM-DDTHH:MM:SS"). Its subject is the certificate's subject (/O=cdlab/CN=ROLE) as an
+/// RFC 2253 string, "CN=ROLE,O=cdlab" (last RDN first): Cyclone compares the names in any
+/// order, Fast DDS only in this one (tests/interop).
 std::string permissions_xml(std::string_view role, const std::string& not_before,
                             const std::string& not_after);
 
