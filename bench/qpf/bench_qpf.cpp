@@ -88,7 +88,7 @@ void BM_QpfScan(benchmark::State& state) {
     u = cmd;
     plant.advance(u);
   }
-  long newton = 0, scans = 0, active = 0, resolves = 0;
+  long newton = 0, factorizations = 0, scans = 0, active = 0, resolves = 0;
   std::vector<double> times;
   times.reserve(1 << 16);
   for (auto _ : state) {
@@ -100,6 +100,7 @@ void BM_QpfScan(benchmark::State& state) {
     state.SetIterationTime(dt);
     if (times.size() < times.capacity()) times.push_back(dt);
     newton += ctrl.last_scan().newton_iterations;
+    factorizations += ctrl.last_scan().factorizations;
     resolves += ctrl.last_scan().resolves;
     active += ctrl.last_scan().active_rows;
     ++scans;
@@ -110,6 +111,8 @@ void BM_QpfScan(benchmark::State& state) {
     return static_cast<double>(total) / static_cast<double>(scans);
   };
   state.counters["newton_per_scan"] = per_scan(newton);
+  // Newton steps that refactored (the others reused the factor of the same active set).
+  state.counters["factor_per_scan"] = per_scan(factorizations);
   state.counters["resolves_per_scan"] = per_scan(resolves);
   state.counters["active_rows"] = per_scan(active);
   // Share of the dense triangle the factor stores, and which factorisation ran.

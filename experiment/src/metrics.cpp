@@ -7,6 +7,31 @@
 
 namespace cdlab::experiment {
 
+ConstraintExtent constraint_extent(const Eigen::VectorXd& u, const core::ConstraintSet& cs,
+                                   double tolerance) {
+  ConstraintExtent out;
+  const int n = static_cast<int>(u.size());
+  for (int i = 0; i < n; ++i) {
+    const double excess = std::max({0.0, u(i) - cs.u_max, cs.u_min - u(i)});
+    out.max_abs_u = std::max(out.max_abs_u, std::abs(u(i)));
+    if (excess > tolerance || std::isnan(u(i))) out.satisfied = false;
+  }
+  const int rows = core::bending_row_count(n, cs.periodic);
+  // Row r is centred on actuator r (periodic) or r + 1 (flat: interior actuators only), with
+  // the moment u(left) - 2 u(i) + u(right) as core::bending_moment forms it.
+  const int first = cs.periodic ? 0 : 1;
+  for (int r = 0; r < rows; ++r) {
+    const int i = first + r;
+    const int left = i == 0 ? n - 1 : i - 1;
+    const int right = i == n - 1 ? 0 : i + 1;
+    const double b = std::abs(u(left) - 2.0 * u(i) + u(right));
+    const double excess = std::max(0.0, b - cs.bend_limit);
+    out.max_abs_bending = std::max(out.max_abs_bending, b);
+    if (excess > tolerance || std::isnan(b)) out.satisfied = false;
+  }
+  return out;
+}
+
 double profile_sigma(const Eigen::VectorXd& y) {
   return y.size() == 0 ? 0.0 : std::sqrt(y.squaredNorm() / static_cast<double>(y.size()));
 }
@@ -97,10 +122,10 @@ void ArmRecorder::add(long k, double t, const Eigen::VectorXd& y_clean,
   if (count_ == rule_.max_samples && rule_.max_samples >= 2 * w)
     settled_ = steady(tail_before_, tail_last_);
 
-  const auto check = core::check_constraints(applied, cs_);
+  const ConstraintExtent check = constraint_extent(applied, cs_);
   m_.max_abs_u = std::max(m_.max_abs_u, check.max_abs_u);
   m_.max_bending = std::max(m_.max_bending, check.max_abs_bending);
-  if (command.size() == applied.size() && !core::check_constraints(command, cs_, 1e-4).satisfied())
+  if (command.size() == applied.size() && !constraint_extent(command, cs_, 1e-4).satisfied)
     ++m_.constraint_violations;
   last_y_ = y_clean;
   last_u_ = applied;

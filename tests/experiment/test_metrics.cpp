@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -243,3 +245,35 @@ TEST(ArmRecorder, AddDoesNotAllocateWithoutSeries) {
 
 }  // namespace
 }  // namespace cdlab::experiment
+
+// The recorder's one-pass constraint check against core::check_constraints, the reference it
+// replaces: the same bits for max |u| and max |bending|, the same verdict, on random profiles
+// (seeded) near the limits, with NaNs, flat and periodic, down to the n = 1 and 2 edge cases.
+TEST(ConstraintExtent, EqualsCoreCheckConstraints) {
+  std::mt19937_64 rng(15);
+  std::normal_distribution<double> normal(0.0, 0.6);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int unsatisfied = 0, satisfied = 0;
+  for (bool periodic : {false, true}) {
+    for (int n : {1, 2, 3, 4, 7, 45}) {
+      cdlab::core::ConstraintSet cs = cdlab::core::ConstraintSet::cs1(periodic);
+      for (int trial = 0; trial < 300; ++trial) {
+        Eigen::VectorXd u(n);
+        for (int i = 0; i < n; ++i) u(i) = normal(rng) * (trial % 3 == 0 ? 0.2 : 1.0);
+        if (trial % 17 == 0) u(static_cast<int>(unit(rng) * n) % n) = std::nan("");
+        for (double tol : {0.0, 1e-4}) {
+          const auto ref = cdlab::core::check_constraints(u, cs, tol);
+          const auto got = cdlab::experiment::constraint_extent(u, cs, tol);
+          EXPECT_EQ(std::memcmp(&got.max_abs_u, &ref.max_abs_u, sizeof(double)), 0) << n;
+          EXPECT_EQ(std::memcmp(&got.max_abs_bending, &ref.max_abs_bending, sizeof(double)), 0)
+              << n;
+          EXPECT_EQ(got.satisfied, ref.satisfied()) << n << " periodic " << periodic;
+          (ref.satisfied() ? satisfied : unsatisfied) += 1;
+        }
+      }
+    }
+  }
+  // Both verdicts were exercised.
+  EXPECT_GT(satisfied, 100);
+  EXPECT_GT(unsatisfied, 100);
+}

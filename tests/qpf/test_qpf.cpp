@@ -262,6 +262,31 @@ TEST(QpfController, UnconstrainedSolveIsRegularisedLeastSquares) {
   EXPECT_LT((ctrl.u_star() - expect).norm(), 1e-9 * expect.norm());
 }
 
+// The factor of the Hessian is reused while the active rows and weights stay (here: none
+// active, H = G^T G + beta I), and only then: each scan still equals the closed form for its
+// own y, and new rows (set_constraints) force a new factorisation.
+TEST(QpfController, SameActiveSetReusesTheFactorAndStaysExact) {
+  core::ConstraintSet loose{"loose", -100.0, 100.0, 100.0, true};
+  QpfController ctrl(QpfSettings{}, loose);
+  const core::ProcessModel model = circulant_model(5, kTrue5);
+  ctrl.set_model(model);
+  const Eigen::MatrixXd g = model.matrix();
+  const Eigen::MatrixXd h = g.transpose() * g + 1e-6 * Eigen::MatrixXd::Identity(5, 5);
+  const Eigen::VectorXd uk = vec({0.1, -0.2, 0.05, 0.0, 0.3});
+  ctrl.start(uk);
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::VectorXd y = disturbance(5, 0.8 - 0.2 * k, 0.12 - 0.02 * k);
+    const ScanInfo& info = ctrl.solve(y, uk);
+    const Eigen::VectorXd expect = uk - h.ldlt().solve(g.transpose() * y);
+    EXPECT_EQ(info.status, ScanStatus::ok);
+    EXPECT_EQ(info.newton_iterations, 1);
+    EXPECT_EQ(info.factorizations, k == 0 ? 1 : 0) << k;
+    EXPECT_LT((ctrl.u_star() - expect).norm(), 1e-9 * expect.norm()) << k;
+  }
+  ctrl.set_constraints(loose);
+  EXPECT_EQ(ctrl.solve(disturbance(5, 0.8, 0.12), uk).factorizations, 1);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Closed loop on the exact discrete FOPDT plant.
 

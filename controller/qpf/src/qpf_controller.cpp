@@ -233,7 +233,8 @@ void QpfController::apply_g(const Eigen::VectorXd& x, Eigen::VectorXd& out) cons
 
 void QpfController::rebuild_rows() {
   const Eigen::Index m = rows_.b.size();
-  for (Eigen::VectorXd* v : {&e_, &s_, &s_new_, &s_try_}) v->setZero(m);
+  for (Eigen::VectorXd* v : {&e_, &s_, &s_new_, &s_try_, &factor_rho_}) v->setZero(m);
+  factor_valid_ = false;  // new rows or a new model: a new Hessian
   rho_.resize(m);
   reset_weights();
 }
@@ -281,32 +282,43 @@ bool QpfController::row_sets_differ(const Eigen::VectorXd& s_old,
 double QpfController::newton_solve(ScanInfo& info) {
   objective_at(du_, s_);
   for (int it = 0; it < settings_.max_newton_iterations; ++it) {
-    // Half Hessian and right-hand side of the quadratic that equals J near du_ (one
-    // triangle: that is what either factorisation reads).
-    double* h = nullptr;
-    if (hess_.sparse) {
-      h = hess_.ldlt->values();
-      std::copy(hess_.h0_slots.data(), hess_.h0_slots.data() + hess_.h0_slots.size(), h);
-    } else {
-      hess_.h = hess_.h0;
-      h = hess_.h.data();
-    }
+    // Right-hand side of the quadratic that equals J near du_, and whether its Hessian is
+    // the one whose factor is held (same active rows, same weights).
     rhs_ = -gty_;
+    bool same = factor_valid_;
     for (Eigen::Index j = 0; j < s_.size(); ++j) {
-      if (!(s_(j) > 0.0)) continue;
-      const double rho = rho_(j);
-      const auto begin = static_cast<size_t>(hess_.start[static_cast<size_t>(j)]);
-      const auto end = static_cast<size_t>(hess_.start[static_cast<size_t>(j) + 1]);
-      for (size_t k = begin; k < end; ++k) h[hess_.slot[k]] += rho * hess_.coef[k];
+      const double rho = s_(j) > 0.0 ? rho_(j) : 0.0;
+      same = same && rho == factor_rho_(j);
+      if (rho == 0.0) continue;
       for (RowIt p(rows_.a, j); p; ++p) rhs_(p.col()) -= rho * p.value() * e_(j);
     }
     ++info.newton_iterations;
+    if (!same) {
+      // Half Hessian (one triangle: that is what either factorisation reads).
+      double* h = nullptr;
+      if (hess_.sparse) {
+        h = hess_.ldlt->values();
+        std::copy(hess_.h0_slots.data(), hess_.h0_slots.data() + hess_.h0_slots.size(), h);
+      } else {
+        hess_.h = hess_.h0;
+        h = hess_.h.data();
+      }
+      for (Eigen::Index j = 0; j < s_.size(); ++j) {
+        if (!(s_(j) > 0.0)) continue;
+        const double rho = rho_(j);
+        const auto begin = static_cast<size_t>(hess_.start[static_cast<size_t>(j)]);
+        const auto end = static_cast<size_t>(hess_.start[static_cast<size_t>(j) + 1]);
+        for (size_t k = begin; k < end; ++k) h[hess_.slot[k]] += rho * hess_.coef[k];
+      }
+      ++info.factorizations;
+      factor_valid_ = hess_.sparse ? hess_.ldlt->factorize() : cholesky_in_place(hess_.h);
+      if (!factor_valid_) return std::numeric_limits<double>::quiet_NaN();
+      for (Eigen::Index j = 0; j < s_.size(); ++j) factor_rho_(j) = s_(j) > 0.0 ? rho_(j) : 0.0;
+    }
     dn_ = rhs_;
     if (hess_.sparse) {
-      if (!hess_.ldlt->factorize()) return std::numeric_limits<double>::quiet_NaN();
       hess_.ldlt->solve_in_place(dn_);
     } else {
-      if (!cholesky_in_place(hess_.h)) return std::numeric_limits<double>::quiet_NaN();
       cholesky_solve_in_place(hess_.h, dn_);
     }
 

@@ -27,6 +27,18 @@ namespace cdlab::experiment {
 
 double profile_sigma(const Eigen::VectorXd& y);
 
+/// What ArmRecorder needs of core::check_constraints, with the same arithmetic (so the same
+/// bits) in one pass and without its per-row range check and modulo: it runs twice per sample
+/// of every arm, and was 6% of a Monte Carlo run's CPU. max_abs_u and max_abs_bending are
+/// check_constraints' fields; satisfied is its satisfied() at `tolerance` (a NaN fails).
+struct ConstraintExtent {
+  double max_abs_u = 0.0;
+  double max_abs_bending = 0.0;
+  bool satisfied = true;
+};
+ConstraintExtent constraint_extent(const Eigen::VectorXd& u, const core::ConstraintSet& cs,
+                                   double tolerance = 0.0);
+
 struct ArmMetrics {
   std::string name;
   std::string controller;

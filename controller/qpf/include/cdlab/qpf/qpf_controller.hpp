@@ -10,7 +10,10 @@
 // is convex, C^1 and piecewise quadratic. Newton on the active set solves
 //     (G^T G + beta I + A_S^T diag(rho_S) A_S) du = -G^T y - A_S^T diag(rho_S) e_S,
 // one Cholesky factorisation per step, with an exact line search on J when the active set
-// changes (J is a convex piecewise quadratic along any line). The Hessian's pattern is fixed at
+// changes (J is a convex piecewise quadratic along any line). A step whose active rows and
+// weights are those of the factor already held (in steady state most steps: the active set
+// and the weights repeat from scan to scan) reuses that factor: the same matrix, assembled
+// the same way, would factor to the same bits. The Hessian's pattern is fixed at
 // setup (every row's a_j^T a_j is a slot, active or not): a banded or circulant model gets a
 // sparse LDL^T analysed once (sparse_ldlt.hpp), a dense one the blocked dense Cholesky.
 // When the active set at the new iterate equals S, the iterate is the exact minimiser.
@@ -45,10 +48,13 @@ std::string to_string(ScanStatus status);
 /// What one scan did. Violations are max(0, max_j a_j u - b_j) in row units.
 struct ScanInfo {
   ScanStatus status = ScanStatus::not_ready;
-  int newton_iterations = 0;  ///< over all solves of the scan (= factorisations)
-  int resolves = 0;           ///< solves after the first (weight schedule)
-  int active_rows = 0;        ///< rows with a_j u* > b_j at the final u*
-  int rows_grown = 0;         ///< weight increases applied during this scan
+  int newton_iterations = 0;  ///< over all solves of the scan
+  /// Of those, the steps that factored the Hessian; the others found the active rows and their
+  /// weights as in the factor held from an earlier step (or scan) and reused it.
+  int factorizations = 0;
+  int resolves = 0;     ///< solves after the first (weight schedule)
+  int active_rows = 0;  ///< rows with a_j u* > b_j at the final u*
+  int rows_grown = 0;   ///< weight increases applied during this scan
   double violation_u_star = 0.0;
   double violation_command = 0.0;
   double largest_weight = 0.0;
@@ -168,6 +174,12 @@ class QpfController final : public core::ControllerCore {
   // Per-scan workspaces (sized n or rows), allocated in set_model()/set_constraints().
   Eigen::VectorXd y_, u_star_, du_, dn_, dir_, gty_, rhs_, resid_, gd_;
   Eigen::VectorXd e_, s_, s_new_, s_try_;
+  // The factor held (hess_.h or hess_.ldlt) is of the Hessian with these active rows and these
+  // weights (0 for an inactive row): in steady state the active set and the weights repeat
+  // from step to step and scan to scan, and the same matrix assembled the same way gives the
+  // same factor bit for bit, so it is reused instead of refactored.
+  bool factor_valid_ = false;
+  Eigen::VectorXd factor_rho_;
   ScanInfo info_;
 };
 
