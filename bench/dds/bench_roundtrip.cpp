@@ -7,20 +7,22 @@
 #include <benchmark/benchmark.h>
 #include <dds/dds.h>
 
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <map>
 #include <string>
+#include <string_view>
+#include <system_error>
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
+#include "domains.hpp"
 
 namespace {
 
 using namespace cdlab::dds;
-constexpr int kTypedDomain = 201;
-constexpr int kRawDomain = 202;
 
 // ---------------------------------------------------------------- typed layer
 /// One end of the typed round trip: writes Out, takes In (which wakes `ws`).
@@ -245,9 +247,13 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
 int main(int argc, char** argv) {
   const NetworkSettings loopback;  // "lo", unicast to 127.0.0.1
-  if (argc == 3 && std::strcmp(argv[1], "--echo") == 0) {
+  // The echo child: --echo typed|raw DOMAIN (the domain its parent chose).
+  if (argc == 4 && std::strcmp(argv[1], "--echo") == 0) {
     const bool typed = std::strcmp(argv[2], "typed") == 0;
-    const int domain = typed ? kTypedDomain : kRawDomain;
+    int domain = -1;
+    const std::string_view d(argv[3]);
+    const auto [end, ec] = std::from_chars(d.data(), d.data() + d.size(), domain);
+    if (ec != std::errc() || end != d.data() + d.size() || domain < 0 || domain > 230) return 2;
     if (!typed) {
       // The raw side still needs the loopback configuration: create the domain with it.
       if (dds_create_domain(domain, loopback.cyclone_xml().c_str()) < 0) return 2;
@@ -257,20 +263,39 @@ int main(int argc, char** argv) {
   }
   // Repetitions of raw and typed runs are interleaved in random order (unless the user says
   // otherwise), so load that comes and goes on a small machine hits both alike.
-  std::vector<char*> args(argv, argv + argc);
+  std::vector<char*> args{argv[0]};
   std::string interleave = "--benchmark_enable_random_interleaving=true";
   bool user_set = false;
-  for (int i = 1; i < argc; ++i)
+  auto& domains = cdlab::bench::roundtrip_domains();
+  for (int i = 1; i < argc; ++i) {
+    // --domain-base B (ours, not Google Benchmark's): domains.hpp.
+    if (std::strcmp(argv[i], "--domain-base") == 0) {
+      int base = -1;
+      const std::string_view b(i + 1 < argc ? argv[i + 1] : "");
+      const auto [end, ec] = std::from_chars(b.data(), b.data() + b.size(), base);
+      if (ec != std::errc() || end != b.data() + b.size() || base < 0 || base > 227) {
+        std::fprintf(stderr, "bench_dds_roundtrip: --domain-base must be in 0..227, got \"%s\"\n",
+                     std::string(b.substr(0, 32)).c_str());
+        return 2;
+      }
+      domains = cdlab::bench::RoundtripDomains::from_base(base);
+      ++i;
+      continue;
+    }
     user_set |= std::strncmp(argv[i], "--benchmark_enable_random_interleaving", 38) == 0;
+    args.push_back(argv[i]);
+  }
   if (!user_set) args.push_back(interleave.data());
   int nargs = static_cast<int>(args.size());
   benchmark::Initialize(&nargs, args.data());
   const std::string exe = cdlab::orchestrator::executable_dir() + "/bench_dds_roundtrip";
-  cdlab::orchestrator::ChildProcess typed_echo_proc("typed echo", {exe, "--echo", "typed"});
-  cdlab::orchestrator::ChildProcess raw_echo_proc("raw echo", {exe, "--echo", "raw"});
-  TypedSide typed(kTypedDomain, 0);
-  if (dds_create_domain(kRawDomain, loopback.cyclone_xml().c_str()) < 0) return 2;
-  RawSide raw(kRawDomain);
+  cdlab::orchestrator::ChildProcess typed_echo_proc(
+      "typed echo", {exe, "--echo", "typed", std::to_string(domains.typed)});
+  cdlab::orchestrator::ChildProcess raw_echo_proc(
+      "raw echo", {exe, "--echo", "raw", std::to_string(domains.raw)});
+  TypedSide typed(domains.typed, 0);
+  if (dds_create_domain(domains.raw, loopback.cyclone_xml().c_str()) < 0) return 2;
+  RawSide raw(domains.raw);
   g_typed = &typed;
   g_raw = &raw;
   // Wait for discovery in both directions before timing anything.

@@ -16,37 +16,26 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <memory>
 #include <optional>
-#include <set>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/controllers/builtin.hpp"
-#include "cdlab/core/pseudo_svd.hpp"
-#include "cdlab/dds/cli_options.hpp"
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/endpoint.hpp"
-#include "cdlab/dds/waitset.hpp"
 #include "cdlab/identifier/scenario_setup.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/components.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "domains.hpp"
+#include "loop_harness.hpp"
 
 namespace {
 
 using namespace cdlab::dds;
 using cdlab::orchestrator::ChildProcess;
-
-constexpr int kLoopDomain = 203;
-constexpr int kRunDomain = 204;
-constexpr int kSecureLoopDomain = 205;
 
 /// A fresh `cdlab security init` directory for the secure variant, removed with this object.
 struct SecurityDir {
@@ -65,23 +54,16 @@ struct SecurityDir {
   ~SecurityDir() { std::filesystem::remove_all(path); }
 };
 
-// A circulant plant with the blown-film parameters c_j = exp(-(j-1)^2/8) on n points and the
-// exact model given (no bump tests), so the SVD controls every direction with a clear sign.
-std::string scenario_text(int n, double duration = 100000.0) {
-  Eigen::VectorXd c(7);
-  for (int j = 0; j < 7; ++j) c(j) = std::exp(-(j * j) / 8.0);
-  const Eigen::VectorXd gains = cdlab::core::circulant_gain_map(n, 7) * c;
-  std::ostringstream s;
-  s.precision(17);
-  s << "[scenario]\nname = \"bench-" << n << "\"\n[plant]\nn = " << n << "\nparameters = [";
-  for (int j = 0; j < 7; ++j) s << (j ? ", " : "") << c(j);
-  s << "]\n[identification]\nmode = \"given\"\nparameters = [";
-  for (int j = 0; j < 7; ++j) s << (j ? ", " : "") << c(j);
-  s << "]\ngain_radius = [";
-  for (Eigen::Index i = 0; i < gains.size(); ++i) s << (i ? ", " : "") << 0.1 * std::abs(gains(i));
-  s << "]\n[disturbance]\nrho = 0.95\nsigma = 0.38\n[run]\nduration = " << duration << "\n"
-    << "[[arms]]\nname = \"svd\"\ncontroller = \"svd\"\nconstraint_set = \"CS-1\"\n";
-  return s.str();
+// The arm's samples of the closed-loop benchmark: more than any timing takes (duration 10^5).
+constexpr unsigned long long kLoopSamples = 1000000;
+
+// The loop's scenario (bench/common/loop_harness.hpp: a circulant with the blown-film
+// parameters c_j = exp(-(j-1)^2/8) on n points and the exact model given, no bump tests).
+std::string scenario_text(int n, unsigned long long samples = kLoopSamples) {
+  cdlab::bench::LoopSettings s;
+  s.n = n;
+  s.samples = samples;
+  return cdlab::bench::scenario_text(s);
 }
 
 /// Per-sample wall times of a timed loop: reserved up front, so recording one allocates nothing.
@@ -100,104 +82,61 @@ struct SampleTimes {
   }
 };
 
-// The answer and notice timeouts of `cdlab run` (RunOptions): discovery (longer here, since a
-// secure start does the handshakes of four processes on two shared cores), answers, the
-// model and the designs. A sample that takes kSampleTimeout means the loop is not closed
-// (the orchestrator's --silence-timeout).
-constexpr auto kDiscoveryTimeout = std::chrono::seconds(60);
-constexpr auto kAnswerTimeout = std::chrono::seconds(30);
-constexpr auto kDesignTimeout = std::chrono::seconds(60);
+// A sample that takes this long means the loop is not closed (the orchestrator's
+// --silence-timeout).
 constexpr auto kSampleTimeout = std::chrono::seconds(10);
-// After the last component's first Status: its transient-local history and the rest of
-// discovery settle (the orchestrator's kHistorySettle is 200 ms; the integration harness
-// waits 300 ms). Control is volatile: a reader that has not yet matched our writer when a
-// RESET goes out never gets it.
-constexpr auto kDiscoverySettle = std::chrono::milliseconds(300);
 
-/// The closed loop of real processes driven as `cdlab run` drives an arm (docs/PROTOCOL.md,
-/// "Phases of a run"; orchestrator/src/phase_runner.cpp): the components started from the
-/// orchestrator's launch_plan (--parent-pid, the run's DDS options), a run id of its own, every
-/// component's Status before the first Control, RESET * for identification, the identifier's
-/// DONE and ProcessModel, every controller's ControllerDesign on that model, RESET * for the
-/// arm, ACTIVATE of the arm's controller at 0, START of the plant for the arm's samples, each
-/// Control answered READY by everyone it addresses. Left out: the run record, the
-/// orchestrator's own Status, and the check for another run on the partition (every start has
-/// a partition of its own).
-class Loop {
+/// The closed loop of real processes (bench/common/loop_harness.hpp), as the closed-loop
+/// benchmark reads it: AppliedInput only, one sample at a time.
+cdlab::bench::LoopSettings loop_settings(int n, const std::string& security) {
+  cdlab::bench::LoopSettings s;
+  s.n = n;
+  s.samples = kLoopSamples;
+  const auto& d = cdlab::bench::roundtrip_domains();
+  s.domain = security.empty() ? d.loop : d.secure_loop;
+  s.security = security;
+  s.name = "bench-loop";
+  s.read_profiles = false;
+  s.read_commands = false;
+  return s;
+}
+
+/// Walks a Loop's AppliedInputs one sample at a time.
+class LockstepCursor {
  public:
-  /// `security`: a `cdlab security init` directory, or empty for plain DDS.
-  Loop(int n, const std::string& security)
-      : domain_(security.empty() ? kLoopDomain : kSecureLoopDomain),
-        tag_(std::to_string(::getpid()) + "-" + std::to_string(++starts_)),
-        run_id_("bench-" + std::to_string(n) + "-" + tag_),
-        logs_(std::filesystem::temp_directory_path() / ("cdlab-bench-loop-" + tag_)),
-        scenario_(cdlab::config::parse_scenario(scenario_text(n), "<bench>")),
-        arm_(scenario_.run.arms.at(0)) {
-    dds_.domain = domain_;
-    // A partition per start: the processes of an earlier start (the library calls a benchmark
-    // several times) can never answer this one's Controls.
-    dds_.partition = "bench-loop-" + tag_;
-    dds_.network.security = security;
-    dds_.network.role = "orchestrator";
-    try {
-      up_ = bring_up();
-    } catch (const std::exception& e) {
-      up_ = fail(e.what());
-    }
-  }
+  explicit LockstepCursor(cdlab::bench::Loop& loop) : loop_(loop) {}
 
-  ~Loop() {
-    // As the end of a run: STOP *, then SHUTDOWN * and the children's exit.
-    if (participant_ && control_) {
-      try {
-        const auto stop = send(cdlab_msg_CONTROL_STOP, "*");
-        (void)await(stop, components_, std::chrono::seconds(2));
-        send(cdlab_msg_CONTROL_SHUTDOWN, "*");
-      } catch (const std::exception&) {
-        // Best effort: ~ChildProcess terminates whatever is left.
-      }
-    }
-    for (auto& c : children_)
-      if (!c.wait(std::chrono::seconds(5))) c.stop();
-    if (error_.empty()) std::filesystem::remove_all(logs_);
-  }
-
-  Loop(const Loop&) = delete;
-  Loop& operator=(const Loop&) = delete;
-
-  bool up() const { return up_; }
-  const std::string& error() const { return error_; }
-
-  /// Waits for the plant's AppliedInput of the next sample. False (error() says why) when
-  /// none comes within kSampleTimeout, or when it did not apply the arm's controller's
-  /// command: then the loop is not closed and there is nothing to measure.
+  /// Waits for the plant's AppliedInput of the next sample. False (the loop's error() says
+  /// why) when none comes within kSampleTimeout, or when it did not apply the arm's
+  /// controller's command: then the loop is not closed and there is nothing to measure.
   bool next() {
     const auto deadline = std::chrono::steady_clock::now() + kSampleTimeout;
+    auto& applied = loop_.applied();
     for (;;) {
-      while (applied_->take()) {
-        const cdlab_msg_AppliedInput& a = applied_->sample();
-        if (text(a.run_id) != run_id_ || a.k < next_k_) continue;
+      while (applied.take()) {
+        const cdlab_msg_AppliedInput& a = applied.sample();
+        if (text(a.run_id) != loop_.run_id() || a.k < next_k_) continue;
         if (a.k != next_k_) note_gap(a.k);
         constexpr unsigned kNotClosed = cdlab_msg_APPLIED_REJECTED |
                                         cdlab_msg_APPLIED_HELD_NO_OWNER |
                                         cdlab_msg_APPLIED_OPEN_LOOP;
-        if (text(a.controller_id) != arm_.controller || (a.flags & kNotClosed) != 0 ||
-            a.command._length != static_cast<std::uint32_t>(scenario_.plant.n))
-          return fail("sample " + std::to_string(a.k) + ": the plant applied no command of " +
-                      arm_.controller + " (controller_id '" + std::string(text(a.controller_id)) +
-                      "', flags " + std::to_string(a.flags) + ", " + std::string(text(a.reason)) +
-                      ")");
+        if (text(a.controller_id) != loop_.controller() || (a.flags & kNotClosed) != 0 ||
+            a.command._length != static_cast<std::uint32_t>(loop_.scenario().plant.n))
+          return loop_.fail("sample " + std::to_string(a.k) + ": the plant applied no command of " +
+                            loop_.controller() + " (controller_id '" +
+                            std::string(text(a.controller_id)) + "', flags " +
+                            std::to_string(a.flags) + ", " + std::string(text(a.reason)) + ")");
         next_k_ = a.k + 1;
         return true;
       }
-      if (next_k_ >= samples_) return fail("the arm's samples are used up");
+      if (next_k_ >= loop_.samples()) return loop_.fail("the arm's samples are used up");
       if (std::chrono::steady_clock::now() >= deadline) {
         std::string why = "no AppliedInput " + std::to_string(next_k_) + " within " +
                           std::to_string(kSampleTimeout.count()) + " s: the loop did not close";
-        if (const auto gone = lost()) why += "; " + *gone;
-        return fail(why);
+        if (const auto gone = loop_.lost()) why += "; " + *gone;
+        return loop_.fail(why);
       }
-      sample_ws_->wait(std::chrono::milliseconds(100));
+      loop_.sample_waitset().wait(std::chrono::milliseconds(100));
     }
   }
 
@@ -206,22 +145,6 @@ class Loop {
   unsigned long long missed() const { return missed_; }
 
  private:
-  struct Peer {
-    std::chrono::steady_clock::time_point first_seen;
-  };
-  struct Reply {
-    bool ready = false;
-    std::string detail;
-  };
-
-  bool fail(const std::string& why) {
-    if (error_.empty()) {
-      error_ = why + " (component logs: " + logs_.string() + ")";
-      std::fprintf(stderr, "closed loop: %s\n", error_.c_str());
-    }
-    return false;
-  }
-
   /// AppliedInput k arrived while next_k_ was due. Seen on two shared cores under heavy load;
   /// the matched count tells whether the plant's writer was lost and found again (a stalled
   /// process misses the 1 s participant lease, and a volatile reader that matches again
@@ -229,234 +152,37 @@ class Loop {
   void note_gap(unsigned long long k) {
     missed_ += k - next_k_;
     dds_subscription_matched_status_t m{};
-    (void)dds_get_subscription_matched_status(applied_->reader().get(), &m);
+    (void)dds_get_subscription_matched_status(loop_.applied().reader().get(), &m);
     std::fprintf(stderr,
                  "closed loop: AppliedInput %llu-%llu did not arrive (plant writer matched %u "
                  "time(s))\n",
                  next_k_, k - 1, m.total_count);
   }
 
-  /// A child that exited, named with its exit code; nullopt while all run.
-  std::optional<std::string> lost() {
-    for (auto& c : children_)
-      if (!c.running())
-        return "component " + c.name() + " exited (code " +
-               std::to_string(c.exit_code().value_or(-1)) + ")";
-    return std::nullopt;
-  }
-
-  /// The Control of ControlChannel::send: the run's id, the next seq, the scenario on RESET.
-  unsigned long long send(cdlab_msg_ControlCommand verb, const std::string& target,
-                          const cdlab::plant::ArmSetup* setup = nullptr,
-                          unsigned long long at_sample = 0, unsigned long long until_sample = 0) {
-    cdlab_msg_Control& c = *control_out_;
-    assign_string(c.run_id, run_id_);
-    c.seq = ++seq_;
-    c.command = verb;
-    assign_string(c.target, target);
-    assign_string(c.scenario_toml, verb == cdlab_msg_CONTROL_RESET ? scenario_.source : "");
-    c.seed = kSeed;
-    assign_string(c.arm, setup ? setup->arm : "");
-    assign_string(c.constraint_set, setup ? setup->constraint_set : "");
-    c.disturbance_on = setup && setup->disturbance_on;
-    c.noise_on = setup && setup->noise_on;
-    c.at_sample = at_sample;
-    c.until_sample = until_sample;
-    assign_string(c.controller, "");
-    control_->write(control_out_);
-    return c.seq;
-  }
-
-  /// Takes what arrived on Status, ProcessModel and ControllerDesign (of this run).
-  void pump(std::chrono::milliseconds wait) {
-    ws_->wait(wait);
-    while (status_->take()) {
-      const cdlab_msg_Status& st = status_->sample();
-      const std::string component(text(st.component));
-      if (peers_.count(component) == 0) peers_[component] = {std::chrono::steady_clock::now()};
-      if (text(st.run_id) != run_id_) continue;
-      if ((st.kind == cdlab_msg_STATUS_READY || st.kind == cdlab_msg_STATUS_FAULT) &&
-          st.control_seq > 0)
-        replies_[{component, st.control_seq}] = {st.kind == cdlab_msg_STATUS_READY,
-                                                 std::string(text(st.detail))};
-      else if (st.kind == cdlab_msg_STATUS_FAULT)
-        faults_.emplace(component, std::string(text(st.detail)));
-      else if (st.kind == cdlab_msg_STATUS_DONE)
-        done_.insert(component);
-    }
-    while (models_->take())
-      if (text(models_->sample().run_id) == run_id_)
-        model_version_ = std::max(model_version_, models_->sample().version);
-    while (designs_->take()) {
-      const cdlab_msg_ControllerDesign& d = designs_->sample();
-      if (text(d.run_id) != run_id_) continue;
-      auto& v = design_version_[std::string(text(d.component))];
-      v = std::max(v, d.model_version);
-    }
-    if (const auto gone = lost()) throw std::runtime_error(*gone);
-  }
-
-  /// The components of `who` that did not answer `seq` within `timeout`; a FAULT throws.
-  std::vector<std::string> await(unsigned long long seq, const std::vector<std::string>& who,
-                                 std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      std::vector<std::string> missing;
-      for (const auto& c : who) {
-        const auto it = replies_.find({c, seq});
-        if (it == replies_.end())
-          missing.push_back(c);
-        else if (!it->second.ready)
-          throw std::runtime_error("component " + c + " refused Control " + std::to_string(seq) +
-                                   ": " + it->second.detail);
-      }
-      if (missing.empty() || std::chrono::steady_clock::now() >= deadline) return missing;
-      pump(std::chrono::milliseconds(20));
-    }
-  }
-
-  /// RunLoop::call: send, then every component of `who` answers READY.
-  void call(const std::string& what, const std::vector<std::string>& who,
-            cdlab_msg_ControlCommand verb, const std::string& target,
-            const cdlab::plant::ArmSetup* setup = nullptr, unsigned long long at_sample = 0,
-            unsigned long long until_sample = 0) {
-    const auto missing =
-        await(send(verb, target, setup, at_sample, until_sample), who, kAnswerTimeout);
-    if (!missing.empty()) {
-      std::string names;
-      for (const auto& m : missing) names += (names.empty() ? "" : ", ") + m;
-      throw std::runtime_error("no answer to " + what + " from " + names + " within " +
-                               std::to_string(kAnswerTimeout.count()) + " s");
-    }
-  }
-
-  /// Waits until `done` holds (pumping); throws `what` after `timeout`.
-  template <class Done>
-  void wait_until(Done done, std::chrono::milliseconds timeout, const std::string& what) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!done()) {
-      if (std::chrono::steady_clock::now() >= deadline) throw std::runtime_error(what);
-      pump(std::chrono::milliseconds(20));
-    }
-  }
-
-  bool bring_up() {
-    using namespace std::chrono;
-    components_ = cdlab::orchestrator::run_components(scenario_);
-    samples_ = static_cast<unsigned long long>(cdlab::config::arm_samples(scenario_));
-    // The orchestrator's endpoints exist before its children start.
-    participant_ = std::make_unique<Participant>(dds_.domain, dds_.partition, dds_.network);
-    control_ = std::make_unique<Writer<cdlab_msg_Control>>(*participant_);
-    status_ = std::make_unique<Subscription<cdlab_msg_Status>>(*participant_);
-    models_ = std::make_unique<Subscription<cdlab_msg_ProcessModel>>(*participant_);
-    designs_ = std::make_unique<Subscription<cdlab_msg_ControllerDesign>>(*participant_);
-    applied_ = std::make_unique<Subscription<cdlab_msg_AppliedInput>>(*participant_);
-    // Two wait sets: a read condition stays triggered while its reader holds samples, and
-    // Status is not drained while the loop is timed (a wait set over it would spin there).
-    ws_ = std::make_unique<WaitSet>(*participant_);
-    ws_->attach_each(1, {status_->condition(), models_->condition(), designs_->condition()});
-    sample_ws_ = std::make_unique<WaitSet>(*participant_);
-    sample_ws_->attach(applied_->condition(), 1);
-
-    std::filesystem::create_directories(logs_);
-    for (const auto& c :
-         cdlab::orchestrator::launch_plan(scenario_, cdlab::orchestrator::executable_dir(), dds_))
-      children_.emplace_back(c.id, c.argv, (logs_ / (c.id + ".log")).string());
-
-    // Discovery: every component's Status, then the settle.
-    const auto found = [&] {
-      for (const auto& c : components_)
-        if (peers_.count(c) == 0) return false;
-      return true;
-    };
-    wait_until(found, kDiscoveryTimeout, "not every component sent a Status within 60 s");
-    auto last = steady_clock::time_point{};
-    for (const auto& c : components_) last = std::max(last, peers_[c].first_seen);
-    while (steady_clock::now() - last < kDiscoverySettle) pump(milliseconds(20));
-    if (!control_->wait_for_readers(static_cast<std::uint32_t>(components_.size()),
-                                    duration_cast<milliseconds>(kAnswerTimeout)))
-      throw std::runtime_error("the Control writer did not match every component");
-
-    // Identification (mode "given": the identifier publishes the model at its RESET).
-    const cdlab::plant::ArmSetup identification = cdlab::plant::identification_setup(scenario_);
-    call("RESET for identification", components_, cdlab_msg_CONTROL_RESET, "*", &identification);
-    wait_until([&] { return done_.count("identifier") > 0 && model_version_ > 0; },
-               duration_cast<milliseconds>(kAnswerTimeout),
-               "the identifier published no model (or no DONE) within 30 s");
-    for (const auto& [name, spec] : scenario_.controllers)
-      wait_until(
-          [&, name = name] {
-            if (const auto f = faults_.find(name); f != faults_.end())
-              throw std::runtime_error("component " + name + " has no design: " + f->second);
-            const auto d = design_version_.find(name);
-            return d != design_version_.end() && d->second >= model_version_;
-          },
-          duration_cast<milliseconds>(kDesignTimeout),
-          "component " + name + " published no ControllerDesign for model version " +
-              std::to_string(model_version_) + " within 60 s");
-
-    // The arm.
-    const cdlab::plant::ArmSetup arm = cdlab::plant::arm_setup(scenario_, arm_);
-    call("RESET for arm " + arm_.name, components_, cdlab_msg_CONTROL_RESET, "*", &arm);
-    call("ACTIVATE at sample 0", {arm_.controller}, cdlab_msg_CONTROL_ACTIVATE, arm_.controller,
-         nullptr, 0);
-    call("START", {"plant"}, cdlab_msg_CONTROL_START, "plant", nullptr, 0, samples_);
-    return true;
-  }
-
-  static constexpr std::uint64_t kSeed = 1;
-  static inline int starts_ = 0;
-
-  int domain_;
-  std::string tag_, run_id_;
-  std::filesystem::path logs_;
-  cdlab::dds::DdsOptions dds_;
-  cdlab::config::Scenario scenario_;
-  cdlab::config::ArmSpec arm_;
-  std::vector<std::string> components_;
-  unsigned long long samples_ = 0;
-  // Declared before the DDS entities (as in RunLoop): ~Loop waits for them first.
-  std::vector<ChildProcess> children_;
-  std::unique_ptr<Participant> participant_;
-  std::unique_ptr<Writer<cdlab_msg_Control>> control_;
-  Sample<cdlab_msg_Control> control_out_;
-  std::unique_ptr<Subscription<cdlab_msg_Status>> status_;
-  std::unique_ptr<Subscription<cdlab_msg_ProcessModel>> models_;
-  std::unique_ptr<Subscription<cdlab_msg_ControllerDesign>> designs_;
-  std::unique_ptr<Subscription<cdlab_msg_AppliedInput>> applied_;
-  std::unique_ptr<WaitSet> ws_;
-  std::unique_ptr<WaitSet> sample_ws_;
-  unsigned long long seq_ = 0;
-  std::map<std::string, Peer> peers_;
-  std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
-  std::map<std::string, std::string> faults_;
-  std::set<std::string> done_;
-  std::uint32_t model_version_ = 0;
-  std::map<std::string, std::uint32_t> design_version_;
+  cdlab::bench::Loop& loop_;
   unsigned long long next_k_ = 0;
   unsigned long long missed_ = 0;
-  bool up_ = false;
-  std::string error_;
 };
 
 /// Samples before the timing: the start-up transient of discovery and the first designs.
 constexpr int kWarmUpSamples = 20;
 
 void measure(benchmark::State& state, const std::string& security) {
-  Loop loop(static_cast<int>(state.range(0)), security);
+  cdlab::bench::Loop loop(loop_settings(static_cast<int>(state.range(0)), security));
   if (!loop.up()) {
     state.SkipWithError(("the loop did not come up: " + loop.error()).c_str());
     return;
   }
+  LockstepCursor cursor(loop);
   for (int i = 0; i < kWarmUpSamples; ++i)
-    if (!loop.next()) {
+    if (!cursor.next()) {
       state.SkipWithError(loop.error().c_str());
       return;
     }
   SampleTimes times(static_cast<std::size_t>(state.max_iterations));
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (!loop.next()) {
+    if (!cursor.next()) {
       state.SkipWithError(loop.error().c_str());
       break;
     }
@@ -465,7 +191,7 @@ void measure(benchmark::State& state, const std::string& security) {
   state.counters["n"] = static_cast<double>(state.range(0));
   state.counters["median_us"] = times.quantile(0.5);
   state.counters["p99_us"] = times.quantile(0.99);
-  state.counters["missed"] = static_cast<double>(loop.missed());
+  state.counters["missed"] = static_cast<double>(cursor.missed());
 }
 
 void BM_ClosedLoopSampleOverDds(benchmark::State& state) { measure(state, {}); }
@@ -539,7 +265,7 @@ void BM_WholeRunPaper5x5(benchmark::State& state) {
   for (auto _ : state) {
     ChildProcess run("cdlab",
                      {bin + "/cdlab", "run", "paper-5x5", "--out", out.string(), "--domain",
-                      std::to_string(kRunDomain)},
+                      std::to_string(cdlab::bench::roundtrip_domains().run)},
                      "/dev/null");
     const auto rc = run.wait(std::chrono::seconds(300));
     if (!rc || *rc != 0) {
@@ -592,12 +318,14 @@ long long record_samples(const std::filesystem::path& db) {
 void BM_RunSampleOverDds(benchmark::State& state) {
   const bool secure = state.range(0) != 0;
   constexpr double kDuration = 500.0;  // time units; the samples are counted in the record
+  constexpr double kSampleTime = 0.1;  // LoopSettings::sample_time
   const std::string bin = cdlab::orchestrator::executable_dir();
   const auto dir =
       std::filesystem::temp_directory_path() / ("cdlab-bench-run-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto scenario = dir / "bench.toml";
-  std::ofstream(scenario) << scenario_text(45, kDuration);
+  std::ofstream(scenario) << scenario_text(
+      45, static_cast<unsigned long long>(std::llround(kDuration / kSampleTime)));
   std::optional<SecurityDir> security;
   if (secure) {
     security.emplace();
@@ -615,7 +343,7 @@ void BM_RunSampleOverDds(benchmark::State& state) {
                                   "--out",
                                   (dir / "run").string(),
                                   "--domain",
-                                  std::to_string(kSecureLoopDomain + 1)};
+                                  std::to_string(cdlab::bench::roundtrip_domains().secure_run)};
     if (secure) argv.insert(argv.end(), {"--security", security->path.string()});
     ChildProcess run("cdlab", argv, (dir / "cdlab.log").string());
     const auto rc = run.wait(std::chrono::seconds(600));
@@ -630,7 +358,7 @@ void BM_RunSampleOverDds(benchmark::State& state) {
   // start-up, identification and the writing of the run folder.
   if (arm_seconds > 0)
     state.counters["arm_samples_per_s"] =
-        static_cast<double>(state.iterations()) * kDuration / 0.1 / arm_seconds;
+        static_cast<double>(state.iterations()) * kDuration / kSampleTime / arm_seconds;
   state.counters["samples"] =
       static_cast<double>(samples) / static_cast<double>(state.iterations());
   state.counters["us_per_sample"] =

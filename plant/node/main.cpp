@@ -2,8 +2,9 @@
 // orchestrator; with --scenario it arms itself at start (and with --start also starts the
 // clock) so it can run standalone against any controller.
 //
-// Exit codes: 0 on SHUTDOWN or SIGINT/SIGTERM; 1 on an unrecoverable DDS error; 2 on a
-// malformed option or scenario (the message names the option or the scenario key).
+// Exit codes: 0 on SHUTDOWN or SIGINT/SIGTERM; 1 on an unrecoverable DDS error (or a --timeline
+// file that could not be written at exit); 2 on a malformed option or scenario (the message
+// names the option or the scenario key).
 
 #include <sched.h>
 #include <sys/mman.h>
@@ -16,6 +17,7 @@
 #include <string>
 
 #include "cdlab/dds/cli_options.hpp"
+#include "cdlab/dds/sample_timeline.hpp"
 #include "plant_node.hpp"
 
 namespace {
@@ -61,6 +63,7 @@ int main(int argc, char** argv) {
   std::string run_id = "standalone";
   bool start = false;
   int rt_priority = 0;
+  std::string timeline_path;
   cdlab::dds::add_dds_options(app, options.dds, "plant");
   app.add_option("--id", options.id, "component id on Status")->capture_default_str();
   app.add_flag("--realtime", options.realtime,
@@ -84,6 +87,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--run-id", run_id, "standalone: run id")->capture_default_str();
   app.add_flag("--start", start, "standalone: start the clock at once (needs --scenario)");
+  app.add_option("--timeline", timeline_path,
+                 "benchmarking aid: write the instants of each lockstep sample (CLOCK_MONOTONIC) "
+                 "to this file at exit (bench_timeline, bench/README.md)");
   app.callback([&] {
     if (start && scenario_name.empty()) throw CLI::ValidationError("--start", "needs --scenario");
   });
@@ -93,6 +99,16 @@ int main(int argc, char** argv) {
   if (rt_priority > 0) {
     if (const std::string why = enter_realtime_scheduling(rt_priority); !why.empty()) {
       std::fprintf(stderr, "cdlab-plant: %s\n", why.c_str());
+      return 2;
+    }
+  }
+
+  std::optional<cdlab::dds::TimelineRecorder> timeline;
+  if (!timeline_path.empty()) {
+    try {
+      timeline.emplace(timeline_path, "plant");
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "cdlab-plant: %s\n", e.what());
       return 2;
     }
   }
@@ -117,6 +133,7 @@ int main(int argc, char** argv) {
 
   try {
     PlantNode node(options);
+    if (timeline) node.set_timeline(&timeline->timeline());
     if (scenario) {
       const std::uint64_t s = seed.value_or(scenario->run.seed);
       try {
@@ -131,7 +148,9 @@ int main(int argc, char** argv) {
       }
       if (start) node.start();
     }
-    return node.run();
+    const int rc = node.run();
+    if (timeline) timeline->flush();
+    return rc;
   } catch (const cdlab::dds::DdsError& e) {
     std::fprintf(stderr, "cdlab-plant: DDS: %s\n", e.what());
     return 1;

@@ -207,7 +207,9 @@ void PlantNode::publish_profile(bool repeat) {
   if (p.sample() == 0) dds::assign(profile_->limited, no_limits_);
   // For k > 0, `limited` was set by finish_step for the input just applied.
   profile_->repeat = repeat;
+  if (timeline_ && !repeat) timeline_->mark(dds::TimelineEvent::profile_write, profile_->k);
   profile_writer_.write(profile_);
+  if (timeline_ && !repeat) timeline_->mark(dds::TimelineEvent::profile_written, profile_->k);
   last_profile_ = Clock::now();
   if (repeat) repeated_k_ = static_cast<long long>(p.sample());
 }
@@ -220,7 +222,9 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   dds::assign(applied_->u, p.applied_input());
   applied_->flags = flags;
   dds::assign_string(applied_->reason, reason);
+  if (timeline_) timeline_->mark(dds::TimelineEvent::applied_write, applied_->k);
   applied_writer_.write(applied_);
+  if (timeline_) timeline_->mark(dds::TimelineEvent::applied_written, applied_->k);
   if (until_ > 0 && applied_->k + 1 >= until_) {
     // The arm's last sample is applied: nothing past it is produced (the orchestrator owns
     // the end).
@@ -244,6 +248,7 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
     status(cdlab_msg_STATUS_HEARTBEAT, "fault", why);
     return;
   }
+  if (timeline_) timeline_->mark(dds::TimelineEvent::integrated, applied_->k);
   set_sample(static_cast<unsigned long long>(p.sample()));
   // Profile k + 1 carries the input held on [t_k, t_k+1) and its limit mask.
   profile_->limited._length = applied_->limited._length;
@@ -261,6 +266,7 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
 void PlantNode::step_with(const Eigen::Ref<const Eigen::VectorXd>& command,
                           const char* controller_id, unsigned long long command_k) {
   const auto& r = plant_->apply(command);
+  if (timeline_) timeline_->mark(dds::TimelineEvent::limits_done, command_k);
   std::uint32_t flags = 0;
   if (r.info.minmax_clipped) flags |= cdlab_msg_APPLIED_MINMAX_CLIPPED;
   if (r.info.bending_enforced) flags |= cdlab_msg_APPLIED_BENDING_ENFORCED;
@@ -339,6 +345,10 @@ void PlantNode::lockstep_commands() {
     }
     if (kc == k) {
       holding_ = false;
+      if (timeline_) {
+        timeline_->mark_at(dds::TimelineEvent::plant_wake, kc, wake_ns_);
+        timeline_->mark(dds::TimelineEvent::command_taken, kc);
+      }
       step_with(dds::view(last_command().u), who, kc);
       continue;
     }
@@ -632,6 +642,7 @@ std::chrono::nanoseconds PlantNode::wait_budget() const {
 }
 
 void PlantNode::on_wake() {
+  if (timeline_) wake_ns_ = dds::SampleTimeline::now();
   // Before any command is taken: who may steer (Controls are written before the START or
   // RESUME that lets the commands come).
   observe_controls();

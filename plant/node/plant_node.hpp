@@ -42,6 +42,7 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/component.hpp"
+#include "cdlab/dds/sample_timeline.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
 
@@ -120,6 +121,8 @@ class PlantNode : public dds::Component {
            const std::string& run_id);
   /// Starts the clock as START would (Profile 0); until_sample 0: no end. Requires arm().
   void start(unsigned long long until_sample = 0);
+  /// --timeline: the instants of each lockstep sample go to `t` (null: none, the default).
+  void set_timeline(dds::SampleTimeline* t) { timeline_ = t; }
 
  protected:
   std::string state() const override;
@@ -211,6 +214,9 @@ class PlantNode : public dds::Component {
   bool reported_ = true;        // the arm's refusals were reported (or there were none)
   std::string refused_reason_;  // real time: why the next tick holds (a refused command)
   bool refused_pending_ = false;
+
+  dds::SampleTimeline* timeline_ = nullptr;  // --timeline (bench_timeline); null when off
+  std::int64_t wake_ns_ = 0;                 // its instant of the current wake-up
 };
 
 }  // namespace cdlab::plant_node

@@ -52,6 +52,11 @@ foreach(t identifier controller)
   add_dependencies(integration_${t} cdlab-plant cdlab-identifier cdlab-controller)
 endforeach()
 
+# ---- --timeline of cdlab-plant and cdlab-controller (bench_timeline's recorder), domain 211
+cdlab_integration_test(integration_timeline 211 timeline_test.cpp)
+target_link_libraries(integration_timeline PRIVATE cdlab_dds cdlab_plant_setup cdlab_config)
+add_dependencies(integration_timeline cdlab-plant cdlab-identifier cdlab-controller)
+
 # ---- orchestrator (domain ids 50-59)
 cdlab_integration_test(integration_orchestrator 50 orchestrator_test.cpp)
 target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment SQLite::SQLite3

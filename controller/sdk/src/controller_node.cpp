@@ -41,6 +41,7 @@
 #include "cdlab/dds/command_writer.hpp"
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/convert.hpp"
+#include "cdlab/dds/sample_timeline.hpp"
 #include "cdlab/sdk/controller_node.hpp"
 
 namespace cdlab::sdk {
@@ -63,8 +64,10 @@ bool same_content(const core::ProcessModel& a, const core::ProcessModel& b) {
 class ControllerNode : public dds::Component {
  public:
   ControllerNode(const core::ControllerRegistry& registry, std::string kind, const std::string& id,
-                 std::int32_t strength, const dds::DdsOptions& options)
+                 std::int32_t strength, const dds::DdsOptions& options,
+                 dds::SampleTimeline* timeline = nullptr)
       : Component(id, options),
+        timeline_(timeline),
         registry_(registry),
         kind_(std::move(kind)),
         models_(participant()),
@@ -157,8 +160,12 @@ class ControllerNode : public dds::Component {
   void on_shutdown() override { commands_.release(); }
 
   void on_wake() override {
+    if (timeline_) wake_ns_ = dds::SampleTimeline::now();
     while (models_.take()) guarded("ProcessModel", [&] { on_model(models_.sample()); });
-    while (profiles_.take()) on_profile(profiles_.sample());
+    while (profiles_.take()) {
+      if (timeline_) taken_ns_ = dds::SampleTimeline::now();
+      on_profile(profiles_.sample());
+    }
   }
 
  private:
@@ -235,6 +242,10 @@ class ControllerNode : public dds::Component {
       seen_ = true;
       seen_k_ = p.k;
       set_sample(p.k);
+      if (timeline_) {
+        timeline_->mark_at(dds::TimelineEvent::controller_wake, p.k, wake_ns_);
+        timeline_->mark_at(dds::TimelineEvent::profile_taken, p.k, taken_ns_);
+      }
     }
     answer();
   }
@@ -262,9 +273,13 @@ class ControllerNode : public dds::Component {
       core_->step(y_, u_applied_, limited_, u_next_);
     });
     if (!ok) return;
+    if (timeline_) timeline_->mark(dds::TimelineEvent::step_done, seen_k_);
     commands_.write(seen_k_, u_next_);
+    if (timeline_) timeline_->mark(dds::TimelineEvent::command_written, seen_k_);
   }
 
+  dds::SampleTimeline* timeline_;  // --timeline (bench_timeline); null when off
+  std::int64_t wake_ns_ = 0, taken_ns_ = 0;
   const core::ControllerRegistry& registry_;
   std::string kind_;
   std::optional<config::Scenario> scenario_;
@@ -338,6 +353,7 @@ int run_controller_node(int argc, char** argv, const core::ControllerRegistry& r
   std::string id;
   int strength = 10;
   std::string check_path;
+  std::string timeline_path;
   if (kinds.size() > 1)
     app.add_option("--controller", kind, "controller kind to serve")
         ->required()
@@ -348,13 +364,28 @@ int run_controller_node(int argc, char** argv, const core::ControllerRegistry& r
       ->capture_default_str();
   app.add_option("--check-scenario", check_path,
                  "validate [controllers.ID] of this scenario file with this controller and exit");
+  app.add_option("--timeline", timeline_path,
+                 "benchmarking aid: write the instants of each lockstep sample (CLOCK_MONOTONIC) "
+                 "to this file at exit (bench_timeline, bench/README.md)");
   dds::add_dds_options(app, dds, "controller");
   if (const auto rc = dds::parse_command_line(app, argc, argv, program, &dds)) return *rc;
   if (id.empty()) id = kind;
   if (!check_path.empty()) return check_scenario(registry, kind, id, check_path, program);
+  std::optional<dds::TimelineRecorder> timeline;
+  if (!timeline_path.empty()) {
+    try {
+      timeline.emplace(timeline_path, "controller");
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "%s: %s\n", program.c_str(), e.what());
+      return 2;
+    }
+  }
   try {
-    ControllerNode node(registry, kind, id, strength, dds);
-    return node.run();
+    ControllerNode node(registry, kind, id, strength, dds,
+                        timeline ? &timeline->timeline() : nullptr);
+    const int rc = node.run();
+    if (timeline) timeline->flush();
+    return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", program.c_str(), e.what());
     return 1;

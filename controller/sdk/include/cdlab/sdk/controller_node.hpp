@@ -24,8 +24,10 @@
 //
 // Flags: --id (component id = the scenario's [controllers.ID]; default the kind), --strength
 // (ownership strength; default 10), --check-scenario FILE (validate [controllers.ID] of that
-// scenario with this controller and exit: 0 valid, 2 not), the DDS options of every cdlab
-// executable (--domain, --partition, --dds-interface, --dds-peer, --dds-config). Exit codes:
+// scenario with this controller and exit: 0 valid, 2 not), --timeline FILE (a benchmarking
+// aid: the instants of each lockstep sample, written at exit; bench/README.md), the DDS
+// options of every cdlab executable (--domain, --partition, --dds-interface, --dds-peer,
+// --dds-config). Exit codes:
 // 0 on SHUTDOWN or SIGINT/SIGTERM, 1 when DDS fails, 2 on a bad option.
 
 #include <string>

@@ -1,15 +1,20 @@
 #pragma once
 // The closed loop of real cdlab-plant, cdlab-identifier and cdlab-controller (svd) processes,
-// brought up as bench/dds/closed_loop.cpp does (and as `cdlab run` drives an arm, docs/
-// PROTOCOL.md "Phases of a run"): the orchestrator's launch_plan (--parent-pid, the run's DDS
-// options, pinned to loopback by the default NetworkSettings), every component's Status, RESET
-// for identification (mode "given": the model at once), every ControllerDesign, RESET for the
-// arm, ACTIVATE svd at 0, START of the plant until the arm's last sample. This process plays
-// the orchestrator; what it leaves out is the run record and its own Status.
+// brought up as `cdlab run` drives an arm (docs/PROTOCOL.md "Phases of a run";
+// orchestrator/src/phase_runner.cpp): the components started from the orchestrator's
+// launch_plan (--parent-pid, the run's DDS options, pinned to loopback by the default
+// NetworkSettings), a run id and a partition of its own per start (the processes of an earlier
+// start can never answer this one's Controls), every component's Status before the first
+// Control, RESET for identification (mode "given": the model at once), every ControllerDesign,
+// RESET for the arm, ACTIVATE svd at 0, START of the plant until the arm's last sample, each
+// Control answered READY by everyone it addresses. This process plays the orchestrator; what
+// it leaves out is the run record, its own Status and the check for another run on the
+// partition.
 //
-// Shared by bench_realtime (the plant started with --realtime --speed S) and bench_memory
-// (lockstep). The scenario is a circulant with the blown-film parameters and the exact model
-// given, so the SVD controls every direction.
+// Shared by every benchmark of the loop of processes: bench_dds_roundtrip's closed-loop
+// sample (plain and with DDS Security), bench_timeline, bench_realtime (the plant started
+// with --realtime --speed S) and bench_memory. The scenario is a circulant with the
+// blown-film parameters and the exact model given, so the SVD controls every direction.
 
 #include <unistd.h>
 
@@ -41,11 +46,17 @@ namespace cdlab::bench {
 
 struct LoopSettings {
   int n = 45;
-  double sample_time = 0.1;             ///< plant.sample_time, time units
-  unsigned long long samples = 0;       ///< the arm's samples (START until_sample)
-  int domain = 207;                     // 0..230 (cdlab::dds::Participant)
-  std::vector<std::string> plant_args;  ///< appended to cdlab-plant's argv (e.g. --realtime)
-  std::string name = "bench";           ///< prefix of the partition, run id and log folder
+  double sample_time = 0.1;                  ///< plant.sample_time, time units
+  unsigned long long samples = 0;            ///< the arm's samples (START until_sample)
+  int domain = 207;                          // 0..230 (cdlab::dds::Participant)
+  std::vector<std::string> plant_args;       ///< appended to cdlab-plant's argv (e.g. --realtime)
+  std::vector<std::string> controller_args;  ///< appended to the arm's controller's argv
+  std::string name = "bench";                ///< prefix of the partition, run id and log folder
+  std::string security;  ///< a `cdlab security init` directory; empty: plain DDS
+  // The sample readers of this process besides AppliedInput. The orchestrator's sample joiner
+  // reads Profile and AppliedInput; every reader is one more send per sample for the plant.
+  bool read_profiles = true;
+  bool read_commands = true;
 
   void validate() const {
     if (n < 5 || n > 100000)
@@ -82,7 +93,7 @@ class Loop {
 
   explicit Loop(LoopSettings settings)
       : settings_((settings.validate(), std::move(settings))),
-        tag_(std::to_string(::getpid())),
+        tag_(std::to_string(::getpid()) + "-" + std::to_string(++starts_)),
         run_id_(settings_.name + "-" + std::to_string(settings_.n) + "-" + tag_),
         logs_(std::filesystem::temp_directory_path() / ("cdlab-" + settings_.name + "-" + tag_)),
         scenario_(config::parse_scenario(scenario_text(settings_), "<bench>")),
@@ -90,6 +101,7 @@ class Loop {
     dds_.domain = settings_.domain;
     dds_.partition = settings_.name + "-" + tag_;
     dds_.network.role = "orchestrator";
+    dds_.network.security = settings_.security;
     try {
       bring_up();
       up_ = true;
@@ -124,10 +136,13 @@ class Loop {
   const config::Scenario& scenario() const { return scenario_; }
   std::vector<orchestrator::ChildProcess>& children() { return children_; }
   dds::Subscription<cdlab_msg_AppliedInput>& applied() { return *applied_; }
-  dds::Subscription<cdlab_msg_ActuatorCommand>& commands() { return *commands_; }
-  dds::Subscription<cdlab_msg_Profile>& profiles() { return *profiles_; }
-  /// Wakes when AppliedInput, ActuatorCommand or Profile holds samples (take them all: the
-  /// Profile and AppliedInput readers keep everything, as the orchestrator's do).
+  /// Only with settings.read_commands (else std::logic_error).
+  dds::Subscription<cdlab_msg_ActuatorCommand>& commands() { return *present(commands_); }
+  bool profiles_read() const { return profiles_ != nullptr; }
+  /// Only with settings.read_profiles (else std::logic_error).
+  dds::Subscription<cdlab_msg_Profile>& profiles() { return *present(profiles_); }
+  /// Wakes when AppliedInput, ActuatorCommand or Profile (those read) holds samples (take
+  /// them all: a read condition stays triggered while its reader holds samples).
   dds::WaitSet& sample_waitset() { return *sample_ws_; }
 
   /// Records `why` (the first one wins) with where the component logs are kept; false.
@@ -154,6 +169,12 @@ class Loop {
     std::string detail;
   };
 
+  template <class P>
+  static P& present(P& p) {
+    if (!p) throw std::logic_error("this loop was set up without that reader (LoopSettings)");
+    return p;
+  }
+
   unsigned long long send(cdlab_msg_ControlCommand verb, const std::string& target,
                           const plant::ArmSetup* setup = nullptr, unsigned long long at_sample = 0,
                           unsigned long long until_sample = 0) {
@@ -179,7 +200,7 @@ class Loop {
     ws_->wait(wait);
     while (status_->take()) {
       const cdlab_msg_Status& st = status_->sample();
-      const std::string component(dds::text(st.component));
+      const std::string component(dds::text(st.component_id));
       if (first_seen_.count(component) == 0)
         first_seen_[component] = std::chrono::steady_clock::now();
       if (dds::text(st.run_id) != run_id_) continue;
@@ -198,7 +219,7 @@ class Loop {
     while (designs_->take()) {
       const cdlab_msg_ControllerDesign& d = designs_->sample();
       if (dds::text(d.run_id) != run_id_) continue;
-      auto& v = design_version_[std::string(dds::text(d.component))];
+      auto& v = design_version_[std::string(dds::text(d.component_id))];
       v = std::max(v, d.model_version);
     }
     if (const auto gone = lost()) throw std::runtime_error(*gone);
@@ -254,19 +275,26 @@ class Loop {
     models_ = std::make_unique<dds::Subscription<cdlab_msg_ProcessModel>>(*participant_);
     designs_ = std::make_unique<dds::Subscription<cdlab_msg_ControllerDesign>>(*participant_);
     applied_ = std::make_unique<dds::Subscription<cdlab_msg_AppliedInput>>(*participant_);
-    commands_ = std::make_unique<dds::Subscription<cdlab_msg_ActuatorCommand>>(*participant_);
-    profiles_ = std::make_unique<dds::Subscription<cdlab_msg_Profile>>(*participant_);
-    // Two wait sets (as in closed_loop.cpp): Status is not drained while the loop is timed.
+    if (settings_.read_commands)
+      commands_ = std::make_unique<dds::Subscription<cdlab_msg_ActuatorCommand>>(*participant_);
+    if (settings_.read_profiles)
+      profiles_ = std::make_unique<dds::Subscription<cdlab_msg_Profile>>(*participant_);
+    // Two wait sets: a read condition stays triggered while its reader holds samples, and
+    // Status is not drained while the loop is timed (a wait set over it would spin there).
     ws_ = std::make_unique<dds::WaitSet>(*participant_);
     ws_->attach_each(1, {status_->condition(), models_->condition(), designs_->condition()});
     sample_ws_ = std::make_unique<dds::WaitSet>(*participant_);
-    sample_ws_->attach_each(
-        1, {applied_->condition(), commands_->condition(), profiles_->condition()});
+    sample_ws_->attach(applied_->condition(), 1);
+    if (commands_) sample_ws_->attach(commands_->condition(), 2);
+    if (profiles_) sample_ws_->attach(profiles_->condition(), 3);
 
     std::filesystem::create_directories(logs_);
     for (auto c : orchestrator::launch_plan(scenario_, orchestrator::executable_dir(), dds_)) {
       if (c.id == "plant")
         c.argv.insert(c.argv.end(), settings_.plant_args.begin(), settings_.plant_args.end());
+      if (c.id == arm_.controller)
+        c.argv.insert(c.argv.end(), settings_.controller_args.begin(),
+                      settings_.controller_args.end());
       children_.emplace_back(c.id, c.argv, (logs_ / (c.id + ".log")).string());
     }
 
@@ -307,12 +335,17 @@ class Loop {
     call("START", {"plant"}, cdlab_msg_CONTROL_START, "plant", nullptr, 0, samples_);
   }
 
-  // The timeouts of closed_loop.cpp (RunOptions' answer and notice timeouts; discovery
-  // longer, as two shared cores may be busy).
+  // The answer and notice timeouts of `cdlab run` (RunOptions); discovery longer, since a
+  // secure start does the handshakes of four processes on two shared cores.
   static constexpr auto kDiscoveryTimeout = std::chrono::seconds(60);
   static constexpr auto kAnswerTimeout = std::chrono::seconds(30);
   static constexpr auto kDesignTimeout = std::chrono::seconds(60);
+  // After the last component's first Status: its transient-local history and the rest of
+  // discovery settle (the orchestrator's kHistorySettle is 200 ms; the integration harness
+  // waits 300 ms). Control is volatile: a reader that has not yet matched our writer when a
+  // RESET goes out never gets it.
   static constexpr auto kDiscoverySettle = std::chrono::milliseconds(300);
+  static inline int starts_ = 0;  // several loops in one process (Google Benchmark's calls)
 
   LoopSettings settings_;
   std::string tag_, run_id_;
