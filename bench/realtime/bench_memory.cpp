@@ -6,9 +6,20 @@
 // Growth after the warm-up is what the issue asks to be zero; it is printed per process as
 // the difference (last checkpoint - warm-up) and as the least-squares slope over the
 // checkpoints, in KiB per 10^4 samples, with the samples actually run (the default is 10^5;
-// at ~24 ms per sample that is ~40 min).
+// at ~0.7 ms per sample that is ~75 s).
+//
+// RSS alone is a sawtooth, not a level: Cyclone DDS receives into 1 MiB buffers
+// (Sizing/ReceiveBufferSize) that it fills sequentially whenever a message outlives its receive
+// (discovery, asynchronous delivery) and replaces only when full, so each process touches the
+// pages of its current buffer at the rate of that traffic (~6 KiB/s here, one buffer in
+// 2-3 min) and drops them when the next one comes (bench/README.md). What tells a leak from that
+// is the peak: the highest RSS read in the second half of the run against the highest in the
+// first, equal once a buffer has cycled in the first half (a run of at least ~6 min). The
+// readings, not VmHWM: the kernel updates the high-water mark lazily (measured: VmHWM fell
+// below an RSS read earlier).
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -195,16 +206,22 @@ int main(int argc, char** argv) {
   std::printf(
       "\nmeasured %.0f samples after warm-up (of %llu asked) in %.1f s, %.1f ms per sample\n", ran,
       samples, s, 1e3 * s / std::max(1.0, ran));
-  std::printf("%-28s %12s %12s %12s %18s %16s\n", "process", "RSS warm KiB", "RSS last KiB",
-              "growth KiB", "slope KiB/1e4 smp", "HWM growth KiB");
+  std::printf("%-28s %12s %12s %12s %18s %16s %17s %17s\n", "process", "RSS warm KiB",
+              "RSS last KiB", "growth KiB", "slope KiB/1e4 smp", "HWM growth KiB",
+              "peak 1st half KiB", "peak 2nd half KiB");
   for (std::size_t p = 0; p < names.size(); ++p) {
     std::vector<double> rss;
     for (const auto& r : readings) rss.push_back(static_cast<double>(r[p].rss_kib));
     const Memory& first = readings.front()[p];
     const Memory& last = readings.back()[p];
-    std::printf("%-28s %12ld %12ld %12ld %18.1f %16ld\n", names[p].c_str(), first.rss_kib,
-                last.rss_kib, last.rss_kib - first.rss_kib, slope(at, rss) * 1e4,
-                last.hwm_kib - first.hwm_kib);
+    long peak_first = -1, peak_second = -1;
+    for (std::size_t i = 0; i < readings.size(); ++i) {
+      long& peak = at[i] <= ran / 2 ? peak_first : peak_second;
+      peak = std::max(peak, readings[i][p].rss_kib);
+    }
+    std::printf("%-28s %12ld %12ld %12ld %18.1f %16ld %17ld %17ld\n", names[p].c_str(),
+                first.rss_kib, last.rss_kib, last.rss_kib - first.rss_kib, slope(at, rss) * 1e4,
+                last.hwm_kib - first.hwm_kib, peak_first, peak_second);
   }
   return 0;
 }
