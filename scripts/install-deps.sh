@@ -3,6 +3,8 @@
 # again; it only asks apt for what is missing. Used by the README and by .ci/run alike.
 #   scripts/install-deps.sh            build, test and run dependencies
 #   scripts/install-deps.sh --system   also Docker, docker-compose and debootstrap (system tests)
+#   scripts/install-deps.sh --no-interop   without Fast DDS and fastddsgen (a Java program),
+#                                      which only tests/interop needs (the docker images)
 set -euo pipefail
 
 packages=(
@@ -14,10 +16,23 @@ packages=(
   libslicot-dev
   gnuplot-nox iproute2 procps clang-format python3
   openssl tcpdump
-  libfastrtps-dev fastddsgen     # a second DDS implementation: tests/interop (ctest -R interop)
   parallel                       # GNU parallel: the sharding example of docs/STUDIES.md
 )
-if [[ "${1:-}" == "--system" ]]; then
+system=0
+interop=1
+for arg in "$@"; do
+  case "$arg" in
+    --system) system=1 ;;
+    --no-interop) interop=0 ;;
+    *) echo "install-deps: unknown option $arg (--system, --no-interop)" >&2; exit 2 ;;
+  esac
+done
+if ((interop)); then
+  # A second DDS implementation: tests/interop (ctest -R interop) builds a Fast DDS reader and
+  # controller from idl/cdlab.idl with fastddsgen.
+  packages+=(libfastrtps-dev fastddsgen)
+fi
+if ((system)); then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.
   packages+=(docker.io docker-compose debootstrap apparmor cgroupfs-mount nftables)
 fi
@@ -33,5 +48,8 @@ fi
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 echo "install-deps: installing ${missing[*]}"
+# Slim Debian images leave out /usr/share/man; the JRE fastddsgen pulls in fails to configure
+# without its man1 folder (update-alternatives links a man page there).
+$SUDO mkdir -p /usr/share/man/man1
 $SUDO apt-get update -q
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
