@@ -304,7 +304,8 @@ void PlantNode::step_held(std::uint32_t flags, const char* reason) {
 bool PlantNode::take_command() {
   dds_sample_info_t info;
   while (commands_.take(info)) {
-    if (run_id() != text_or_empty(last_command().run_id)) continue;  // another run's data
+    // Compared as views: a std::string of the id would allocate on every sample (ids > 15 chars).
+    if (std::string_view(run_id()) != dds::text(last_command().run_id)) continue;  // another run
     owned_ = info.instance_state == DDS_IST_ALIVE;
     if (info.valid_data) return true;
   }
