@@ -711,8 +711,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
             "must be >= 0 (a relative change of sigma), got " + fmt(s.run.settle_tolerance));
     s.run.closed_loop_noise = get_bool(*rt, "closed_loop_noise", "run", false);
     s.run.seed = static_cast<std::uint64_t>(get_int(*rt, "seed", "run", 1, 0, LLONG_MAX));
-    s.run.wait_readers = static_cast<int>(
-        get_int(*rt, "wait_readers", "run", 0, 0, limits::kMaxWaitReaders));
+    s.run.wait_readers =
+        static_cast<int>(get_int(*rt, "wait_readers", "run", 0, 0, limits::kMaxWaitReaders));
     s.run.wait_readers_timeout = get_double(*rt, "wait_readers_timeout", "run", 30.0);
     require(s.run.wait_readers_timeout > 0 && s.run.wait_readers_timeout <= 1e6,
             "run.wait_readers_timeout",

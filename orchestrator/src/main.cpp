@@ -182,8 +182,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, static_cast<int>(config::limits::kMaxWaitReaders)))
       ->type_name("N");
   run->add_option_function<double>(
-         "--wait-readers-timeout",
-         [&ro](double s) { ro.wait_readers_timeout = from_seconds(s); },
+         "--wait-readers-timeout", [&ro](double s) { ro.wait_readers_timeout = from_seconds(s); },
          "how long the start gate waits before the run fails (seconds, fractions allowed; "
          "default: the scenario's run.wait_readers_timeout, 30)")
       ->check(CLI::PositiveNumber)

@@ -133,7 +133,8 @@ void PhaseRunner::wait_readers() {
   const ReaderCensus census(loop_.participant());
   const std::string profile = dds::TopicTraits<cdlab_msg_Profile>::name;
   const std::string applied = dds::TopicTraits<cdlab_msg_AppliedInput>::name;
-  std::fprintf(stderr, "cdlab: waiting for %d reader(s) of %s and %s outside the run (at most %s)\n",
+  std::fprintf(stderr,
+               "cdlab: waiting for %d reader(s) of %s and %s outside the run (at most %s)\n",
                wanted, profile.c_str(), applied.c_str(), seconds(timeout).c_str());
   const auto deadline = Clock::now() + timeout;
   for (;;) {
@@ -171,8 +172,7 @@ void PhaseRunner::wait_readers() {
     if (all_known && on_profile >= static_cast<std::uint32_t>(wanted) &&
         on_applied >= static_cast<std::uint32_t>(wanted) && plant_caught_up) {
       const std::string line = std::to_string(on_profile) + " reader(s) of " + profile + ", " +
-                               std::to_string(on_applied) + " of " + applied +
-                               " outside the run";
+                               std::to_string(on_applied) + " of " + applied + " outside the run";
       std::fprintf(stderr, "cdlab: start gate open: %s\n", line.c_str());
       loop_.event("observers", line);
       return;
@@ -181,8 +181,8 @@ void PhaseRunner::wait_readers() {
       throw std::runtime_error(
           "start gate: " + std::to_string(on_profile) + " reader(s) of " + profile + " and " +
           std::to_string(on_applied) + " of " + applied + " outside the run's components on " +
-          "domain " + std::to_string(o.dds.domain) + ", partition " + o.dds.partition +
-          " after " + seconds(timeout) + "; " + std::to_string(wanted) +
+          "domain " + std::to_string(o.dds.domain) + ", partition " + o.dds.partition + " after " +
+          seconds(timeout) + "; " + std::to_string(wanted) +
           " wanted (--wait-readers, run.wait_readers; --wait-readers-timeout)" +
           (plant_caught_up ? std::string()
                            : "; the plant matched " + std::to_string(plant_matched(profile)) +

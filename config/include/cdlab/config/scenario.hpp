@@ -48,7 +48,7 @@ inline constexpr std::size_t kMaxSwapsPerArm = 64;  ///< arms[i].swaps
 inline constexpr std::size_t kMaxControllers = 32;  ///< controller instances (one process each)
 inline constexpr std::size_t kMaxConstraintSets = 32;
 inline constexpr std::size_t kMaxNameLength = 64;  ///< scenario, arm and constraint set names
-inline constexpr long long kMaxWaitReaders = 64;    ///< run.wait_readers, --wait-readers
+inline constexpr long long kMaxWaitReaders = 64;   ///< run.wait_readers, --wait-readers
 }  // namespace limits
 
 /// Whether parse_scenario may read the file plant.matrix_file names (docs/DESIGN.md §7).

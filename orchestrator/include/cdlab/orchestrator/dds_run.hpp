@@ -46,7 +46,7 @@ struct RunOptions {
   /// run.wait_readers and run.wait_readers_timeout.
   std::optional<int> wait_readers;
   std::optional<Timeout> wait_readers_timeout;
-  bool shutdown_components = true;   ///< SHUTDOWN the children at the end (never in attach)
+  bool shutdown_components = true;  ///< SHUTDOWN the children at the end (never in attach)
 
   /// Throws std::invalid_argument naming the option of a timeout that is not > 0 or a
   /// swap_lead < 1.
