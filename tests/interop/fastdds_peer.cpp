@@ -46,6 +46,7 @@
 
 #include "cdlab.h"
 #include "cdlabPubSubTypes.h"
+#include "line_format.hpp"
 
 namespace {
 
@@ -114,27 +115,9 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-std::string bits(double x) {
-  std::uint64_t b;
-  std::memcpy(&b, &x, sizeof b);
-  char buf[20];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(b));
-  return buf;
-}
-
-std::string hex(const std::string& s) {
-  static const char* digits = "0123456789abcdef";
-  std::string out = s.empty() ? "-" : "";
-  for (unsigned char c : s) {
-    out += digits[c >> 4];
-    out += digits[c & 15];
-  }
-  return out;
-}
-
 void put(std::FILE* f, const std::vector<double>& v) {
   std::fprintf(f, " %zu", v.size());
-  for (double x : v) std::fprintf(f, " %s", bits(x).c_str());
+  for (double x : v) std::fprintf(f, " %s", interop::hex_bits(x).c_str());
 }
 
 /// DDS Security with the files of `cdlab security init DIR` for `role`: the builtin plugins
@@ -230,7 +213,7 @@ int run_reader(const Args& a, DomainParticipant* p, std::FILE* out) {
       if (!info.valid_data) continue;
       any = true;
       std::fprintf(out, "profile %llu %s", static_cast<unsigned long long>(pr.k()),
-                   bits(pr.t()).c_str());
+                   interop::hex_bits(pr.t()).c_str());
       put(out, pr.y());
       put(out, pr.y_clean());
       std::fputc('\n', out);
@@ -239,7 +222,8 @@ int run_reader(const Args& a, DomainParticipant* p, std::FILE* out) {
       if (!info.valid_data) continue;
       any = true;
       std::fprintf(out, "applied %llu %s %s %u", static_cast<unsigned long long>(ap.k()),
-                   bits(ap.t()).c_str(), hex(ap.controller_id()).c_str(), ap.flags());
+                   interop::hex_bits(ap.t()).c_str(), interop::hex_text(ap.controller_id()).c_str(),
+                   ap.flags());
       put(out, ap.u());
       put(out, ap.command());
       std::fputc('\n', out);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "line_format.hpp"
 #include "plant_harness.hpp"
 #include "run_harness.hpp"
 
@@ -28,11 +29,7 @@ using cdlab::test::slurp;
 using cdlab::test::wait_for_text;
 using namespace std::chrono_literals;
 
-std::uint64_t bits_of(double x) {
-  std::uint64_t b;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
+using interop::bits_of;
 
 std::uint64_t parse_bits(const std::string& hex) { return std::stoull(hex, nullptr, 16); }
 
@@ -94,16 +91,6 @@ std::vector<std::uint64_t> json_bits(const char* text) {
   for (const auto& x : nlohmann::json::parse(text != nullptr ? text : "[]"))
     v.push_back(bits_of(x.get<double>()));
   return v;
-}
-
-std::string hex_of(const std::string& s) {
-  static const char* digits = "0123456789abcdef";
-  std::string out = s.empty() ? "-" : "";
-  for (unsigned char c : s) {
-    out += digits[c >> 4];
-    out += digits[c & 15];
-  }
-  return out;
 }
 
 struct RecordRow {
@@ -241,7 +228,7 @@ TEST(Interop, FastDdsObserverReadsEveryProfileAndAppliedInputBitForBit) {
         EXPECT_EQ(s.a, r.a) << "k " << r.k;
         EXPECT_EQ(s.b, r.b) << "k " << r.k;
         if (applied) {
-          EXPECT_EQ(s.controller, hex_of(r.controller)) << "k " << r.k;
+          EXPECT_EQ(s.controller, interop::hex_text(r.controller)) << "k " << r.k;
           EXPECT_EQ(s.flags, r.flags) << "k " << r.k;
         }
         ++compared;
