@@ -3,7 +3,8 @@ project(cdlab VERSION 0.2.0 LANGUAGES C CXX)
 
 # cdlab: a testbed for cross-directional control of sheet and film processes.
 # Dependency direction (docs/DESIGN.md §1): core -> config -> component libraries (and their
-# scenario glue) -> DDS layer -> nodes; experiment and orchestrator on top; tests last.
+# scenario glue) -> DDS layer -> nodes; experiment, dashboard and orchestrator on top; tests
+# last.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -42,6 +43,8 @@ find_package(CycloneDDS REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# cpp-httplib (Debian's libcpp-httplib-dev, compiled library): the dashboard's HTTP server.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -60,7 +63,7 @@ endif()
 # Folders in dependency order; each holds a pure library and (where it has one) a thin node.
 # CDLAB_SKIP lists folders to leave out (development builds of one component).
 set(CDLAB_SKIP "" CACHE STRING "Folders (and tests/, bench/ subfolders) to leave out")
-foreach(dir core config idl plant identifier controller experiment orchestrator)
+foreach(dir core config idl plant identifier controller experiment dashboard orchestrator)
   if(NOT dir IN_LIST CDLAB_SKIP AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
