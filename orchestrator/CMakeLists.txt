@@ -31,8 +31,16 @@ target_link_libraries(cdlab_orchestrator PUBLIC cdlab_experiment cdlab_dds cdlab
                       nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads
                       PRIVATE cdlab_options)
 
+# `cdlab dashboard` (issue 17): the DDS feed of the dashboard's model and its HTTP server
+# (Debian's cpp-httplib). A library of its own, so only cdlab links the HTTP server.
+add_library(cdlab_dashboard_server STATIC src/dashboard_feed.cpp src/dashboard_server.cpp)
+target_include_directories(cdlab_dashboard_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_dashboard_server PUBLIC cdlab_orchestrator cdlab_dashboard
+                      PRIVATE PkgConfig::HTTPLIB Threads::Threads cdlab_options)
+
 add_executable(cdlab src/main.cpp)
-target_link_libraries(cdlab PRIVATE cdlab_orchestrator CLI11::CLI11 cdlab_options)
+target_link_libraries(cdlab PRIVATE cdlab_orchestrator cdlab_dashboard_server CLI11::CLI11
+                      cdlab_options)
 
 install(TARGETS cdlab RUNTIME DESTINATION bin)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/scenarios/ DESTINATION share/cdlab/scenarios

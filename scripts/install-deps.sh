@@ -17,6 +17,7 @@ packages=(
   gnuplot-nox iproute2 procps clang-format python3
   openssl tcpdump
   parallel                       # GNU parallel: the sharding example of docs/STUDIES.md
+  libcpp-httplib-dev libjs-chart.js  # cdlab dashboard: HTTP server, charts (README "Live dashboard")
 )
 system=0
 interop=1

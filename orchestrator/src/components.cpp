@@ -23,6 +23,21 @@ bool executable_file(const fs::path& p) {
   return fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0;
 }
 
+/// A sibling executable of cdlab (plant, identifier, the built-in controller node).
+std::string sibling(const std::string& bin_dir, const std::string& exe, const std::string& id) {
+  const fs::path p = fs::path(bin_dir) / exe;
+  if (!executable_file(p))
+    throw std::runtime_error("component " + id + ": " + exe + " not found (or not executable) at " +
+                             p.string() + " (build it, or pass --bin-dir)");
+  return p.string();
+}
+
+bool built_in(const config::ControllerSpec& spec) {
+  return controllers::builtin_controllers().has(spec.kind) && !spec.external();
+}
+
+}  // namespace
+
 std::vector<std::string> dds_arguments(const dds::DdsOptions& d) {
   std::vector<std::string> a{"--domain", std::to_string(d.domain), "--partition", d.partition};
   // A child gives its orchestrator twice the grace the orchestrator gives it (the defaults:
@@ -42,21 +57,6 @@ std::vector<std::string> dds_arguments(const dds::DdsOptions& d) {
   if (d.network.multicast) a.emplace_back("--dds-multicast");
   return a;
 }
-
-/// A sibling executable of cdlab (plant, identifier, the built-in controller node).
-std::string sibling(const std::string& bin_dir, const std::string& exe, const std::string& id) {
-  const fs::path p = fs::path(bin_dir) / exe;
-  if (!executable_file(p))
-    throw std::runtime_error("component " + id + ": " + exe + " not found (or not executable) at " +
-                             p.string() + " (build it, or pass --bin-dir)");
-  return p.string();
-}
-
-bool built_in(const config::ControllerSpec& spec) {
-  return controllers::builtin_controllers().has(spec.kind) && !spec.external();
-}
-
-}  // namespace
 
 std::vector<std::string> run_components(const config::Scenario& s) {
   std::vector<std::string> ids{"plant", "identifier"};

@@ -9,15 +9,18 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/dashboard/requests.hpp"
 #include "cdlab/dds/cli_options.hpp"
 #include "cdlab/experiment/merge.hpp"
 #include "cdlab/experiment/montecarlo.hpp"
 #include "cdlab/experiment/sweep.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/orchestrator/components.hpp"
+#include "cdlab/orchestrator/dashboard.hpp"
 #include "cdlab/orchestrator/dds_run.hpp"
 #include "cdlab/orchestrator/remote.hpp"
 #include "cdlab/orchestrator/report.hpp"
@@ -188,6 +191,13 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->check(CLI::Range(0.0, 1e6))
       ->type_name("SECONDS");
+  std::string run_dashboard_at;
+  run->add_option("--dashboard", run_dashboard_at,
+                  "also start `cdlab dashboard` on the run's domain and partition, listening on "
+                  "ADDR (default 127.0.0.1:8080; write --dashboard=ADDR before the scenario); it "
+                  "prints the page's URL")
+      ->expected(0, 1)
+      ->type_name("[ADDR]");
   run->add_option("--swap-lead", ro.swap_lead,
                   "live swaps take effect this many samples after the request")
       ->check(CLI::PositiveNumber)
@@ -262,6 +272,40 @@ int main(int argc, char** argv) {
   orchestrator::Timeout listen_for{2000};
   add_timeout(*status, "--listen", listen_for, "how long to listen");
 
+  // ---- dashboard
+  auto* dash = app.add_subcommand(
+      "dashboard",
+      "a live page of a running run in a browser: profile, actuators and their limits, the "
+      "time x position map, sigma, designs, events; swaps (docs/DESIGN.md \"Dashboard\")");
+  orchestrator::DashboardOptions dash_o;
+  dds::add_dds_options(*dash, dash_o.dds, "orchestrator");
+  dash->add_option("--listen", dash_o.listen,
+                   "HOST:PORT of the page (port 0: any free one; the URL is printed). Loopback "
+                   "by default; any other address requires the token printed at start, which "
+                   "the page then presents (the printed URL carries it)")
+      ->capture_default_str();
+  dash->add_flag("--require-token", dash_o.require_token,
+                 "require the token on loopback too (other users of this machine can reach a "
+                 "loopback port)");
+  dash->add_option("--scenario", dash_o.scenario,
+                   "the run's scenario (name or file): instances, arms and limits for a page that "
+                   "joins mid-run (otherwise they come with the next RESET)");
+  dash->add_option("--web-dir", dash_o.web_dir,
+                   "the page's files (default: share/cdlab/dashboard beside the executable)");
+  dash->add_option("--chartjs", dash_o.chartjs, "Chart.js (Debian package libjs-chart.js)")
+      ->capture_default_str();
+  dash->add_option("--period", dash_o.period_ms,
+                   "milliseconds between live updates (10..100: at least 10 per second)")
+      ->capture_default_str();
+  dash->add_option("--max-clients", dash_o.max_clients, "pages at once (1..32)")
+      ->capture_default_str();
+  add_timeout(*dash, "--swap-timeout", dash_o.swap_timeout,
+              "how long a swap from the page waits for the orchestrator's answer");
+  int dash_parent = 0;
+  dash->add_option("--parent-pid", dash_parent,
+                   "stop when process P ends (`cdlab run --dashboard` passes its own pid)")
+      ->type_name("P");
+
   // ---- scenarios
   auto* list = app.add_subcommand("scenarios", "list the shipped scenarios");
   auto* check = app.add_subcommand(
@@ -287,7 +331,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   // Bad network or security settings are bad options: refused before anything starts.
-  for (const auto& [sub, d] : {std::pair{run, &dds_run}, {swap, &dds_swap}, {status, &dds_status}})
+  for (const auto& [sub, d] :
+       {std::pair{run, &dds_run}, {swap, &dds_swap}, {status, &dds_status}, {dash, &dash_o.dds}})
     try {
       if (*sub) d->network.validate();
     } catch (const std::invalid_argument& e) {
@@ -321,6 +366,16 @@ int main(int argc, char** argv) {
       }
       std::cout << answer.detail << "\n";
       return 0;
+    }
+    if (*dash) {
+      try {
+        dash_o.validate();
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "cdlab dashboard: %s\n", e.what());
+        return 2;
+      }
+      dds::exit_with_parent(static_cast<pid_t>(dash_parent));
+      return orchestrator::run_dashboard(dash_o);
     }
     if (*status) {
       const auto snap = orchestrator::listen(dds_status, listen_for);
@@ -404,6 +459,27 @@ int main(int argc, char** argv) {
       ro.dds.partition = "cdlab-" + std::to_string(::getpid());
     if (ro.bin_dir.empty()) ro.bin_dir = orchestrator::executable_dir();
     ro.validate();
+    // --dashboard: the page of this run, started as a child (its URL line goes to our stdout;
+    // it is stopped with us, or by its parent-death signal if we are killed).
+    std::unique_ptr<orchestrator::ChildProcess> dashboard_child;
+    if (run->get_option("--dashboard")->count() > 0) {
+      const std::string at = run_dashboard_at.empty() ? "127.0.0.1:8080" : run_dashboard_at;
+      try {
+        (void)dashboard::parse_listen(at);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr,
+                     "cdlab run: --dashboard: %s (HOST:PORT; a scenario name after "
+                     "--dashboard is taken for ADDR: write --dashboard=ADDR)\n",
+                     e.what());
+        return 2;
+      }
+      std::vector<std::string> args{orchestrator::executable_dir() + "/cdlab", "dashboard",
+                                    "--listen", at, "--parent-pid", std::to_string(::getpid())};
+      const auto net = orchestrator::dds_arguments(ro.dds);
+      args.insert(args.end(), net.begin(), net.end());
+      if (loaded.size() == 1) args.insert(args.end(), {"--scenario", scenarios.front()});
+      dashboard_child = std::make_unique<orchestrator::ChildProcess>("cdlab dashboard", args);
+    }
     std::string tables;
     for (const auto& s : loaded) {
       ro.seed = seed.value_or(s.run.seed);

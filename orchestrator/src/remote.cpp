@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <map>
 #include <stdexcept>
 
@@ -40,8 +41,12 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
     throw std::runtime_error("the orchestrator of run " + run_id + " does not read Control");
   dds::Sample<cdlab_msg_Control> c;
   dds::assign_string(c->run_id, run_id);
-  // A sequence number of its own range, so the answer can be told from other Status.
-  c->seq = (1ull << 40) + static_cast<unsigned long long>(::getpid());
+  // A sequence number of its own range, so the answer can be told from other Status; unique
+  // per request of this process too (the dashboard asks many times, and the orchestrator
+  // answers a repeated seq with its first answer): pid (< 2^22) above a 20-bit counter.
+  static std::atomic<unsigned long long> requests{0};
+  c->seq = (1ull << 43) + (static_cast<unsigned long long>(::getpid()) << 20) +
+           (requests.fetch_add(1) & ((1ull << 20) - 1));
   c->command = cdlab_msg_CONTROL_SWAP;
   dds::assign_string(c->target, "orchestrator");
   dds::assign_string(c->controller, to);

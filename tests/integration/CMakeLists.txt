@@ -97,3 +97,12 @@ add_dependencies(integration_oracle cdlab cdlab-plant cdlab-identifier cdlab-con
 # is unused): the real cdlab executable, merged shards equal the unsharded JSON byte for byte.
 cdlab_integration_test(integration_studies_cli 0 studies_cli_test.cpp)
 add_dependencies(integration_studies_cli cdlab)
+
+# ---- `cdlab dashboard` beside a run (domain ids 224-225): the page's data, its event stream,
+# bad and good swap requests over HTTP (Debian's cpp-httplib as the client).
+cdlab_integration_test(integration_dashboard 224 dashboard_test.cpp)
+target_link_libraries(integration_dashboard PRIVATE PkgConfig::HTTPLIB SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_dashboard cdlab cdlab-plant cdlab-identifier cdlab-controller
+                 cdlab_dashboard_web)
+set_tests_properties(integration_dashboard PROPERTIES TIMEOUT 600)

@@ -19,6 +19,10 @@
 
 namespace cdlab::orchestrator {
 
+/// The DDS options of a child process of `cdlab run` as arguments (--domain, --partition,
+/// --liveliness-grace, --security, the network options): its components and its dashboard.
+std::vector<std::string> dds_arguments(const dds::DdsOptions& d);
+
 /// The component ids of a run of `s`: plant, identifier, then the controller instances
 /// ([controllers.NAME], by name).
 std::vector<std::string> run_components(const config::Scenario& s);

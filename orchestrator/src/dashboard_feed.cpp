@@ -1,0 +1,219 @@
+#include "dashboard_feed.hpp"
+
+#include <chrono>
+#include <vector>
+
+#include "cdlab/dds/component.hpp"
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/waitset.hpp"
+
+namespace cdlab::orchestrator {
+
+namespace {
+
+/// A reader of a data topic for a display: best-effort, keep-last kDepth (dashboard_feed.hpp
+/// says why it departs from qos.hpp's reliable keep-all). Otherwise the recorders' QoS.
+template <class T>
+class DisplayReader {
+ public:
+  static constexpr std::int32_t kDepth = 32;
+  explicit DisplayReader(const dds::Participant& p) : topic_(p) {
+    dds::Qos q = dds::reader_qos(dds::TopicTraits<T>::kind);
+    dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kDepth);
+    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), q.get(), nullptr),
+                          "dds_create_reader");
+    condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
+                             "dds_create_readcondition");
+  }
+  /// The next sample with valid data into sample(); false when none is left.
+  bool take() {
+    dds_sample_info_t info;
+    void* buffer = sample_.get();
+    for (;;) {
+      const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
+      dds::check(n, "dds_take");
+      if (n == 0) return false;
+      if (info.valid_data) return true;
+    }
+  }
+  const T& sample() const { return *sample_; }
+  dds_entity_t condition() const { return condition_.get(); }
+
+ private:
+  dds::Topic<T> topic_;  // declared first: deleted after the reader
+  dds::Entity reader_;
+  dds::Entity condition_;
+  dds::Sample<T> sample_;
+};
+
+std::span<const double> span_of(const dds_sequence_double& s) {
+  return {s._buffer, s._buffer != nullptr ? s._length : 0u};
+}
+
+dashboard::StatusKind status_kind(cdlab_msg_StatusKind k) {
+  switch (k) {
+    case cdlab_msg_STATUS_READY:
+      return dashboard::StatusKind::ready;
+    case cdlab_msg_STATUS_FAULT:
+      return dashboard::StatusKind::fault;
+    case cdlab_msg_STATUS_INFO:
+      return dashboard::StatusKind::info;
+    case cdlab_msg_STATUS_DONE:
+      return dashboard::StatusKind::done;
+    default:
+      return dashboard::StatusKind::heartbeat;
+  }
+}
+
+dashboard::Verb verb(cdlab_msg_ControlCommand c) {
+  switch (c) {
+    case cdlab_msg_CONTROL_RESET:
+      return dashboard::Verb::reset;
+    case cdlab_msg_CONTROL_IDENTIFY:
+      return dashboard::Verb::identify;
+    case cdlab_msg_CONTROL_ACTIVATE:
+      return dashboard::Verb::activate;
+    case cdlab_msg_CONTROL_DEACTIVATE:
+      return dashboard::Verb::deactivate;
+    case cdlab_msg_CONTROL_START:
+      return dashboard::Verb::start;
+    case cdlab_msg_CONTROL_PAUSE:
+      return dashboard::Verb::pause;
+    case cdlab_msg_CONTROL_RESUME:
+      return dashboard::Verb::resume;
+    case cdlab_msg_CONTROL_STOP:
+      return dashboard::Verb::stop;
+    case cdlab_msg_CONTROL_SWAP:
+      return dashboard::Verb::swap;
+    default:
+      return dashboard::Verb::other;
+  }
+}
+
+}  // namespace
+
+dashboard::RunFacts run_facts(const config::Scenario& s) {
+  dashboard::RunFacts f;
+  f.scenario = s.name;
+  for (const auto& [name, spec] : s.controllers) f.controllers.push_back(name);
+  for (const auto& a : s.run.arms) {
+    f.arms.push_back(a.name);
+    f.arm_constraint_set[a.name] = a.constraint_set;
+  }
+  f.sample_time = s.plant.sample_time;
+  for (const auto& [name, cs] : s.constraint_sets)
+    f.constraint_sets[name] = {name, cs.u_min, cs.u_max, cs.bend_limit, cs.periodic};
+  return f;
+}
+
+struct DashboardFeed::Readers {
+  explicit Readers(const dds::DdsOptions& o)
+      : participant(o.domain, o.partition, o.network),
+        profiles(participant),
+        applied(participant),
+        statuses(participant),
+        controls(participant),
+        designs(participant),
+        waitset(participant) {
+    waitset.attach_each(1, {profiles.condition(), applied.condition(), statuses.condition(),
+                            controls.condition(), designs.condition()});
+  }
+  dds::Participant participant;
+  DisplayReader<cdlab_msg_Profile> profiles;
+  DisplayReader<cdlab_msg_AppliedInput> applied;
+  dds::Subscription<cdlab_msg_Status> statuses;
+  dds::Subscription<cdlab_msg_Control> controls;
+  dds::Subscription<cdlab_msg_ControllerDesign> designs;
+  dds::WaitSet waitset;
+  std::vector<dashboard::FactIn> facts;  // reused per design
+};
+
+DashboardFeed::DashboardFeed(const dds::DdsOptions& dds, dashboard::ModelSettings settings,
+                             std::optional<config::Scenario> scenario)
+    : model_(settings), readers_(std::make_unique<Readers>(dds)) {
+  if (scenario) {
+    model_.set_run_facts(run_facts(*scenario));
+    parsed_text_ = scenario->source;
+  }
+  thread_ = std::thread([this] { loop(); });
+}
+
+DashboardFeed::~DashboardFeed() {
+  stop_ = true;
+  readers_->waitset.wake();
+  if (thread_.joinable()) thread_.join();
+}
+
+void DashboardFeed::note(const std::string& kind, const std::string& detail) {
+  std::lock_guard lock(mutex_);
+  model_.note(kind, detail);
+}
+
+void DashboardFeed::loop() {
+  using dds::text;
+  Readers& r = *readers_;
+  while (!stop_) {
+    // A short pause after a wake gathers a few samples per round (fewer wake-ups of this
+    // thread, on a machine whose cores the loop needs); keep-last 32 holds 2 ms of any rate
+    // up to 16000 samples per second.
+    if (r.waitset.wait(std::chrono::milliseconds(100)) > 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    // Control first: a RESET's scenario facts and arm come before that arm's samples.
+    while (r.controls.take()) {
+      const cdlab_msg_Control& c = r.controls.sample();
+      if (c.command == cdlab_msg_CONTROL_RESET) {
+        const std::string_view toml = text(c.scenario_toml);
+        if (!toml.empty() && toml.size() <= config::limits::kMaxTextBytes && toml != parsed_text_) {
+          parsed_text_ = std::string(toml);
+          // Parsed without the lock: the page keeps being served meanwhile.
+          try {
+            auto facts = run_facts(config::parse_scenario(parsed_text_, "<control>"));
+            std::lock_guard lock(mutex_);
+            model_.set_run_facts(std::move(facts));
+          } catch (const std::exception& e) {
+            std::lock_guard lock(mutex_);
+            model_.note("fault",
+                        std::string("the scenario of the RESET is not usable: ") + e.what());
+          }
+        }
+      }
+      std::lock_guard lock(mutex_);
+      model_.on_control({text(c.run_id), verb(c.command), text(c.target), text(c.arm),
+                         text(c.constraint_set), c.at_sample, text(c.controller)});
+    }
+    while (r.statuses.take()) {
+      const cdlab_msg_Status& s = r.statuses.sample();
+      std::lock_guard lock(mutex_);
+      model_.on_status({text(s.component_id), text(s.run_id), status_kind(s.kind), s.control_seq,
+                        s.k, text(s.state), text(s.detail)});
+    }
+    while (r.designs.take()) {
+      const cdlab_msg_ControllerDesign& d = r.designs.sample();
+      r.facts.clear();
+      // Bounded before anything is copied: the model keeps at most max_facts.
+      const std::uint32_t n = d.facts._buffer != nullptr ? d.facts._length : 0;
+      for (std::uint32_t i = 0; i < n && r.facts.size() < model_.settings().max_facts; ++i) {
+        const cdlab_msg_DesignFact& f = d.facts._buffer[i];
+        r.facts.push_back({text(f.name), text(f.text), text(f.unit), span_of(f.values)});
+      }
+      std::lock_guard lock(mutex_);
+      model_.on_design({text(d.run_id), text(d.component_id), text(d.kind), text(d.arm),
+                        text(d.model), d.model_version, r.facts});
+    }
+    while (r.profiles.take()) {
+      const cdlab_msg_Profile& p = r.profiles.sample();
+      std::lock_guard lock(mutex_);
+      model_.on_profile({text(p.run_id), p.k, p.t, span_of(p.y), span_of(p.y_clean),
+                         span_of(p.u_applied), p.repeat});
+    }
+    while (r.applied.take()) {
+      const cdlab_msg_AppliedInput& a = r.applied.sample();
+      std::lock_guard lock(mutex_);
+      model_.on_applied(
+          {text(a.run_id), a.k, text(a.controller_id), span_of(a.u), a.flags, text(a.reason)});
+    }
+  }
+}
+
+}  // namespace cdlab::orchestrator
