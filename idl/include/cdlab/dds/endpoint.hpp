@@ -48,11 +48,14 @@ inline constexpr MatchedStatus<dds_subscription_matched_status_t> kSubscriptionM
 template <class T>
 class Topic {
  public:
-  explicit Topic(const Participant& participant) {
+  /// The type's topic (TopicTraits<T>::name).
+  explicit Topic(const Participant& participant) : Topic(participant, TopicTraits<T>::name) {}
+  /// Another topic of the same type (the display topics of topics.hpp).
+  Topic(const Participant& participant, const char* name) {
     const Qos q = topic_qos(TopicTraits<T>::kind);
-    topic_ = Entity(dds_create_topic(participant.get(), TopicTraits<T>::descriptor(),
-                                     TopicTraits<T>::name, q.get(), nullptr),
-                    "dds_create_topic");
+    topic_ = Entity(
+        dds_create_topic(participant.get(), TopicTraits<T>::descriptor(), name, q.get(), nullptr),
+        "dds_create_topic");
   }
   dds_entity_t get() const { return topic_.get(); }
 
@@ -71,6 +74,11 @@ class Writer {
   Writer(const Participant& participant, const Topic<T>& topic,
          std::int32_t ownership_strength = 0) {
     create(participant, topic, ownership_strength);
+  }
+  /// A writer with QoS of its own instead of qos.hpp's for the type (the display topics).
+  Writer(const Participant& participant, const Topic<T>& topic, const Qos& qos) {
+    writer_ = Entity(dds_create_writer(participant.publisher(), topic.get(), qos.get(), nullptr),
+                     "dds_create_writer");
   }
   void write(const T& sample) {
     check(dds_write(writer_.get(), &sample), "dds_write");
@@ -108,9 +116,15 @@ class Reader {
  public:
   /// A reader on its own handle of the type's topic.
   explicit Reader(const Participant& participant) : own_topic_(std::in_place, participant) {
-    create(participant, *own_topic_);
+    create(participant, *own_topic_, reader_qos(TopicTraits<T>::kind));
   }
-  Reader(const Participant& participant, const Topic<T>& topic) { create(participant, topic); }
+  Reader(const Participant& participant, const Topic<T>& topic) {
+    create(participant, topic, reader_qos(TopicTraits<T>::kind));
+  }
+  /// A reader with QoS of its own instead of qos.hpp's for the type (the display topics).
+  Reader(const Participant& participant, const Topic<T>& topic, const Qos& qos) {
+    create(participant, topic, qos);
+  }
   /// Takes one sample into `out` (its buffers are reused, no allocation when the shape
   /// fits). Returns true with valid data; false when nothing was there. Samples without
   /// valid data (instance state changes) are taken and reported through `info` with
@@ -146,8 +160,7 @@ class Reader {
   dds_entity_t condition() const { return condition_.get(); }
 
  private:
-  void create(const Participant& participant, const Topic<T>& topic) {
-    const Qos q = reader_qos(TopicTraits<T>::kind);
+  void create(const Participant& participant, const Topic<T>& topic, const Qos& q) {
     reader_ = Entity(dds_create_reader(participant.subscriber(), topic.get(), q.get(), nullptr),
                      "dds_create_reader");
     condition_ =
@@ -164,6 +177,9 @@ template <class T>
 class Subscription {
  public:
   explicit Subscription(const Participant& participant) : reader_(participant) {}
+  /// On `topic` (which must outlive it) with QoS of its own (the display topics).
+  Subscription(const Participant& participant, const Topic<T>& topic, const Qos& qos)
+      : reader_(participant, topic, qos) {}
   /// Takes the next sample with valid data into sample(); false when none is left.
   bool take() { return reader_.take_valid(sample_); }
   /// Takes the next sample, valid or an instance-state change (info tells which); false when

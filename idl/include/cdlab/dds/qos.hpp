@@ -57,6 +57,15 @@ Qos topic_qos(TopicKind kind);
 /// Writer QoS; `ownership_strength` matters for ActuatorCommand only.
 Qos writer_qos(TopicKind kind, std::int32_t ownership_strength = 0);
 Qos reader_qos(TopicKind kind);
+
+/// The display topics (topics.hpp, docs/PROTOCOL.md "Display topics"). Data (Profile and
+/// AppliedInput, decimated by the orchestrator): best-effort and keep-last on both sides, so a
+/// display that falls behind loses frames and never holds the orchestrator's writer back; the
+/// reader keeps `reader_depth` of them. The RESET relay: reliable, transient-local, keep-last 1
+/// per run, so a display that joins mid-run gets the scenario and the arm at once.
+Qos display_data_writer_qos();
+Qos display_data_reader_qos(std::int32_t reader_depth);
+Qos display_reset_qos();
 /// Publisher / subscriber QoS placing the entities in one partition (run isolation).
 Qos partition_qos(const std::string& partition);
 

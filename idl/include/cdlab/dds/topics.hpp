@@ -29,4 +29,12 @@ CDLAB_TOPIC(cdlab_msg_CommandRefusal, "cdlab_CommandRefusal", TopicKind::refusal
 
 #undef CDLAB_TOPIC
 
+/// Display topics (docs/PROTOCOL.md "Display topics"): the orchestrator relays a decimated
+/// copy of the run's Profiles and AppliedInputs (about 20 per second) and its latest RESET
+/// for displays such as `cdlab dashboard`, which then match none of the plant's writers and
+/// cost the loop nothing. Same types as the topics they copy; QoS: qos.hpp display_*.
+inline constexpr const char* kDisplayProfileTopic = "cdlab_DisplayProfile";
+inline constexpr const char* kDisplayAppliedTopic = "cdlab_DisplayAppliedInput";
+inline constexpr const char* kDisplayResetTopic = "cdlab_DisplayReset";
+
 }  // namespace cdlab::dds
