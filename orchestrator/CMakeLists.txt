@@ -18,6 +18,7 @@ add_library(cdlab_orchestrator STATIC
   src/control_channel.cpp
   src/reader_census.cpp
   src/sample_joiner.cpp
+  src/display_relay.cpp
   src/design_collector.cpp
   src/run_loop.cpp
   src/swap_coordinator.cpp

@@ -15,13 +15,17 @@ constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
 constexpr const char* kSelf = "orchestrator";
 // Status is keyed by component, so anyone can make up run ids; only this many are kept.
 constexpr std::size_t kMaxOtherRuns = 16;
+// Operator requests waiting to be handled, and answers kept for repeats (oldest seq dropped).
+constexpr std::size_t kMaxQueuedRequests = 64;
+constexpr std::size_t kMaxRememberedRequests = 4096;
 }  // namespace
 
 ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id,
-                               std::string scenario_toml, std::uint64_t seed)
+                               std::string scenario_toml, std::uint64_t seed, DisplayRelay* display)
     : run_id_(std::move(run_id)),
       scenario_toml_(std::move(scenario_toml)),
       seed_(seed),
+      display_(display),
       control_writer_(participant),
       controls_(participant),
       statuses_(participant),
@@ -49,6 +53,7 @@ unsigned long long ControlChannel::send(const Command& c) {
   m.until_sample = c.until_sample;
   dds::assign_string(m.controller, "");
   control_writer_.write(control_out_);
+  if (display_ != nullptr && c.verb == cdlab_msg_CONTROL_RESET) display_->reset(m);
   return m.seq;
 }
 

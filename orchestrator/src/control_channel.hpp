@@ -30,6 +30,7 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/dds/waitset.hpp"
+#include "display_relay.hpp"
 #include "reader_census.hpp"
 
 namespace cdlab::orchestrator {
@@ -101,8 +102,9 @@ class ControlChannel {
   /// An event of the run worth recording: kind ("fault", "info"), detail.
   using EventSink = std::function<void(const std::string& kind, const std::string& detail)>;
 
+  /// `display` (may be null) gets every RESET sent, for late-joining displays.
   ControlChannel(dds::Participant& participant, std::string run_id, std::string scenario_toml,
-                 std::uint64_t seed);
+                 std::uint64_t seed, DisplayRelay* display = nullptr);
 
   /// Wakes `ws` on Status and Control (tokens `first`, `first` + 1).
   void attach(dds::WaitSet& ws, dds_attach_t first) {
@@ -158,6 +160,7 @@ class ControlChannel {
   std::string run_id_;
   std::string scenario_toml_;
   std::uint64_t seed_;
+  DisplayRelay* display_;
 
   // Control out: the commands (seq increasing).
   dds::Writer<cdlab_msg_Control> control_writer_;

@@ -41,8 +41,9 @@ RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run
       record_(record),
       participant_(o.dds.domain, o.dds.partition, o.dds.network),
       ws_(participant_),
-      control_(participant_, run_id, s.source, o.seed),
-      samples_(participant_, run_id, record),
+      display_(participant_),
+      control_(participant_, run_id, s.source, o.seed, &display_),
+      samples_(participant_, run_id, record, &display_),
       designs_(participant_, run_id, record),
       refusals_in_(participant_) {
   control_.attach(ws_, kControlTokens);
@@ -79,6 +80,7 @@ void RunLoop::pump(std::chrono::milliseconds wait) {
   control_.drain(
       [this](const std::string& kind, const std::string& detail) { event(kind, detail); });
   samples_.drain();
+  display_.flush(std::chrono::steady_clock::now());  // the last sample before a lull, too
   designs_.drain();
   drain_refusals();
   record_.commit_if_due();  // a batch of samples must not wait for the next sample to commit

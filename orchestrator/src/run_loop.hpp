@@ -23,6 +23,7 @@
 #include "cdlab/orchestrator/run_record.hpp"
 #include "control_channel.hpp"
 #include "design_collector.hpp"
+#include "display_relay.hpp"
 #include "sample_joiner.hpp"
 
 namespace cdlab::orchestrator {
@@ -122,6 +123,7 @@ class RunLoop {
   std::vector<ChildProcess> children_;
   dds::Participant participant_;
   dds::WaitSet ws_;
+  DisplayRelay display_;  ///< the display topics: before the channel and joiner that feed it
   ControlChannel control_;
   SampleJoiner samples_;
   DesignCollector designs_;

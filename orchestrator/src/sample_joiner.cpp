@@ -4,8 +4,13 @@
 
 namespace cdlab::orchestrator {
 
-SampleJoiner::SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record)
-    : run_id_(std::move(run_id)), record_(record), profiles_(participant), applied_(participant) {}
+SampleJoiner::SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record,
+                           DisplayRelay* display)
+    : run_id_(std::move(run_id)),
+      record_(record),
+      display_(display),
+      profiles_(participant),
+      applied_(participant) {}
 
 void SampleJoiner::begin_phase(const std::string& label) {
   label_ = label;
@@ -55,6 +60,7 @@ void SampleJoiner::past_end(const char* what, long long k) {
 void SampleJoiner::on_profile(const cdlab_msg_Profile& p) {
   const auto k = static_cast<long long>(p.k);
   last_progress_ = Clock::now();
+  if (display_ != nullptr) display_->profile(p, last_progress_);
   if (p.repeat) {
     ++repeats_;
     return;
@@ -76,6 +82,7 @@ void SampleJoiner::on_profile(const cdlab_msg_Profile& p) {
 }
 
 void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
+  if (display_ != nullptr) display_->applied(a, Clock::now());
   const auto k = static_cast<long long>(a.k);
   const Eigen::VectorXd u = dds::view(a.u);
   const Eigen::VectorXd command = dds::view(a.command);

@@ -21,12 +21,15 @@
 #include "cdlab/experiment/metrics.hpp"
 #include "cdlab/orchestrator/run_record.hpp"
 #include "control_channel.hpp"
+#include "display_relay.hpp"
 
 namespace cdlab::orchestrator {
 
 class SampleJoiner {
  public:
-  SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record);
+  /// `display` (may be null) gets every Profile and AppliedInput of the run to relay.
+  SampleJoiner(dds::Participant& participant, std::string run_id, RunRecord& record,
+               DisplayRelay* display = nullptr);
 
   /// Wakes `ws` on Profile and AppliedInput (tokens `first`, `first` + 1).
   void attach(dds::WaitSet& ws, dds_attach_t first) {
@@ -79,6 +82,7 @@ class SampleJoiner {
 
   std::string run_id_;
   RunRecord& record_;
+  DisplayRelay* display_;
   dds::Subscription<cdlab_msg_Profile> profiles_;
   dds::Subscription<cdlab_msg_AppliedInput> applied_;
 

@@ -27,11 +27,17 @@ constexpr int kMaxDomain = 230;
 constexpr std::chrono::seconds kStepTimeout{60};
 
 std::vector<std::string> all_topics() {
-  return {
-      TopicTraits<cdlab_msg_Profile>::name,          TopicTraits<cdlab_msg_ActuatorCommand>::name,
-      TopicTraits<cdlab_msg_AppliedInput>::name,     TopicTraits<cdlab_msg_ProcessModel>::name,
-      TopicTraits<cdlab_msg_Control>::name,          TopicTraits<cdlab_msg_Status>::name,
-      TopicTraits<cdlab_msg_ControllerDesign>::name, TopicTraits<cdlab_msg_CommandRefusal>::name};
+  return {TopicTraits<cdlab_msg_Profile>::name,
+          TopicTraits<cdlab_msg_ActuatorCommand>::name,
+          TopicTraits<cdlab_msg_AppliedInput>::name,
+          TopicTraits<cdlab_msg_ProcessModel>::name,
+          TopicTraits<cdlab_msg_Control>::name,
+          TopicTraits<cdlab_msg_Status>::name,
+          TopicTraits<cdlab_msg_ControllerDesign>::name,
+          TopicTraits<cdlab_msg_CommandRefusal>::name,
+          dds::kDisplayProfileTopic,
+          dds::kDisplayAppliedTopic,
+          dds::kDisplayResetTopic};
 }
 
 std::string utc(std::chrono::system_clock::time_point t) {
@@ -120,7 +126,9 @@ std::vector<std::string> publish_topics(std::string_view role) {
   if (role == "identifier") return {commands, TopicTraits<cdlab_msg_ProcessModel>::name, status};
   if (role == "controller")
     return {commands, TopicTraits<cdlab_msg_ControllerDesign>::name, status};
-  if (role == "orchestrator") return {TopicTraits<cdlab_msg_Control>::name, status};
+  if (role == "orchestrator")
+    return {TopicTraits<cdlab_msg_Control>::name, status, dds::kDisplayProfileTopic,
+            dds::kDisplayAppliedTopic, dds::kDisplayResetTopic};
   if (role == "observer") return {};
   throw std::invalid_argument("role \"" + std::string(role) + "\" is not a cdlab security role");
 }
