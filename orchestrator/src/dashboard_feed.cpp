@@ -11,17 +11,16 @@ namespace cdlab::orchestrator {
 
 namespace {
 
-/// A reader of a data topic for a display: best-effort, keep-last kDepth (dashboard_feed.hpp
-/// says why it departs from qos.hpp's reliable keep-all). Otherwise the recorders' QoS.
+/// A reader of one of the display topics (dds/topics.hpp) with its QoS (dds/qos.hpp).
 template <class T>
 class DisplayReader {
  public:
+  /// Frames kept between two rounds of the feed: 2 ms at 20 per second is one; the rest is
+  /// headroom for a relay of another implementation that sends more.
   static constexpr std::int32_t kDepth = 32;
-  explicit DisplayReader(const dds::Participant& p) : topic_(p) {
-    dds::Qos q = dds::reader_qos(dds::TopicTraits<T>::kind);
-    dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
-    dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kDepth);
-    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), q.get(), nullptr),
+  DisplayReader(const dds::Participant& p, const char* topic, const dds::Qos& qos)
+      : topic_(p, topic) {
+    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), qos.get(), nullptr),
                           "dds_create_reader");
     condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
                              "dds_create_readcondition");
@@ -110,18 +109,22 @@ dashboard::RunFacts run_facts(const config::Scenario& s) {
 struct DashboardFeed::Readers {
   explicit Readers(const dds::DdsOptions& o)
       : participant(o.domain, o.partition, o.network),
-        profiles(participant),
-        applied(participant),
+        profiles(participant, dds::kDisplayProfileTopic,
+                 dds::display_data_reader_qos(DisplayReader<cdlab_msg_Profile>::kDepth)),
+        applied(participant, dds::kDisplayAppliedTopic,
+                dds::display_data_reader_qos(DisplayReader<cdlab_msg_AppliedInput>::kDepth)),
+        resets(participant, dds::kDisplayResetTopic, dds::display_reset_qos()),
         statuses(participant),
         controls(participant),
         designs(participant),
         waitset(participant) {
-    waitset.attach_each(1, {profiles.condition(), applied.condition(), statuses.condition(),
-                            controls.condition(), designs.condition()});
+    waitset.attach_each(1, {profiles.condition(), applied.condition(), resets.condition(),
+                            statuses.condition(), controls.condition(), designs.condition()});
   }
   dds::Participant participant;
   DisplayReader<cdlab_msg_Profile> profiles;
   DisplayReader<cdlab_msg_AppliedInput> applied;
+  DisplayReader<cdlab_msg_Control> resets;
   dds::Subscription<cdlab_msg_Status> statuses;
   dds::Subscription<cdlab_msg_Control> controls;
   dds::Subscription<cdlab_msg_ControllerDesign> designs;
@@ -150,6 +153,32 @@ void DashboardFeed::note(const std::string& kind, const std::string& detail) {
   model_.note(kind, detail);
 }
 
+void DashboardFeed::on_control(const cdlab_msg_Control& c) {
+  using dds::text;
+  if (c.command == cdlab_msg_CONTROL_RESET) {
+    // The same RESET comes twice (relayed and on Control): once is enough.
+    if (text(c.run_id) == last_reset_run_ && c.seq == last_reset_seq_) return;
+    last_reset_run_ = std::string(text(c.run_id).substr(0, 256));
+    last_reset_seq_ = c.seq;
+    const std::string_view toml = text(c.scenario_toml);
+    if (!toml.empty() && toml.size() <= config::limits::kMaxTextBytes && toml != parsed_text_) {
+      parsed_text_ = std::string(toml);
+      // Parsed without the lock: the page keeps being served meanwhile.
+      try {
+        auto facts = run_facts(config::parse_scenario(parsed_text_, "<control>"));
+        std::lock_guard lock(mutex_);
+        model_.set_run_facts(std::move(facts));
+      } catch (const std::exception& e) {
+        std::lock_guard lock(mutex_);
+        model_.note("fault", std::string("the scenario of the RESET is not usable: ") + e.what());
+      }
+    }
+  }
+  std::lock_guard lock(mutex_);
+  model_.on_control({text(c.run_id), verb(c.command), text(c.target), text(c.arm),
+                     text(c.constraint_set), c.at_sample, text(c.controller)});
+}
+
 void DashboardFeed::loop() {
   using dds::text;
   Readers& r = *readers_;
@@ -159,29 +188,10 @@ void DashboardFeed::loop() {
     // up to 16000 samples per second.
     if (r.waitset.wait(std::chrono::milliseconds(100)) > 0)
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    // Control first: a RESET's scenario facts and arm come before that arm's samples.
-    while (r.controls.take()) {
-      const cdlab_msg_Control& c = r.controls.sample();
-      if (c.command == cdlab_msg_CONTROL_RESET) {
-        const std::string_view toml = text(c.scenario_toml);
-        if (!toml.empty() && toml.size() <= config::limits::kMaxTextBytes && toml != parsed_text_) {
-          parsed_text_ = std::string(toml);
-          // Parsed without the lock: the page keeps being served meanwhile.
-          try {
-            auto facts = run_facts(config::parse_scenario(parsed_text_, "<control>"));
-            std::lock_guard lock(mutex_);
-            model_.set_run_facts(std::move(facts));
-          } catch (const std::exception& e) {
-            std::lock_guard lock(mutex_);
-            model_.note("fault",
-                        std::string("the scenario of the RESET is not usable: ") + e.what());
-          }
-        }
-      }
-      std::lock_guard lock(mutex_);
-      model_.on_control({text(c.run_id), verb(c.command), text(c.target), text(c.arm),
-                         text(c.constraint_set), c.at_sample, text(c.controller)});
-    }
+    // RESETs first (the relayed ones, which a display joining mid-run gets at once, and those
+    // on Control itself): a RESET's scenario facts and arm come before that arm's samples.
+    while (r.resets.take()) on_control(r.resets.sample());
+    while (r.controls.take()) on_control(r.controls.sample());
     while (r.statuses.take()) {
       const cdlab_msg_Status& s = r.statuses.sample();
       std::lock_guard lock(mutex_);

@@ -63,14 +63,17 @@ TEST(Series, StaysBoundedWithGapsOldSamplesAndHugeIndices) {
   EXPECT_FALSE(s.push(8, 2));  // not newer
   EXPECT_FALSE(s.push(3, 3));  // older
   EXPECT_TRUE(s.push(16, 4));
-  EXPECT_TRUE(s.push(32, 5));  // every kept k is a multiple of 16: halves until room
+  EXPECT_TRUE(s.push(32, 5));  // 8 and 16 share a bucket from stride 32 on: halves until room
+  EXPECT_EQ(s.samples(), (std::vector<std::uint64_t>{8, 32}));
+  EXPECT_EQ(s.stride(), 32u);
   EXPECT_LE(s.size(), 2u);
   const std::uint64_t big = std::numeric_limits<std::uint64_t>::max() - 1;
   s.push(big / 2 * 2, 6);
   s.push(big, 7);
   EXPECT_LE(s.size(), 2u);
   EXPECT_GE(s.stride(), 1u);
-  // Every kept k a multiple of 2^63: the stride cannot double further; only the newest stays.
+  // 0 and 2^63 lie in distinct buckets of every stride up to 2^63, which cannot double
+  // further: only the newest stays, and max shares its bucket.
   DecimatingSeries<int> h(2);
   EXPECT_TRUE(h.push(0, 1));
   EXPECT_TRUE(h.push(std::uint64_t{1} << 63, 2));
@@ -80,6 +83,25 @@ TEST(Series, StaysBoundedWithGapsOldSamplesAndHugeIndices) {
   EXPECT_EQ(s.size(), 0u);
   EXPECT_EQ(s.stride(), 1u);
   EXPECT_THROW(DecimatingSeries<int>(1), std::invalid_argument);
+}
+
+TEST(Series, ADecimatedStreamKeepsTheFirstSampleOfEachBucket) {
+  // About what the display topics give: samples 37 apart, never on a power of two.
+  DecimatingSeries<int> s(4);
+  std::vector<std::uint64_t> fed;
+  for (std::uint64_t k = 5; k < 1000; k += 37) {
+    s.push(k, static_cast<int>(k));
+    fed.push_back(k);
+  }
+  ASSERT_EQ(s.size(), 4u);  // a multiples-only rule would have kept almost none of them
+  const std::uint64_t st = s.stride();
+  EXPECT_EQ(st, 256u);
+  // One per bucket of the final stride: the first fed sample in each.
+  std::vector<std::uint64_t> expected;
+  for (auto k : fed)
+    if (expected.empty() || k / st > expected.back() / st) expected.push_back(k);
+  EXPECT_EQ(s.samples(), expected);
+  EXPECT_EQ(s.samples(), (std::vector<std::uint64_t>{5, 264, 523, 782}));
 }
 
 TEST(Series, VectorValuesSurviveHalving) {

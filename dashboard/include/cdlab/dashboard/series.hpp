@@ -8,11 +8,14 @@
 //                            profiles and inputs, the value of largest magnitude for
 //                            quantities shown against a limit (bending), so a violation is
 //                            never averaged away.
-//   DecimatingSeries         keeps samples k that are multiples of a stride s (1, 2, 4, ...).
-//                            When it holds `capacity` samples it keeps only the multiples of
-//                            2s and doubles s: the whole arm at a bounded number of points,
-//                            its resolution halving as the arm grows. Independent of arrival
-//                            timing, so a page shows the same points for the same run.
+//   DecimatingSeries         keeps the first sample k of each bucket [m s, (m + 1) s) of a
+//                            stride s (1, 2, 4, ...). When it holds `capacity` samples it
+//                            keeps the first of each bucket of 2s and doubles s: the whole arm
+//                            at a bounded number of points, its resolution halving as the arm
+//                            grows. Fed every sample, it keeps the multiples of s, whatever
+//                            the arrival timing; fed a decimated stream (the display topics,
+//                            about 20 samples a second at whatever k), one point per bucket
+//                            that holds any.
 
 #include <cstddef>
 #include <cstdint>
@@ -38,17 +41,17 @@ class DecimatingSeries {
     values_.reserve(capacity);
   }
 
-  /// Whether a sample k would be kept now (lets callers skip computing a value that is not).
-  bool wants(std::uint64_t k) const { return k % stride_ == 0 && (k_.empty() || k > k_.back()); }
-  /// Adds sample k when it is a multiple of the stride and newer than the last kept one.
-  /// Returns whether it was kept.
+  /// Whether a sample k would be kept now (lets callers skip computing a value that is not):
+  /// it is in a later bucket than the last kept one.
+  bool wants(std::uint64_t k) const { return k_.empty() || k / stride_ > k_.back() / stride_; }
+  /// Adds sample k when it is the first of its bucket. Returns whether it was kept.
   bool push(std::uint64_t k, T value) {
     if (!wants(k)) return false;
-    // Samples with gaps (a page that joined late, a hostile k) may all be multiples of the
-    // doubled stride: halve until there is room.
+    // Samples with gaps (a page that joined late, a hostile k) may all lie in distinct buckets
+    // of the doubled stride: halve until there is room.
     while (k_.size() == capacity_) halve();
-    // After halving, k may no longer be a multiple of the new stride.
-    if (k % stride_ != 0) return false;
+    // After halving, k may share the last kept sample's bucket.
+    if (!wants(k)) return false;
     k_.push_back(k);
     values_.push_back(std::move(value));
     return true;
@@ -75,7 +78,7 @@ class DecimatingSeries {
     stride_ *= 2;
     std::size_t kept = 0;
     for (std::size_t i = 0; i < k_.size(); ++i)
-      if (k_[i] % stride_ == 0) {
+      if (kept == 0 || k_[i] / stride_ > k_[kept - 1] / stride_) {
         // Never a self-move: it would empty a kept vector value.
         if (kept != i) {
           k_[kept] = k_[i];
