@@ -181,21 +181,33 @@ void ControlChannel::drain(const EventSink& events) {
   }
   while (controls_.take()) {
     const cdlab_msg_Control& c = controls_.sample();
-    if (c.command != cdlab_msg_CONTROL_SWAP || dds::text(c.target) != kSelf) continue;
+    const bool operator_verb = c.command == cdlab_msg_CONTROL_SWAP ||
+                               c.command == cdlab_msg_CONTROL_PAUSE ||
+                               c.command == cdlab_msg_CONTROL_RESUME;
+    if (!operator_verb || dds::text(c.target) != kSelf) continue;
     // A request of another run belongs to another orchestrator on this partition.
     if (dds::text(c.run_id) != run_id_) continue;
     const auto seen = requested_.find(c.seq);
     if (seen != requested_.end()) {
       if (seen->second) {
-        SwapRequest again;
+        OperatorRequest again;
         again.seq = c.seq;
         answer_request(again, seen->second->first, seen->second->second);
       }
       continue;
     }
+    OperatorRequest r{c.seq, c.command, std::string(dds::text(c.controller)),
+                      std::string(dds::text(c.arm)), c.at_sample};
+    // Anyone on the partition may ask: the queue and the answers kept are bounded.
+    if (requests_.size() >= kMaxQueuedRequests) {
+      publish(cdlab_msg_STATUS_FAULT, c.seq, 0,
+              "too many requests waiting (" + std::to_string(kMaxQueuedRequests) +
+                  "); ask again later");
+      continue;
+    }
+    if (requested_.size() >= kMaxRememberedRequests) requested_.erase(requested_.begin());
     requested_[c.seq] = std::nullopt;
-    requests_.push_back(
-        {c.seq, std::string(dds::text(c.controller)), std::string(dds::text(c.arm)), c.at_sample});
+    requests_.push_back(std::move(r));
   }
 }
 
@@ -222,14 +234,14 @@ void ControlChannel::clear_notices() {
   done_.clear();
 }
 
-std::optional<SwapRequest> ControlChannel::next_request() {
+std::optional<OperatorRequest> ControlChannel::next_request() {
   if (requests_.empty()) return std::nullopt;
-  SwapRequest r = std::move(requests_.front());
+  OperatorRequest r = std::move(requests_.front());
   requests_.pop_front();
   return r;
 }
 
-void ControlChannel::answer_request(const SwapRequest& r, const Reply& answer,
+void ControlChannel::answer_request(const OperatorRequest& r, const Reply& answer,
                                     unsigned long long k) {
   requested_[r.seq] = std::make_pair(answer, k);
   publish(answer.ready ? cdlab_msg_STATUS_READY : cdlab_msg_STATUS_FAULT, r.seq, k, answer.detail);

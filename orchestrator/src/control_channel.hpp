@@ -12,8 +12,9 @@
 //          since clear_notices(), INFO and FAULT as events of the run record.
 //   others Status of "orchestrator" with another run id: another orchestrator on this domain
 //          and partition (at most kMaxOtherRuns remembered).
-//   requests   Control SWAP addressed to "orchestrator" of this run, queued for the
-//          swap coordinator; answered with Status READY/FAULT to the request's seq.
+//   requests   Control SWAP, PAUSE and RESUME addressed to "orchestrator" of this run, queued
+//          for the swap coordinator (at most kMaxQueuedRequests waiting; more are refused);
+//          answered with Status READY/FAULT to the request's seq.
 //   own Status   heartbeats with the orchestrator's state word (starting, running, finished,
 //          failed) every 500 ms and on every change.
 
@@ -89,10 +90,12 @@ struct OtherRun {
   Clock::time_point last_seen{};
 };
 
-/// A live swap request (Control SWAP to "orchestrator").
-struct SwapRequest {
+/// A request of an operator (`cdlab swap`, `cdlab pause`, `cdlab resume`, the dashboard):
+/// Control SWAP, PAUSE or RESUME addressed to "orchestrator".
+struct OperatorRequest {
   unsigned long long seq = 0;
-  std::string controller;            ///< instance to hand the loop to
+  cdlab_msg_ControlCommand verb = cdlab_msg_CONTROL_SWAP;
+  std::string controller;            ///< SWAP: instance to hand the loop to
   std::string arm;                   ///< empty: the arm running
   unsigned long long at_sample = 0;  ///< 0: the orchestrator chooses
 };
@@ -143,9 +146,9 @@ class ControlChannel {
   void clear_notices();
 
   /// The next queued swap request, oldest first.
-  std::optional<SwapRequest> next_request();
+  std::optional<OperatorRequest> next_request();
   /// Answers a swap request: Status READY or FAULT with control_seq = its seq, k, detail.
-  void answer_request(const SwapRequest& r, const Reply& answer, unsigned long long k);
+  void answer_request(const OperatorRequest& r, const Reply& answer, unsigned long long k);
 
   /// The orchestrator's state word (published at once and with every heartbeat).
   void set_state(const std::string& state, const std::string& detail);
@@ -168,7 +171,7 @@ class ControlChannel {
   unsigned long long seq_ = 0;
   // Control in: the swap requests.
   dds::Subscription<cdlab_msg_Control> controls_;
-  std::deque<SwapRequest> requests_;
+  std::deque<OperatorRequest> requests_;
   // Requests seen, by seq: a repeat is answered again with the first answer (or dropped while
   // the first is still queued).
   std::map<unsigned long long, std::optional<std::pair<Reply, unsigned long long>>> requested_;

@@ -264,6 +264,26 @@ int main(int argc, char** argv) {
   orchestrator::Timeout swap_timeout{10000};
   add_timeout(*swap, "--timeout", swap_timeout, "how long to wait for the orchestrator's answer");
 
+  // ---- pause, resume
+  auto* pause = app.add_subcommand(
+      "pause", "hold the running arm of a lockstep run before a sample (until `cdlab resume`)");
+  dds::DdsOptions dds_pause;
+  dds::add_dds_options(*pause, dds_pause, "orchestrator");
+  unsigned long long pause_at = 0;
+  pause
+      ->add_option("--at-sample", pause_at,
+                   "the plant stops before this sample of the running arm (default: --swap-lead "
+                   "samples ahead)")
+      ->check(dds::UnsignedInteger);
+  orchestrator::Timeout pause_timeout{10000};
+  add_timeout(*pause, "--timeout", pause_timeout, "how long to wait for the orchestrator's answer");
+  auto* resume = app.add_subcommand("resume", "let the arm paused by `cdlab pause` go on");
+  dds::DdsOptions dds_resume;
+  dds::add_dds_options(*resume, dds_resume, "orchestrator");
+  orchestrator::Timeout resume_timeout{10000};
+  add_timeout(*resume, "--timeout", resume_timeout,
+              "how long to wait for the orchestrator's answer");
+
   // ---- status
   auto* status = app.add_subcommand(
       "status", "show the components on a domain/partition and whether a plant is publishing");
@@ -331,8 +351,12 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   // Bad network or security settings are bad options: refused before anything starts.
-  for (const auto& [sub, d] :
-       {std::pair{run, &dds_run}, {swap, &dds_swap}, {status, &dds_status}, {dash, &dash_o.dds}})
+  for (const auto& [sub, d] : {std::pair{run, &dds_run},
+                               {swap, &dds_swap},
+                               {pause, &dds_pause},
+                               {resume, &dds_resume},
+                               {status, &dds_status},
+                               {dash, &dash_o.dds}})
     try {
       if (*sub) d->network.validate();
     } catch (const std::invalid_argument& e) {
@@ -362,6 +386,17 @@ int main(int argc, char** argv) {
       if (!answer.accepted) {
         std::fprintf(stderr, "cdlab: the orchestrator of run %s refused the swap: %s\n",
                      answer.run_id.c_str(), answer.detail.c_str());
+        return 1;
+      }
+      std::cout << answer.detail << "\n";
+      return 0;
+    }
+    if (*pause || *resume) {
+      const auto answer = *pause ? orchestrator::request_pause(dds_pause, pause_at, pause_timeout)
+                                 : orchestrator::request_resume(dds_resume, resume_timeout);
+      if (!answer.accepted) {
+        std::fprintf(stderr, "cdlab: the orchestrator of run %s refused to %s: %s\n",
+                     answer.run_id.c_str(), *pause ? "pause" : "resume", answer.detail.c_str());
         return 1;
       }
       std::cout << answer.detail << "\n";
@@ -473,8 +508,12 @@ int main(int argc, char** argv) {
                      e.what());
         return 2;
       }
-      std::vector<std::string> args{orchestrator::executable_dir() + "/cdlab", "dashboard",
-                                    "--listen", at, "--parent-pid", std::to_string(::getpid())};
+      std::vector<std::string> args{orchestrator::executable_dir() + "/cdlab",
+                                    "dashboard",
+                                    "--listen",
+                                    at,
+                                    "--parent-pid",
+                                    std::to_string(::getpid())};
       const auto net = orchestrator::dds_arguments(ro.dds);
       args.insert(args.end(), net.begin(), net.end());
       if (loaded.size() == 1) args.insert(args.end(), {"--scenario", scenarios.front()});

@@ -364,6 +364,8 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   SampleJoiner& joiner = loop_.samples();
   while (!joiner.complete()) {
     tick(std::chrono::milliseconds(100));
+    // An operator's pause holds the plant on purpose: no progress is expected meanwhile.
+    if (swaps_.paused()) joiner.note_progress();
     const auto now = Clock::now();
     if (now - joiner.last_progress() > o.progress_timeout)
       throw std::runtime_error(

@@ -18,8 +18,12 @@ constexpr auto kPoll = std::chrono::milliseconds(20);
 constexpr auto kResend = std::chrono::milliseconds(1000);
 }  // namespace
 
-SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const std::string& arm,
-                        unsigned long long at_sample, Timeout timeout) {
+namespace {
+
+/// Control `verb` to "orchestrator" of the run on this domain/partition; its answer.
+SwapAnswer request(const dds::DdsOptions& o, cdlab_msg_ControlCommand verb, const char* what,
+                   const std::string& to, const std::string& arm, unsigned long long at_sample,
+                   Timeout timeout) {
   dds::Participant p(o.domain, o.partition, o.network);
   dds::Writer<cdlab_msg_Control> control(p);
   dds::Subscription<cdlab_msg_Status> status(p);
@@ -47,7 +51,7 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
   static std::atomic<unsigned long long> requests{0};
   c->seq = (1ull << 43) + (static_cast<unsigned long long>(::getpid()) << 20) +
            (requests.fetch_add(1) & ((1ull << 20) - 1));
-  c->command = cdlab_msg_CONTROL_SWAP;
+  c->command = verb;
   dds::assign_string(c->target, "orchestrator");
   dds::assign_string(c->controller, to);
   dds::assign_string(c->arm, arm);
@@ -68,8 +72,23 @@ SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const s
     }
     dds_sleepfor(DDS_MSECS(kPoll.count()));
   }
-  throw std::runtime_error("the orchestrator of run " + run_id +
-                           " did not answer the swap request");
+  throw std::runtime_error("the orchestrator of run " + run_id + " did not answer the " + what +
+                           " request");
+}
+
+}  // namespace
+
+SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const std::string& arm,
+                        unsigned long long at_sample, Timeout timeout) {
+  return request(o, cdlab_msg_CONTROL_SWAP, "swap", to, arm, at_sample, timeout);
+}
+
+SwapAnswer request_pause(const dds::DdsOptions& o, unsigned long long at_sample, Timeout timeout) {
+  return request(o, cdlab_msg_CONTROL_PAUSE, "pause", "", "", at_sample, timeout);
+}
+
+SwapAnswer request_resume(const dds::DdsOptions& o, Timeout timeout) {
+  return request(o, cdlab_msg_CONTROL_RESUME, "resume", "", "", 0, timeout);
 }
 
 BusSnapshot listen(const dds::DdsOptions& o, Timeout duration) {

@@ -32,12 +32,14 @@ long long SwapCoordinator::arm_samples() const { return config::arm_samples(s_);
 void SwapCoordinator::begin_arm(std::size_t index) {
   current_ = static_cast<int>(index);
   running_ = false;
+  paused_ = false;
   timeline_.clear();
   timeline_[0] = arm().controller;
 }
 
 void SwapCoordinator::end_arm() {
   running_ = false;
+  paused_ = false;
   finished_ = current_ + 1;
 }
 
@@ -119,13 +121,94 @@ void SwapCoordinator::process_requests() {
       throw;
     }
     loop_.control().answer_request(*r, o.reply, o.k);
-    if (!o.reply.ready) loop_.event("swap-refused", "to " + r->controller + ": " + o.reply.detail);
-    std::fprintf(stderr, "cdlab: swap request %s: %s\n", o.reply.ready ? "accepted" : "refused",
+    const char* what = r->verb == cdlab_msg_CONTROL_PAUSE    ? "pause"
+                       : r->verb == cdlab_msg_CONTROL_RESUME ? "resume"
+                                                             : "swap";
+    if (!o.reply.ready)
+      loop_.event(
+          std::string(what) + "-refused",
+          (r->verb == cdlab_msg_CONTROL_SWAP ? "to " + r->controller + ": " : "") + o.reply.detail);
+    std::fprintf(stderr, "cdlab: %s request %s: %s\n", what, o.reply.ready ? "accepted" : "refused",
                  o.reply.detail.c_str());
   }
 }
 
-SwapCoordinator::Outcome SwapCoordinator::handle(const SwapRequest& r) {
+std::string SwapCoordinator::not_live() const {
+  if (current_ < 0 || current_ < finished_ || !running_)
+    return "no arm is running now (arms of " + s_.name + ": " + join(arm_names()) + ")";
+  if (loop_.samples().complete())
+    return "arm " + arm().name + " is over (it ended after sample " +
+           std::to_string(loop_.samples().joined() - 1) + ")";
+  return {};
+}
+
+SwapCoordinator::Outcome SwapCoordinator::pause(const OperatorRequest& r) {
+  if (auto why = not_live(); !why.empty()) return refuse(why);
+  const std::string& name = arm().name;
+  if (!r.arm.empty() && r.arm != name)
+    return refuse("a pause applies to the running arm, " + name + ", not " + r.arm);
+  if (paused_)
+    return refuse("arm " + name + " is paused already (before sample " + std::to_string(pause_k_) +
+                  ")");
+  const long long samples = arm_samples();
+  SampleJoiner& joiner = loop_.samples();
+  const unsigned long long at = r.at_sample;
+  if (at >= static_cast<unsigned long long>(samples))
+    return refuse("sample " + std::to_string(at) + " is outside arm " + name + " (samples 0.." +
+                  std::to_string(samples - 1) + ")");
+  if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
+    return refuse("sample " + std::to_string(at) + " of arm " + name +
+                  " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
+  std::string last_refusal;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const long long k = at > 0 ? static_cast<long long>(at)
+                               : std::max(joiner.last_k(), 0LL) +
+                                     (static_cast<long long>(loop_.options().swap_lead) << attempt);
+    if (k >= samples)
+      return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
+                                 .target = "plant",
+                                 .at_sample = static_cast<unsigned long long>(k)});
+    const Reply p = loop_.await_reply(seq, "plant", "PAUSE at sample " + std::to_string(k));
+    if (!p.ready) {
+      if (at > 0)
+        return refuse("the plant cannot pause before sample " + std::to_string(k) + ": " +
+                      p.detail);
+      last_refusal = p.detail;
+      continue;  // the plant was faster (or refuses any: a real-time plant): further ahead
+    }
+    paused_ = true;
+    pause_k_ = k;
+    loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "paused",
+                       "an operator paused arm " + name + " before sample " + std::to_string(k));
+    return {Reply{true, "arm " + name + " pauses before sample " + std::to_string(k)},
+            static_cast<unsigned long long>(k)};
+  }
+  return refuse("the plant refused PAUSE at 5 samples of arm " + name +
+                ", the last: " + last_refusal);
+}
+
+SwapCoordinator::Outcome SwapCoordinator::resume_request() {
+  if (auto why = not_live(); !why.empty()) return refuse(why);
+  const std::string& name = arm().name;
+  if (!paused_) return refuse("arm " + name + " is not paused");
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_RESUME, .target = "plant"});
+  const Reply p = loop_.await_reply(seq, "plant", "RESUME");
+  if (!p.ready) return refuse("the plant refused RESUME: " + p.detail);
+  paused_ = false;
+  loop_.samples().note_progress();
+  // Where the loop goes on: the paused sample, or (a pause not reached yet) the next one.
+  const long long k = std::min(pause_k_, loop_.samples().last_k() + 1);
+  loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "resumed",
+                     "an operator resumed arm " + name + " (plant: " + p.detail + ")");
+  return {Reply{true, "arm " + name + " resumed at sample " + std::to_string(k)},
+          static_cast<unsigned long long>(k)};
+}
+
+SwapCoordinator::Outcome SwapCoordinator::handle(const OperatorRequest& r) {
+  if (r.verb == cdlab_msg_CONTROL_PAUSE) return pause(r);
+  if (r.verb == cdlab_msg_CONTROL_RESUME) return resume_request();
   if (s_.controllers.count(r.controller) == 0)
     return refuse("no controller instance \"" + r.controller + "\" in scenario " + s_.name +
                   " (instances: " + join(instances()) + ")");
@@ -187,6 +270,29 @@ SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsig
   if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
     return refuse("sample " + std::to_string(at) + " of arm " + name +
                   " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
+  if (paused_) {
+    // The plant stops before pause_k_ and stays there until RESUME, which waits its turn
+    // behind this request: a hand-over at pause_k_ or later needs no PAUSE of its own.
+    if (at > 0 && static_cast<long long>(at) < pause_k_)
+      return refuse("arm " + name + " is paused before sample " + std::to_string(pause_k_) +
+                    "; while paused a swap lands there or later (resume first for an earlier one)");
+    const long long k = at > 0 ? static_cast<long long>(at) : pause_k_;
+    if (const auto it = timeline_.find(k); it != timeline_.end()) {
+      if (it->second != to)
+        return refuse("a swap to " + it->second + " is scheduled at sample " + std::to_string(k) +
+                      " of arm " + name + " already; choose another sample");
+      return accepted(k, " (scheduled already)");
+    }
+    if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
+    const Reply on = activate(k, to);
+    if (!on.ready)
+      return refuse(to + " refused ACTIVATE at sample " + std::to_string(k) + ": " + on.detail);
+    const std::string outgoing = hand_over(k, to);
+    loop_.record_event(
+        name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+        "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ", while paused)");
+    return accepted(k, " (while paused)");
+  }
   std::string last_refusal;
   for (int attempt = 0; attempt < 5; ++attempt) {
     const long long k = at > 0 ? static_cast<long long>(at)

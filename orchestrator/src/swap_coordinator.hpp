@@ -11,6 +11,12 @@
 //               passed; a chosen K is moved on and tried again), ACTIVATE the incoming and
 //               DEACTIVATE the outgoing at K (and the incoming at the next switch after K),
 //               then RESUME plant.
+//   pause       an operator's PAUSE for the running arm (docs/PROTOCOL.md "Pause and
+//               resume"): PAUSE plant at K (K chosen like a swap's, or the request's), the
+//               event "paused" at K; the run's progress and silence timeouts hold while paused.
+//               A swap while paused lands at K or later without a PAUSE of its own (the plant
+//               cannot pass K before RESUME); one before K is refused.
+//   resume      RESUME plant, the event "resumed".
 // Every request is answered with Status READY (k = K, "swap to X at sample K of arm A") or
 // FAULT (why: not an instance of the scenario, an unknown or finished arm, a sample outside
 // the arm or one that has passed). "Outside the arm" is past its maximum; a swap accepted for
@@ -45,14 +51,22 @@ class SwapCoordinator {
 
   /// The controller instance owning sample k of the running arm.
   std::string in_charge(long long k) const;
+  /// An operator's pause of the running arm was accepted and not yet resumed (the plant
+  /// stops, or has stopped, before pause_sample()).
+  bool paused() const { return paused_; }
+  long long pause_sample() const { return pause_k_; }
 
  private:
   struct Outcome {
     Reply reply;
     unsigned long long k = 0;
   };
-  Outcome handle(const SwapRequest& r);
+  Outcome handle(const OperatorRequest& r);
   Outcome live_swap(const std::string& to, unsigned long long at);
+  Outcome pause(const OperatorRequest& r);
+  Outcome resume_request();
+  /// Why no request can act on the running arm now (empty: one can).
+  std::string not_live() const;
   /// ACTIVATE `to` at K; its answer.
   Reply activate(long long k, const std::string& to);
   /// After `to` accepted K: DEACTIVATE the outgoing (the owner of K - 1) at K and, when a later
@@ -70,6 +84,8 @@ class SwapCoordinator {
   RunLoop& loop_;
   int current_ = -1;                           ///< index of the arm begun last (-1: none yet)
   bool running_ = false;                       ///< its plant was started and it is not over
+  bool paused_ = false;                        ///< an operator's pause is in force
+  long long pause_k_ = 0;                      ///< ... before this sample
   int finished_ = 0;                           ///< arms 0 .. finished_ - 1 are over
   std::map<long long, std::string> timeline_;  ///< the running arm: K -> owner from K
   std::map<std::string, std::map<long long, std::string>> pending_;  ///< by arm: K -> incoming

@@ -1,6 +1,7 @@
 #pragma once
-// Talking to a run from outside (docs/PROTOCOL.md "Swaps"): `cdlab swap` asks the orchestrator
-// of a run for a live swap; `cdlab status` shows who is up on a domain/partition and whether a
+// Talking to a run from outside (docs/PROTOCOL.md "Swaps", "Pause and resume"): `cdlab swap`
+// asks the orchestrator of a run for a live swap, `cdlab pause` / `cdlab resume` to hold the
+// running arm and let it go on; `cdlab status` shows who is up on a domain/partition and whether a
 // plant is publishing.
 
 #include <string>
@@ -26,6 +27,13 @@ struct SwapAnswer {
 /// it does not answer within `timeout`.
 SwapAnswer request_swap(const dds::DdsOptions& dds, const std::string& to, const std::string& arm,
                         unsigned long long at_sample, Timeout timeout);
+
+/// `cdlab pause [--at-sample K]`: asks the orchestrator, with Control PAUSE, to hold the
+/// running arm before sample K (default: --swap-lead samples ahead; docs/PROTOCOL.md "Pause and
+/// resume"). Lockstep only: a real-time plant refuses. Answer and errors as request_swap.
+SwapAnswer request_pause(const dds::DdsOptions& dds, unsigned long long at_sample, Timeout timeout);
+/// `cdlab resume`: Control RESUME to the orchestrator; the paused arm goes on.
+SwapAnswer request_resume(const dds::DdsOptions& dds, Timeout timeout);
 
 /// What `cdlab status` saw on a domain/partition while listening.
 struct BusSnapshot {
