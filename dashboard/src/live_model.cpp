@@ -213,7 +213,7 @@ void LiveModel::on_status(const StatusIn& s) {
     if (s.run_id != run_id_ && (s.state == "starting" || s.state == "running")) follow(s.run_id);
     if (!ours(s.run_id)) return;
     if (s.kind == StatusKind::ready && s.control_seq > 0) {
-      add_event("swap", cut(s.detail));
+      add_event("answer", "orchestrator: " + cut(s.detail));  // to a swap, pause or resume
     } else if (s.kind == StatusKind::fault) {
       add_event(s.control_seq > 0 ? "refused" : "fault", "orchestrator: " + cut(s.detail));
     }

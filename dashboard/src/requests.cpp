@@ -37,22 +37,57 @@ bool valid_name(std::string_view name) {
   });
 }
 
-std::variant<SwapBody, RequestError> parse_swap(std::string_view body, const RunView& run) {
+namespace {
+
+/// The body as one JSON object of at most kMaxBodyBytes whose fields are among `fields`.
+std::variant<nlohmann::json, RequestError> parse_object(std::string_view body,
+                                                        const std::vector<std::string>& fields,
+                                                        const char* example) {
   if (body.size() > kMaxBodyBytes)
     return RequestError{413, "request body of " + std::to_string(body.size()) + " bytes; at most " +
                                  std::to_string(kMaxBodyBytes)};
-  const auto j = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
+  auto j = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return RequestError{400, "malformed body: not JSON"};
   if (!j.is_object())
     return RequestError{400,
-                        "malformed body: a JSON object {\"controller\", \"at_sample\"} "
-                        "is expected"};
-  for (const auto& item : j.items()) {
-    const std::string& key = item.key();
-    if (key != "controller" && key != "at_sample" && key != "arm")
-      return RequestError{400, "malformed body: unknown field " + named(key) +
-                                   " (fields: controller, at_sample, arm)"};
+                        std::string("malformed body: a JSON object ") + example + " is expected"};
+  for (const auto& item : j.items())
+    if (std::find(fields.begin(), fields.end(), item.key()) == fields.end())
+      return RequestError{400, "malformed body: unknown field " + named(item.key()) +
+                                   (fields.empty() ? std::string(" (no fields)")
+                                                   : " (fields: " + list(fields) + ")")};
+  return j;
+}
+
+/// "at_sample" of `j` into `out` (absent: left as it is).
+std::optional<RequestError> at_sample_of(const nlohmann::json& j, std::uint64_t& out) {
+  const auto k = j.find("at_sample");
+  if (k == j.end()) return std::nullopt;
+  // Integers only: 12.5 or "12" is a mistake, not a sample.
+  if (k->is_number_unsigned()) {
+    out = k->get<std::uint64_t>();
+    return std::nullopt;
   }
+  if (k->is_number_integer())
+    return RequestError{400, "malformed body: \"at_sample\" must be >= 0"};
+  return RequestError{400, "malformed body: \"at_sample\" must be an integer"};
+}
+
+std::optional<RequestError> passed(std::uint64_t at_sample, const RunView& run) {
+  if (at_sample > 0 && run.latest_k && at_sample <= *run.latest_k)
+    return RequestError{409, "sample " + std::to_string(at_sample) +
+                                 " has passed: the plant is at sample " +
+                                 std::to_string(*run.latest_k)};
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::variant<SwapBody, RequestError> parse_swap(std::string_view body, const RunView& run) {
+  auto parsed =
+      parse_object(body, {"controller", "at_sample", "arm"}, "{\"controller\", \"at_sample\"}");
+  if (auto* e = std::get_if<RequestError>(&parsed)) return *e;
+  const nlohmann::json& j = std::get<nlohmann::json>(parsed);
   SwapBody out;
   const auto c = j.find("controller");
   if (c == j.end() || !c->is_string())
@@ -70,15 +105,7 @@ std::variant<SwapBody, RequestError> parse_swap(std::string_view body, const Run
                           "malformed body: \"arm\" must be 1-64 characters of "
                           "A-Z a-z 0-9 _ . -"};
   }
-  if (const auto k = j.find("at_sample"); k != j.end()) {
-    // Integers only: 12.5 or "12" is a mistake, not a sample.
-    if (k->is_number_unsigned())
-      out.at_sample = k->get<std::uint64_t>();
-    else if (k->is_number_integer())
-      return RequestError{400, "malformed body: \"at_sample\" must be >= 0"};
-    else
-      return RequestError{400, "malformed body: \"at_sample\" must be an integer"};
-  }
+  if (auto e = at_sample_of(j, out.at_sample)) return *e;
   if (!run.controllers.empty() && std::find(run.controllers.begin(), run.controllers.end(),
                                             out.controller) == run.controllers.end())
     return RequestError{422, "unknown controller " + named(out.controller) +
@@ -88,11 +115,24 @@ std::variant<SwapBody, RequestError> parse_swap(std::string_view body, const Run
     return RequestError{422,
                         "unknown arm " + named(out.arm) + ": the run's arms are " + list(run.arms)};
   const bool running_arm = out.arm.empty() || out.arm == run.arm;
-  if (running_arm && out.at_sample > 0 && run.latest_k && out.at_sample <= *run.latest_k)
-    return RequestError{409, "sample " + std::to_string(out.at_sample) +
-                                 " has passed: the plant is at sample " +
-                                 std::to_string(*run.latest_k)};
+  if (running_arm)
+    if (auto e = passed(out.at_sample, run)) return *e;
   return out;
+}
+
+std::variant<PauseBody, RequestError> parse_pause(std::string_view body, const RunView& run) {
+  auto parsed = parse_object(body, {"at_sample"}, "{} or {\"at_sample\"}");
+  if (auto* e = std::get_if<RequestError>(&parsed)) return *e;
+  PauseBody out;
+  if (auto e = at_sample_of(std::get<nlohmann::json>(parsed), out.at_sample)) return *e;
+  if (auto e = passed(out.at_sample, run)) return *e;
+  return out;
+}
+
+std::optional<RequestError> parse_resume(std::string_view body) {
+  auto parsed = parse_object(body, {}, "{}");
+  if (auto* e = std::get_if<RequestError>(&parsed)) return *e;
+  return std::nullopt;
 }
 
 bool is_loopback_host(std::string_view host) {

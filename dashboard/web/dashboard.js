@@ -71,8 +71,8 @@
     setText('controller', s.controller || '-');
     setText('orchestrator', s.orchestrator.state || '-');
     // The plant's word, and why it held or refused the latest command, if it did.
-    setText('plant', (s.plant_state || '-') + (s.paused ? ' (paused)' : '') +
-            (s.applied.reason ? ': ' + s.applied.reason : ''));
+    setText('plant', s.paused ? 'paused (Resume goes on)' :
+            (s.plant_state || '-') + (s.applied.reason ? ': ' + s.applied.reason : ''));
     const p = s.profile;
     setText('sigma', num(p.sigma) + ' / ' + num(p.two_sigma));
     setText('profile-n', p.n + ' points' + (p.y.length < p.n ? ', ' + p.y.length + ' bins (mean)' : ''));
@@ -123,7 +123,7 @@
       img.data[o + 3] = v === null ? 64 : 255;
     }));
     ctx.putImageData(img, 0, 0);
-    setText('map-note', rows.length + ' samples (every ' + m.stride + '), ' + cols + ' bins');
+    setText('map-note', rows.length + ' samples (at most one per ' + m.stride + '), ' + cols + ' bins');
     setText('map-scale', 'blue -' + num(max, 3) + ', white 0, red +' + num(max, 3) +
             '; samples ' + m.k[0] + ' to ' + m.k[m.k.length - 1] + ' (top to bottom)');
   }

@@ -209,12 +209,10 @@ class Server {
     });
     http_.Post("/swap",
                [this](const httplib::Request& req, httplib::Response& res) { swap(req, res); });
-    for (const char* verb : {"/pause", "/resume"})
-      http_.Post(verb, [](const httplib::Request&, httplib::Response& res) {
-        error(res, 501,
-              "pause and resume are not available yet: the orchestrator takes no "
-              "PAUSE/RESUME request (it would fail the run on its progress timeout)");
-      });
+    http_.Post("/pause",
+               [this](const httplib::Request& req, httplib::Response& res) { pause(req, res); });
+    http_.Post("/resume",
+               [this](const httplib::Request& req, httplib::Response& res) { resume(req, res); });
   }
 
   struct Seen {
@@ -285,12 +283,8 @@ class Server {
     return {slow_version_, slow_text_};
   }
 
-  void swap(const httplib::Request& req, httplib::Response& res) {
-    // Cross-site forms cannot send application/json without asking first (CORS preflight,
-    // which this server never grants): a page of another site cannot swap.
-    if (req.get_header_value("Content-Type").rfind("application/json", 0) != 0)
-      return error(res, 415, "the body must be JSON (Content-Type: application/json)");
-    dashboard::RunView view;
+  /// What the model knows of the run, for checking a request; its run id ("" : none yet).
+  std::string run_view(dashboard::RunView& view) {
     std::string run_id;
     feed_.read([&](const dashboard::LiveModel& m) {
       view.controllers = m.controllers();
@@ -300,20 +294,26 @@ class Server {
       run_id = m.run_id();
       return 0;
     });
-    const auto parsed = dashboard::parse_swap(req.body, view);
-    if (const auto* e = std::get_if<dashboard::RequestError>(&parsed))
-      return error(res, e->status, e->message);
-    if (run_id.empty()) return error(res, 503, "no run found on this domain and partition yet");
-    const auto& body = std::get<dashboard::SwapBody>(parsed);
-    std::unique_lock busy(swap_mutex_, std::try_to_lock);
+    return run_id;
+  }
+
+  /// Cross-site forms cannot send application/json without asking first (CORS preflight,
+  /// which this server never grants): a page of another site cannot send a request.
+  static bool json_body(const httplib::Request& req, httplib::Response& res) {
+    if (req.get_header_value("Content-Type").rfind("application/json", 0) == 0) return true;
+    error(res, 415, "the body must be JSON (Content-Type: application/json)");
+    return false;
+  }
+
+  /// Sends one request to the orchestrator (one at a time) and answers the page with its
+  /// answer: 200 accepted, 409 refused (the orchestrator's reason), 503 no answer.
+  template <class Ask>
+  void relay(httplib::Response& res, const std::string& asked, Ask&& ask) {
+    std::unique_lock busy(request_mutex_, std::try_to_lock);
     if (!busy.owns_lock()) return error(res, 429, "another request is being answered; try again");
-    const std::string asked =
-        "swap to " + body.controller +
-        (body.at_sample > 0 ? " at sample " + std::to_string(body.at_sample) : "") +
-        (body.arm.empty() ? "" : " of arm " + body.arm);
     SwapAnswer a;
     try {
-      a = request_swap(o_.dds, body.controller, body.arm, body.at_sample, o_.swap_timeout);
+      a = ask();
     } catch (const std::exception& e) {
       feed_.note("refused", "page: " + asked + ": " + e.what());
       return error(res, 503, e.what());
@@ -324,6 +324,46 @@ class Server {
     if (!a.accepted) out["error"] = a.detail;
     res.status = a.accepted ? 200 : 409;
     res.set_content(dashboard::dump(out), "application/json");
+  }
+
+  void swap(const httplib::Request& req, httplib::Response& res) {
+    if (!json_body(req, res)) return;
+    dashboard::RunView view;
+    const std::string run_id = run_view(view);
+    const auto parsed = dashboard::parse_swap(req.body, view);
+    if (const auto* e = std::get_if<dashboard::RequestError>(&parsed))
+      return error(res, e->status, e->message);
+    if (run_id.empty()) return error(res, 503, "no run found on this domain and partition yet");
+    const auto& body = std::get<dashboard::SwapBody>(parsed);
+    const std::string asked =
+        "swap to " + body.controller +
+        (body.at_sample > 0 ? " at sample " + std::to_string(body.at_sample) : "") +
+        (body.arm.empty() ? "" : " of arm " + body.arm);
+    relay(res, asked, [&] {
+      return request_swap(o_.dds, body.controller, body.arm, body.at_sample, o_.swap_timeout);
+    });
+  }
+
+  void pause(const httplib::Request& req, httplib::Response& res) {
+    if (!json_body(req, res)) return;
+    dashboard::RunView view;
+    const std::string run_id = run_view(view);
+    const auto parsed = dashboard::parse_pause(req.body, view);
+    if (const auto* e = std::get_if<dashboard::RequestError>(&parsed))
+      return error(res, e->status, e->message);
+    if (run_id.empty()) return error(res, 503, "no run found on this domain and partition yet");
+    const auto at = std::get<dashboard::PauseBody>(parsed).at_sample;
+    relay(res, "pause" + (at > 0 ? " before sample " + std::to_string(at) : std::string()),
+          [&] { return request_pause(o_.dds, at, o_.swap_timeout); });
+  }
+
+  void resume(const httplib::Request& req, httplib::Response& res) {
+    if (!json_body(req, res)) return;
+    if (const auto e = dashboard::parse_resume(req.body)) return error(res, e->status, e->message);
+    dashboard::RunView view;
+    if (run_view(view).empty())
+      return error(res, 503, "no run found on this domain and partition yet");
+    relay(res, "resume", [&] { return request_resume(o_.dds, o_.swap_timeout); });
   }
 
   const DashboardOptions& o_;
@@ -340,7 +380,7 @@ class Server {
   std::mutex cache_mutex_;
   std::uint64_t fast_version_ = 0, slow_version_ = 0;
   std::string fast_text_, slow_text_;
-  std::mutex swap_mutex_;
+  std::mutex request_mutex_;  ///< one request to the orchestrator at a time
 };
 
 }  // namespace

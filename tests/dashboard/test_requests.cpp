@@ -28,6 +28,38 @@ RequestError refused(const std::string& body, const RunView& r = run()) {
 
 }  // namespace
 
+TEST(Requests, PauseTakesAnOptionalSampleAndResumeNoField) {
+  const auto none = parse_pause("{}", run());
+  ASSERT_TRUE(std::holds_alternative<PauseBody>(none));
+  EXPECT_EQ(std::get<PauseBody>(none).at_sample, 0u);
+  const auto at = parse_pause(R"({"at_sample": 400})", run());
+  ASSERT_TRUE(std::holds_alternative<PauseBody>(at));
+  EXPECT_EQ(std::get<PauseBody>(at).at_sample, 400u);
+  EXPECT_FALSE(parse_resume("{}").has_value());
+}
+
+TEST(Requests, BadPauseAndResumeBodiesAreRefusedWithAReason) {
+  const auto pause_error = [](const std::string& body) {
+    const auto out = parse_pause(body, run());
+    EXPECT_TRUE(std::holds_alternative<RequestError>(out)) << body;
+    return std::holds_alternative<RequestError>(out) ? std::get<RequestError>(out)
+                                                     : RequestError{0, ""};
+  };
+  EXPECT_EQ(pause_error(R"({"at_sample": 100})").status, 409);  // the plant is at 100
+  EXPECT_NE(pause_error(R"({"at_sample": 100})").message.find("has passed"), std::string::npos);
+  EXPECT_EQ(pause_error(R"({"at_sample": -3})").status, 400);
+  EXPECT_EQ(pause_error(R"({"at_sample": 2.5})").status, 400);
+  EXPECT_EQ(pause_error(R"({"controller": "svd"})").status, 400);
+  EXPECT_EQ(pause_error("[]").status, 400);
+  EXPECT_EQ(pause_error("pause").status, 400);
+  EXPECT_EQ(pause_error(std::string(kMaxBodyBytes + 1, ' ')).status, 413);
+  const auto resume_error = parse_resume(R"({"at_sample": 5})");
+  ASSERT_TRUE(resume_error.has_value());
+  EXPECT_EQ(resume_error->status, 400);
+  EXPECT_NE(resume_error->message.find("no fields"), std::string::npos);
+  EXPECT_TRUE(parse_resume("not json").has_value());
+}
+
 TEST(Requests, AcceptsAWellFormedSwap) {
   const auto out = parse_swap(R"({"controller": "qpf", "at_sample": 150})", run());
   ASSERT_TRUE(std::holds_alternative<SwapBody>(out));

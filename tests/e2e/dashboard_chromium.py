@@ -185,24 +185,50 @@ def main():
         assert K + 1000 < 200000, f"the plant runs too fast for the arm: {rate} samples/s"
         dt.js(f"document.getElementById('swap-controller').value = 'qpf';"
               f"document.getElementById('swap-sample').value = '{K}'; true")
-        box = dt.js("(() => { const b = document.getElementById('swap-button');"
-                    " b.scrollIntoView({block: 'center'}); const r = b.getBoundingClientRect();"
-                    " return {x: r.x + r.width / 2, y: r.y + r.height / 2}; })()")
-        for kind in ("mousePressed", "mouseReleased"):
-            dt.call("Input.dispatchMouseEvent", type=kind, x=box["x"], y=box["y"], button="left",
-                    clickCount=1)
-        result = wait("the swap's answer on the page", lambda: dt.js(
-            "(() => { const t = document.getElementById('request-result').textContent;"
-            " return t.startsWith('accepted') || t.startsWith('refused') ? t : null; })()"), 30)
+
+        def click(button, what):
+            """A mouse click on the button (as a person's), then the answer the page shows."""
+            dt.js("document.getElementById('request-result').textContent = ''; true")
+            box = dt.js(f"(() => {{ const b = document.getElementById('{button}');"
+                        " b.scrollIntoView({block: 'center'}); const r = b.getBoundingClientRect();"
+                        " return {x: r.x + r.width / 2, y: r.y + r.height / 2}; })()")
+            for kind in ("mousePressed", "mouseReleased"):
+                dt.call("Input.dispatchMouseEvent", type=kind, x=box["x"], y=box["y"],
+                        button="left", clickCount=1)
+            result = wait(what, lambda: dt.js(
+                "(() => { const t = document.getElementById('request-result').textContent;"
+                " return t.startsWith('accepted') || t.startsWith('refused') ? t : null; })()"), 30)
+            print(f"page: {result}")
+            return result
+
+        result = click("swap-button", "the swap's answer on the page")
         assert result == f"accepted: swap to qpf at sample {K} of arm svd", result
-        print(f"page: {result}")
         wait("the hand-over", lambda: dt.js("document.getElementById('controller').textContent")
              == "qpf", 120)
         time.sleep(1.0)  # a second of the new controller on the charts
+
+        # Pause: the page says where the plant stops and shows it paused; the screenshot is of
+        # that moment. Then Resume, and the samples move on.
+        result = click("pause-button", "the pause's answer on the page")
+        m = re.fullmatch(r"accepted: arm svd pauses before sample (\d+)", result)
+        assert m, result
+        P = int(m.group(1))
+        wait("the plant paused on the page", lambda: dt.js(
+            "document.getElementById('plant').textContent.startsWith('paused')"), 60)
+        # The plant's "paused" may come before the relay's last frame (up to 100 ms later).
+        time.sleep(0.5)
+        held = dt.js("document.getElementById('k').textContent")
+        time.sleep(1.0)
+        assert dt.js("document.getElementById('k').textContent") == held, "k moved while paused"
+        assert int(held.split()[0]) < P, (held, P)
         dt.js("window.scrollTo(0, 0); true")
         shot = dt.call("Page.captureScreenshot", format="png")
         open(os.path.join(OUT, "dashboard.png"), "wb").write(base64.b64decode(shot["data"]))
         print(f"screenshot: {os.path.join(OUT, 'dashboard.png')}")
+        result = click("resume-button", "the resume's answer on the page")
+        assert result == f"accepted: arm svd resumed at sample {P}", result
+        wait("samples after the pause", lambda: int(
+            dt.js("document.getElementById('k').textContent").split()[0]) > P, 60)
         browser.terminate()
         browser.wait(10)
         browser = None
@@ -216,6 +242,10 @@ def main():
                            "controller != CASE WHEN k < ? THEN 'svd' ELSE 'qpf' END", (K,)).fetchone()
         assert wrong[0] == 0, f"{wrong[0]} applied samples not from the expected controller"
         print(f"recorded: swap to qpf at k = {K}")
+        events = db.execute("SELECT kind, k FROM event WHERE arm = 'svd' AND kind IN "
+                            "('paused', 'resumed') ORDER BY rowid").fetchall()
+        assert events == [("paused", P), ("resumed", P)], events
+        print(f"recorded: paused and resumed at k = {P}")
         return 0
     finally:
         if browser is not None:

@@ -1,7 +1,8 @@
 // `cdlab dashboard` beside a real `cdlab run` on loopback (issue 17): the page's data updates
-// between two reads and streams at >= 10 events per second; bad swap requests get a clear
-// error and change nothing; a good one lands at the sample the page asked for and is recorded
-// in the run (run.sqlite, report.md).
+// between two reads and streams at >= 10 events per second; bad swap, pause and resume
+// requests get a clear error and change nothing; a good swap lands at the sample the page
+// asked for, a pause holds the plant (past the run's progress timeout) until resume, and all of
+// it is recorded in the run (run.sqlite, report.md).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -102,7 +103,7 @@ TEST(IntegrationDashboard, FollowsARunRefusesBadRequestsAndSwapsAtTheAskedSample
 
   ChildProcess run("cdlab",
                    {kBin + "/cdlab", "run", scenario.string(), "--out", (dir / "run").string(),
-                    "--domain", domain, "--partition", partition},
+                    "--domain", domain, "--partition", partition, "--progress-timeout", "2"},
                    (dir / "cdlab.log").string());
   ASSERT_TRUE(wait_for_sample(c, "svd", 50, std::chrono::seconds(120)))
       << slurp(dir / "cdlab.log") << slurp(dir / "dashboard.log");
@@ -164,8 +165,14 @@ TEST(IntegrationDashboard, FollowsARunRefusesBadRequestsAndSwapsAtTheAskedSample
   EXPECT_TRUE(contains(r->body, "malformed body")) << r->body;
   r = post(c, "/swap", R"({"controller": "qpf"})", "text/plain");
   EXPECT_EQ(r->status, 415);
-  r = post(c, "/pause", "{}");
-  EXPECT_EQ(r->status, 501);
+  r = post(c, "/resume", "{}");  // not paused: the orchestrator refuses, the page says why
+  EXPECT_EQ(r->status, 409);
+  EXPECT_TRUE(contains(r->body, "arm svd is not paused")) << r->body;
+  r = post(c, "/pause", R"({"at_sample": 1})");
+  EXPECT_EQ(r->status, 409);
+  EXPECT_TRUE(contains(r->body, "sample 1 has passed")) << r->body;
+  r = post(c, "/pause", R"({"controller": "qpf"})");
+  EXPECT_EQ(r->status, 400);
   {
     // Another site's name pointed at 127.0.0.1 (DNS rebinding): refused.
     httplib::Headers h{{"Host", "evil.example:" + std::to_string(port)}};
@@ -194,19 +201,59 @@ TEST(IntegrationDashboard, FollowsARunRefusesBadRequestsAndSwapsAtTheAskedSample
   EXPECT_EQ(after["fast"]["controller"], "qpf");
   bool handover = false;
   for (const auto& e : after["slow"]["events"])
-    handover = handover ||
-               (e["kind"] == "handover" && contains(e["detail"].get<std::string>(), "'qpf'"));
+    handover =
+        handover || (e["kind"] == "handover" && contains(e["detail"].get<std::string>(), "'qpf'"));
   EXPECT_TRUE(handover) << after["slow"]["events"].dump(1);
+
+  // Pause: the plant holds before the sample the orchestrator chose, for longer than the run's
+  // --progress-timeout (2 s) without failing the run; a swap while paused lands at that very
+  // sample; resume lets the arm go on.
+  r = post(c, "/pause", "{}");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const long long P = json::parse(r->body)["k"].get<long long>();
+  EXPECT_GT(P, K);
+  EXPECT_EQ(json::parse(r->body)["detail"], "arm svd pauses before sample " + std::to_string(P));
+  r = post(c, "/pause", "{}");
+  EXPECT_EQ(r->status, 409);
+  EXPECT_TRUE(contains(r->body, "paused already")) << r->body;
+  {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline && !state(c)["fast"]["paused"].get<bool>())
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  // The plant's "paused" may come before the relay's last frame (up to 100 ms later).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const json held = state(c);
+  ASSERT_TRUE(held["fast"]["paused"].get<bool>()) << held["fast"].dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+  const json still = state(c);
+  EXPECT_TRUE(still["fast"]["paused"].get<bool>());
+  EXPECT_EQ(still["fast"]["k"], held["fast"]["k"]);
+  EXPECT_LT(still["fast"]["k"].get<long long>(), P);
+  r = post(c, "/swap", json{{"controller", "svd"}, {"at_sample", P - 1}}.dump());
+  EXPECT_EQ(r->status, 409) << r->body;  // before the paused sample: refused
+  r = post(c, "/swap", R"({"controller": "svd"})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(json::parse(r->body)["k"].get<long long>(), P);
+  r = post(c, "/resume", "{}");
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(json::parse(r->body)["detail"], "arm svd resumed at sample " + std::to_string(P));
+  ASSERT_TRUE(wait_for_sample(c, "svd", P + 10, std::chrono::seconds(60)));
 
   const auto rc = run.wait(std::chrono::seconds(600));
   ASSERT_TRUE(rc.has_value());
   ASSERT_EQ(*rc, 0) << slurp(dir / "cdlab.log");
-  // Recorded at the sample asked for, and only that swap (the refused ones changed nothing).
+  // Recorded at the samples asked for, and only those (the refused requests changed nothing).
   const auto rows = applied_rows(dir / "run" / "run.sqlite", "svd");
-  ASSERT_GT(rows.size(), static_cast<std::size_t>(K + 1));
-  for (const auto& row : rows) ASSERT_EQ(row.controller, row.k < K ? "svd" : "qpf") << row.k;
+  ASSERT_GT(rows.size(), static_cast<std::size_t>(P + 1));
+  for (const auto& row : rows)
+    ASSERT_EQ(row.controller, row.k < K ? "svd" : row.k < P ? "qpf" : "svd") << row.k;
   const std::string report = slurp(dir / "run" / "report.md");
   EXPECT_TRUE(contains(report, "to qpf at k = " + std::to_string(K))) << report;
+  const RunDb db(dir / "run" / "run.sqlite");
+  EXPECT_EQ(db.number("SELECT k FROM event WHERE arm = 'svd' AND kind = 'paused'"), P);
+  EXPECT_EQ(db.number("SELECT k FROM event WHERE arm = 'svd' AND kind = 'resumed'"), P);
 
   dash.signal(SIGTERM);
   const auto drc = dash.wait(std::chrono::seconds(10));

@@ -8,6 +8,10 @@
 //                table name may be). A controller not of the run, a sample that has passed in
 //                the running arm, an unknown arm, any other field or a body that is not one
 //                JSON object of at most kMaxBodyBytes is refused with an HTTP status and why.
+//   POST /pause  {} or {"at_sample": K}: the running arm stops before K (0 or absent: the
+//                orchestrator chooses); a sample that has passed, any other field, a body that
+//                is not one JSON object: refused.
+//   POST /resume {}: no field at all.
 //   listen       HOST:PORT ([::1]:PORT for IPv6). Loopback (127.0.0.0/8, ::1, localhost)
 //                needs no token; any other address does.
 
@@ -47,6 +51,13 @@ struct RunView {
 bool valid_name(std::string_view name);
 
 std::variant<SwapBody, RequestError> parse_swap(std::string_view body, const RunView& run);
+
+struct PauseBody {
+  std::uint64_t at_sample = 0;  ///< 0: the orchestrator chooses
+};
+std::variant<PauseBody, RequestError> parse_pause(std::string_view body, const RunView& run);
+/// nullopt: a good RESUME body ({}).
+std::optional<RequestError> parse_resume(std::string_view body);
 
 struct ListenAddress {
   std::string host;  ///< without brackets

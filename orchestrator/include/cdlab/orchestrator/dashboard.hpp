@@ -10,7 +10,8 @@
 //   GET  /state         {"fast": ..., "slow": ...} once (scripts, tests)
 //   POST /swap          {"controller", "at_sample", "arm"}: Control SWAP to the orchestrator,
 //                       exactly as `cdlab swap` (request_swap, remote.hpp); its answer
-//   POST /pause, /resume   refused (501) for now: the orchestrator has no request for them yet
+//   POST /pause, /resume   {"at_sample"} / {}: Control PAUSE / RESUME to the orchestrator, as
+//                       `cdlab pause` / `cdlab resume` (request_pause, request_resume)
 // Errors are JSON {"error": why} with a 4xx/5xx status. Loopback listeners check the Host
 // header; any other listener requires the token printed at start (Authorization: Bearer T,
 // or ?token=T for the page and /events, which a browser's EventSource cannot give headers).
