@@ -29,7 +29,8 @@ RUN set -eu; out=/opt/cdlab/share/cdlab/runtime-packages.txt; : >"$out.tmp"; \
     done; \
     sort -u "$out.tmp" >"$out"; rm "$out.tmp"; echo "runtime packages:"; cat "$out"
 
-# ---- runtime: the executables, their shared libraries, gnuplot for the report figures
+# ---- runtime: the executables, their shared libraries, gnuplot for the report figures,
+# Chart.js for `cdlab dashboard`'s page
 # libddsc0debian is named as well: `--security` dlopens its DDS Security plugins
 # (libdds_security_{auth,ac,crypto}.so), which ldd of the executables cannot see; the build
 # fails here if the package stops shipping them or they miss a library.
@@ -38,12 +39,13 @@ COPY --from=build /opt/cdlab /opt/cdlab
 COPY docker/cdlab-env.sh /opt/cdlab/bin/cdlab-env
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      $(cat /opt/cdlab/share/cdlab/runtime-packages.txt) libddsc0debian gnuplot-nox \
+      $(cat /opt/cdlab/share/cdlab/runtime-packages.txt) libddsc0debian gnuplot-nox libjs-chart.js \
  && rm -rf /var/lib/apt/lists/* \
  && ! ldd /opt/cdlab/bin/* | grep -q "not found" \
  && plugins=$(dpkg -L libddsc0debian | grep -E '/libdds_security_(auth|ac|crypto)[.]so$') \
  && [ "$(echo "$plugins" | wc -l)" -eq 3 ] \
  && ! ldd $plugins | grep -q "not found" \
+ && test -f /usr/share/javascript/chart.js/chart.min.js \
  && groupadd --gid 10001 cdlab \
  && useradd --uid 10001 --gid cdlab --create-home --home-dir /home/cdlab cdlab \
  && mkdir -p /runs && chown cdlab:cdlab /runs

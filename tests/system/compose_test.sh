@@ -48,8 +48,9 @@ dockerd_pid=""
 tcpdump_pid=""
 compose_up=0
 compose_files=(-f "$src/docker/compose.yaml")
+compose_profiles=()
 compose_down() {
-  "${compose[@]}" -p "$project" "${compose_files[@]}" down -v --remove-orphans \
+  "${compose[@]}" -p "$project" "${compose_files[@]}" "${compose_profiles[@]}" down -v --remove-orphans \
     >>"$work/down.log" 2>&1 || { echo "compose_test: down failed:"; cat "$work/down.log"; }
   compose_up=0
 }
@@ -171,7 +172,7 @@ compose_run() { # NAME COMPOSE_FILE...: runs into $work/NAME-runs, logs in $work
   capture_start "$name"
   t0=$(now)
   compose_up=1
-  timeout 900 "${compose[@]}" -p "$project" "${compose_files[@]}" up --no-build \
+  timeout 900 "${compose[@]}" -p "$project" "${compose_files[@]}" "${compose_profiles[@]}" up --no-build \
     --abort-on-container-exit --exit-code-from orchestrator >"$work/$name.log" 2>&1 || rc=$?
   echo "compose_test: $name compose run took $(elapsed "$t0") s (exit code $rc)"
   capture_stop
@@ -181,8 +182,23 @@ compose_run() { # NAME COMPOSE_FILE...: runs into $work/NAME-runs, logs in $work
   fi
 }
 
+# The plain run with the dashboard service as well (`--profile dashboard`): from the host, on
+# the loopback port compose publishes, it follows the run (the profile moves on between two
+# reads) and refuses a request without the token it printed.
+compose_profiles=(--profile dashboard)
+CDLAB_DASHBOARD_PORT=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+export CDLAB_DASHBOARD_PORT
+python3 "$src/tests/system/dashboard_probe.py" "$CDLAB_DASHBOARD_PORT" "$work/dashboard-probe.txt" \
+  "${compose[@]}" -p "$project" -f "$src/docker/compose.yaml" --profile dashboard \
+  >"$work/dashboard-probe.log" 2>&1 &
+probe_pid=$!
 compose_run plain compose.yaml
+probe_rc=0
+wait "$probe_pid" || probe_rc=$?
+echo "compose_test: dashboard: $(cat "$work/dashboard-probe.txt" 2>/dev/null || echo "no result")"
+((probe_rc == 0)) || { cat "$work/dashboard-probe.log"; fail "plain: the dashboard service did not follow the run"; }
 compose_down
+compose_profiles=()
 
 # ---- the same run on loopback
 t0=$(now)
