@@ -106,3 +106,8 @@ target_link_libraries(integration_dashboard PRIVATE PkgConfig::HTTPLIB SQLite::S
 add_dependencies(integration_dashboard cdlab cdlab-plant cdlab-identifier cdlab-controller
                  cdlab_dashboard_web)
 set_tests_properties(integration_dashboard PROPERTIES TIMEOUT 600)
+# The installed tree (cmake --install into a fresh prefix; domain 223): the page is found beside
+# the installed executable.
+add_test(NAME integration_dashboard_installed
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_installed_test.sh ${CMAKE_BINARY_DIR} 223)
+set_tests_properties(integration_dashboard_installed PROPERTIES TIMEOUT 300 LABELS integration)
