@@ -5,7 +5,9 @@ Runs one lockstep SVD arm of paper-5x5-table1 (the given model, every sample rec
 `cdlab run`, alternately plain and with `--dashboard=127.0.0.1:0` plus one page: a client
 that reads /events as a browser's EventSource does. Each arm's rate is its AppliedInput rows
 over its wall time (from its phase event to the next, as bench_dds_roundtrip's recorded-arm
-figure). Prints the median rate of each and their ratio. Loopback only.
+figure). The pairs alternate their order (plain first, then the dashboard first), so a drift
+of the machine's speed during the benchmark falls on both sides. Prints every pair's ratio,
+the median of the ratios and the median rate of each. Loopback only.
 
 Usage: bench_dashboard.py BIN_DIR SOURCE_DIR [--runs N] [--samples S] [--domain D]
 """
@@ -89,17 +91,21 @@ def main():
     open(os.path.join(work, "bench.toml"), "w").write(scenario_text())
     plain, dash = [], []
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    ratios = []
     for i in range(args.runs):
-        rate, _ = one_run(work, False, 2 * i)
-        plain.append(rate)
-        rate, events = one_run(work, True, 2 * i + 1)
-        dash.append(rate)
-        print(f"run {i + 1}: plain {plain[-1]:.0f} samples/s, with the dashboard and one page "
-              f"{dash[-1]:.0f} samples/s ({events} fast events)")
+        results = {}
+        for with_dashboard in ((False, True) if i % 2 == 0 else (True, False)):
+            results[with_dashboard] = one_run(work, with_dashboard, 2 * i + int(with_dashboard))
+        plain.append(results[False][0])
+        dash.append(results[True][0])
+        ratios.append(dash[-1] / plain[-1])
+        print(f"pair {i + 1}: plain {plain[-1]:.0f} samples/s, with the dashboard and one page "
+              f"{dash[-1]:.0f} samples/s ({results[True][1]} fast events): ratio "
+              f"{ratios[-1]:.3f}", flush=True)
     shutil.rmtree(work)
-    p, d = statistics.median(plain), statistics.median(dash)
-    print(f"median: plain {p:.0f}, dashboard {d:.0f} samples/s; ratio {d / p:.3f} "
-          f"({100 * (1 - d / p):+.1f}% fewer; the issue allows 5%)")
+    p, d, r = statistics.median(plain), statistics.median(dash), statistics.median(ratios)
+    print(f"median of {len(ratios)} pair ratios {r:.3f} ({100 * (1 - r):+.1f}% fewer samples "
+          f"per second; the issue allows 5%); median rates: plain {p:.0f}, dashboard {d:.0f}")
 
 
 if __name__ == "__main__":
