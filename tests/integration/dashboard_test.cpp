@@ -165,6 +165,11 @@ TEST(IntegrationDashboard, FollowsARunRefusesBadRequestsAndSwapsAtTheAskedSample
   EXPECT_TRUE(contains(r->body, "malformed body")) << r->body;
   r = post(c, "/swap", R"({"controller": "qpf"})", "text/plain");
   EXPECT_EQ(r->status, 415);
+  EXPECT_EQ(
+      run_cdlab({"resume", "--domain", domain, "--partition", partition}, dir / "resume.log", 60),
+      1);
+  EXPECT_TRUE(contains(slurp(dir / "resume.log"), "refused to resume: arm svd is not paused"))
+      << slurp(dir / "resume.log");
   r = post(c, "/resume", "{}");  // not paused: the orchestrator refuses, the page says why
   EXPECT_EQ(r->status, 409);
   EXPECT_TRUE(contains(r->body, "arm svd is not paused")) << r->body;
@@ -217,6 +222,11 @@ TEST(IntegrationDashboard, FollowsARunRefusesBadRequestsAndSwapsAtTheAskedSample
   r = post(c, "/pause", "{}");
   EXPECT_EQ(r->status, 409);
   EXPECT_TRUE(contains(r->body, "paused already")) << r->body;
+  // The same requests from the command line: refused with the reason, exit code 1.
+  EXPECT_EQ(
+      run_cdlab({"pause", "--domain", domain, "--partition", partition}, dir / "pause.log", 60), 1);
+  EXPECT_TRUE(contains(slurp(dir / "pause.log"), "refused to pause: arm svd is paused already"))
+      << slurp(dir / "pause.log");
   {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     while (std::chrono::steady_clock::now() < deadline && !state(c)["fast"]["paused"].get<bool>())

@@ -99,7 +99,8 @@ TEST(Permissions, EachRoleWritesOnlyItsTopics) {
       as_set(publish_topics("controller")),
       (std::set<std::string>{"cdlab_ActuatorCommand", "cdlab_ControllerDesign", "cdlab_Status"}));
   EXPECT_EQ(as_set(publish_topics("orchestrator")),
-            (std::set<std::string>{"cdlab_Control", "cdlab_Status"}));
+            (std::set<std::string>{"cdlab_Control", "cdlab_Status", "cdlab_DisplayProfile",
+                                   "cdlab_DisplayAppliedInput", "cdlab_DisplayReset"}));
   EXPECT_TRUE(publish_topics("observer").empty());
   const std::string observer = cdlab::orchestrator::permissions_xml(
       "observer", "2020-01-01T00:00:00", "2030-01-01T00:00:00");
