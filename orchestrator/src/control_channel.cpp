@@ -17,6 +17,9 @@ constexpr const char* kSelf = "orchestrator";
 constexpr std::size_t kMaxOtherRuns = 16;
 // Operator requests waiting to be handled, and answers kept for repeats (oldest seq dropped).
 constexpr std::size_t kMaxQueuedRequests = 64;
+// Components remembered (a run has a handful), and how long an id that stopped sending is kept.
+constexpr std::size_t kMaxPeers = 256;
+constexpr auto kPeerForgottenAfter = std::chrono::seconds(10);
 constexpr std::size_t kMaxRememberedRequests = 4096;
 }  // namespace
 
@@ -127,6 +130,21 @@ void ControlChannel::drain(const EventSink& events) {
       continue;
     }
     const bool first = peers_.count(component) == 0;
+    if (first && peers_.size() >= kMaxPeers && run_components_.count(component) == 0) {
+      // Status is keyed by component id and anyone may write it: a flood of made-up ids must
+      // not grow this map without end. Ids not heard of for a while go first; when every
+      // entry is fresh the new id is not kept (a real component keeps sending heartbeats).
+      const auto stale = Clock::now() - kPeerForgottenAfter;
+      for (auto it = peers_.begin(); it != peers_.end();) {
+        if (it->second.last_seen >= stale) {
+          ++it;
+          continue;
+        }
+        if (it->second.writer != 0) liveliness_.forget(it->second.writer);
+        it = peers_.erase(it);
+      }
+      if (peers_.size() >= kMaxPeers) continue;
+    }
     Peer& p = peers_[component];
     p.last_seen = Clock::now();
     if (first) p.first_seen = p.last_seen;

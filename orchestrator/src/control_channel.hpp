@@ -133,6 +133,11 @@ class ControlChannel {
   /// component's Status arriving says only that the other direction matched (with DDS
   /// Security the two directions finish their handshakes apart).
   bool reaches(const std::vector<std::string>& components) const;
+  /// The run's component ids: always kept, whatever other ids flood the partition (at most
+  /// kMaxPeers others are remembered; control_channel.cpp).
+  void set_run_components(const std::vector<std::string>& ids) {
+    run_components_ = std::set<std::string>(ids.begin(), ids.end());
+  }
   /// Every component seen, by id.
   const std::map<std::string, Peer>& peers() const { return peers_; }
   /// Other orchestrators (another run id) whose Status came, by run id.
@@ -183,6 +188,7 @@ class ControlChannel {
   dds::LivelinessWatch liveliness_;
   std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
   std::map<std::string, Peer> peers_;
+  std::set<std::string> run_components_;
   std::map<std::string, OtherRun> others_;
   std::map<std::string, std::string> faults_;
   std::set<std::string> done_;

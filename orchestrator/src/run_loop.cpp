@@ -46,6 +46,7 @@ RunLoop::RunLoop(const config::Scenario& s, const RunOptions& o, std::string run
       samples_(participant_, run_id, record, &display_),
       designs_(participant_, run_id, record),
       refusals_in_(participant_) {
+  control_.set_run_components(components_);
   control_.attach(ws_, kControlTokens);
   ws_.attach(refusals_in_.condition(), kRefusalToken);
   samples_.attach(ws_, kSampleTokens);

@@ -59,7 +59,7 @@ add_dependencies(integration_timeline cdlab-plant cdlab-identifier cdlab-control
 
 # ---- orchestrator (domain ids 50-59)
 cdlab_integration_test(integration_orchestrator 50 orchestrator_test.cpp)
-target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment SQLite::SQLite3
+target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment cdlab_dds SQLite::SQLite3
                       nlohmann_json::nlohmann_json)
 add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-controller)
 set_tests_properties(integration_orchestrator PROPERTIES TIMEOUT 900)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,9 @@
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/dds/endpoint.hpp"
+#include "cdlab/dds/participant.hpp"
+#include "cdlab/dds/sample.hpp"
 #include "cdlab/experiment/in_process.hpp"
 #include "cdlab/orchestrator/child_process.hpp"
 #include "run_harness.hpp"
@@ -360,6 +364,47 @@ TEST(IntegrationOrchestrator, LiveSwapFromAnotherProcess) {
   for (const auto& r : rows2) EXPECT_EQ(r.controller, r.k < 100 ? "qpf" : "svd") << r.k;
   const std::string report = slurp(dir / "run" / "report.md");
   EXPECT_TRUE(contains(report, "to qpf at k = " + std::to_string(K))) << report;
+  expect_exact_samples(dir / "run" / "run.sqlite", s,
+                       json::parse(slurp(dir / "run" / "summary.json")));
+  fs::remove_all(dir);
+}
+
+// Status is keyed by component id and anyone may write it: a process that makes up thousands
+// of component ids on the run's partition (before the run and while it runs) must not stop it
+// or change its numbers (the orchestrator keeps at most 256 peers and forgets stale ones).
+TEST(IntegrationOrchestrator, AFloodOfMadeUpComponentIdsDoesNotStopARun) {
+  const fs::path dir = fresh_dir("flood");
+  const std::string toml = table1_with({.duration = 20.0});
+  ASSERT_FALSE(toml.empty());
+  std::ofstream(dir / "flood.toml") << toml;
+  const int domain = kDomain + 8;
+  const std::string partition = "flood-" + std::to_string(::getpid());
+  std::atomic<bool> stop{false};
+  std::atomic<long> written{0};
+  std::thread flood([&] {
+    cdlab::dds::Participant p(domain, partition);
+    cdlab::dds::Writer<cdlab_msg_Status> w(p);
+    cdlab::dds::Sample<cdlab_msg_Status> st;
+    cdlab::dds::assign_string(st->run_id, "not-a-run");
+    cdlab::dds::assign_string(st->state, "idle");
+    cdlab::dds::assign_string(st->detail, "");
+    st->kind = cdlab_msg_STATUS_HEARTBEAT;
+    for (long i = 0; !stop; ++i) {
+      cdlab::dds::assign_string(st->component_id, "fake-" + std::to_string(i % 5000));
+      w.write(st);
+      ++written;
+      if (i % 50 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const int rc = run_cdlab({"run", (dir / "flood.toml").string(), "--out", (dir / "run").string(),
+                            "--domain", std::to_string(domain), "--partition", partition},
+                           dir / "cdlab.log", 300);
+  stop = true;
+  flood.join();
+  ASSERT_EQ(rc, 0) << slurp(dir / "cdlab.log");
+  EXPECT_GT(written.load(), 5000) << "the flood did not flood";
+  const auto s = cdlab::config::load_scenario((dir / "flood.toml").string());
   expect_exact_samples(dir / "run" / "run.sqlite", s,
                        json::parse(slurp(dir / "run" / "summary.json")));
   fs::remove_all(dir);
