@@ -18,7 +18,8 @@ std::string list(const std::vector<std::string>& names) {
 /// A name from the request, quoted for a message: only valid names are echoed, so no
 /// request text of any shape reaches the page or a log.
 std::string named(std::string_view name) {
-  return valid_name(name) ? "'" + std::string(name) + "'" : "(not a valid name)";
+  // Appended, not "'" + std::string: GCC 12 -Wrestrict misreads that (and CI has -Werror).
+  return valid_name(name) ? std::string("'").append(name).append("'") : "(not a valid name)";
 }
 
 bool parse_octet(std::string_view s, int& out) {
@@ -181,10 +182,12 @@ ListenAddress parse_listen(std::string_view text) {
 
 bool host_allowed(std::string_view host_header, const ListenAddress& listen, int bound_port) {
   if (!listen.loopback()) return true;
-  const std::string port = ":" + std::to_string(bound_port);
+  const std::string port = std::string(":").append(std::to_string(bound_port));
   for (const std::string& host :
        {std::string("127.0.0.1"), std::string("localhost"), std::string("[::1]"), listen.host,
-        listen.host.find(':') != std::string::npos ? "[" + listen.host + "]" : listen.host})
+        listen.host.find(':') != std::string::npos
+            ? std::string("[").append(listen.host).append("]")
+            : listen.host})
     if (host_header == host + port) return true;
   return false;
 }

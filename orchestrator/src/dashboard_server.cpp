@@ -102,8 +102,9 @@ class Server {
       std::fprintf(stderr, "cdlab dashboard: cannot listen on %s\n", o_.listen.c_str());
       return 1;
     }
-    const std::string host =
-        listen_.host.find(':') != std::string::npos ? "[" + listen_.host + "]" : listen_.host;
+    const std::string host = listen_.host.find(':') != std::string::npos
+                                 ? std::string("[").append(listen_.host).append("]")
+                                 : listen_.host;
     std::printf("cdlab dashboard: http://%s:%d/%s\n", host.c_str(), port_,
                 token_.empty() ? "" : ("?token=" + token_).c_str());
     if (!token_.empty())
@@ -192,7 +193,11 @@ class Server {
       });
     }
     http_.Get("/state", [this](const httplib::Request&, httplib::Response& res) {
-      res.set_content("{\"fast\":" + fast().second + ",\"slow\":" + slow().second + "}",
+      res.set_content(std::string("{\"fast\":")
+                          .append(fast().second)
+                          .append(",\"slow\":")
+                          .append(slow().second)
+                          .append("}"),
                       "application/json");
     });
     http_.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
