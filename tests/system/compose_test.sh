@@ -183,14 +183,13 @@ compose_run() { # NAME COMPOSE_FILE...: runs into $work/NAME-runs, logs in $work
 }
 
 # The plain run with the dashboard service as well (`--profile dashboard`): from the host, on
-# the loopback port compose publishes, it follows the run (the profile moves on between two
-# reads) and refuses a request without the token it printed.
+# the loopback port compose publishes, it follows the run (two reads differ in arm or sample)
+# and refuses a request without the token it printed.
 compose_profiles=(--profile dashboard)
 CDLAB_DASHBOARD_PORT=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 export CDLAB_DASHBOARD_PORT
 python3 "$src/tests/system/dashboard_probe.py" "$CDLAB_DASHBOARD_PORT" "$work/dashboard-probe.txt" \
-  "${compose[@]}" -p "$project" -f "$src/docker/compose.yaml" --profile dashboard \
-  >"$work/dashboard-probe.log" 2>&1 &
+  "$project" >"$work/dashboard-probe.log" 2>&1 &
 probe_pid=$!
 compose_run plain compose.yaml
 probe_rc=0
