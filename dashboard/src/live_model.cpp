@@ -46,8 +46,14 @@ void ModelSettings::validate() const {
   require(map_columns <= max_points, "map_columns", "larger than max_points");
 }
 
-void bin_mean(std::span<const double> values, std::size_t bins, std::vector<double>& out) {
-  if (bins == 0) throw std::invalid_argument("bin_mean: bins must be >= 1");
+namespace {
+
+/// `out` = one value per bin of `values`, `reduce(values of the bin)` (bins >= 1); vectors of
+/// at most `bins` values are kept as they are.
+template <class Reduce>
+void bin_each(std::span<const double> values, std::size_t bins, std::vector<double>& out,
+              const char* who, Reduce reduce) {
+  if (bins == 0) throw std::invalid_argument(std::string(who) + ": bins must be >= 1");
   const std::size_t n = values.size();
   if (n <= bins) {
     out.assign(values.begin(), values.end());
@@ -56,28 +62,28 @@ void bin_mean(std::span<const double> values, std::size_t bins, std::vector<doub
   out.resize(bins);
   for (std::size_t b = 0; b < bins; ++b) {
     const auto [lo, hi] = bin_range(b, bins, n);
-    double sum = 0.0;
-    for (std::size_t i = lo; i < hi; ++i) sum += values[i];
-    out[b] = sum / static_cast<double>(hi - lo);
+    out[b] = reduce(values.subspan(lo, hi - lo));
   }
 }
 
+}  // namespace
+
+void bin_mean(std::span<const double> values, std::size_t bins, std::vector<double>& out) {
+  bin_each(values, bins, out, "bin_mean", [](std::span<const double> bin) {
+    double sum = 0.0;
+    for (const double v : bin) sum += v;
+    return sum / static_cast<double>(bin.size());
+  });
+}
+
 void bin_extreme(std::span<const double> values, std::size_t bins, std::vector<double>& out) {
-  if (bins == 0) throw std::invalid_argument("bin_extreme: bins must be >= 1");
-  const std::size_t n = values.size();
-  if (n <= bins) {
-    out.assign(values.begin(), values.end());
-    return;
-  }
-  out.resize(bins);
-  for (std::size_t b = 0; b < bins; ++b) {
-    const auto [lo, hi] = bin_range(b, bins, n);
-    double worst = values[lo];
-    for (std::size_t i = lo + 1; i < hi && !std::isnan(worst); ++i)
+  bin_each(values, bins, out, "bin_extreme", [](std::span<const double> bin) {
+    double worst = bin[0];
+    for (std::size_t i = 1; i < bin.size() && !std::isnan(worst); ++i)
       // A NaN is the worst value there is: it must show.
-      if (std::isnan(values[i]) || std::abs(values[i]) > std::abs(worst)) worst = values[i];
-    out[b] = worst;
-  }
+      if (std::isnan(bin[i]) || std::abs(bin[i]) > std::abs(worst)) worst = bin[i];
+    return worst;
+  });
 }
 
 double rms(std::span<const double> v) {

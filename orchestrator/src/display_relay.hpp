@@ -39,8 +39,6 @@ class DisplayRelay {
   /// A RESET the orchestrator sent.
   void reset(const cdlab_msg_Control& c);
 
-  std::uint64_t relayed_profiles() const { return profiles_.written(); }
-
  private:
   dds::Topic<cdlab_msg_Profile> profile_topic_;
   dds::Topic<cdlab_msg_AppliedInput> applied_topic_;

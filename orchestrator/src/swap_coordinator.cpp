@@ -111,6 +111,19 @@ void SwapCoordinator::resume() {
   loop_.samples().note_progress();
 }
 
+long long SwapCoordinator::candidate(unsigned long long at, int attempt) const {
+  if (at > 0) return static_cast<long long>(at);
+  return std::max(loop_.samples().last_k(), 0LL) +
+         (static_cast<long long>(loop_.options().swap_lead) << attempt);
+}
+
+Reply SwapCoordinator::pause_plant(long long k) {
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
+                               .target = "plant",
+                               .at_sample = static_cast<unsigned long long>(k)});
+  return loop_.await_reply(seq, "plant", "PAUSE at sample " + std::to_string(k));
+}
+
 void SwapCoordinator::process_requests() {
   while (auto r = loop_.control().next_request()) {
     Outcome o;
@@ -161,16 +174,11 @@ SwapCoordinator::Outcome SwapCoordinator::pause(const OperatorRequest& r) {
                   " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
   std::string last_refusal;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    const long long k = at > 0 ? static_cast<long long>(at)
-                               : std::max(joiner.last_k(), 0LL) +
-                                     (static_cast<long long>(loop_.options().swap_lead) << attempt);
+    const long long k = candidate(at, attempt);
     if (k >= samples)
       return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
                     std::to_string(samples - 1) + ")");
-    const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
-                                 .target = "plant",
-                                 .at_sample = static_cast<unsigned long long>(k)});
-    const Reply p = loop_.await_reply(seq, "plant", "PAUSE at sample " + std::to_string(k));
+    const Reply p = pause_plant(k);
     if (!p.ready) {
       if (at > 0)
         return refuse("the plant cannot pause before sample " + std::to_string(k) + ": " +
@@ -270,34 +278,15 @@ SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsig
   if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
     return refuse("sample " + std::to_string(at) + " of arm " + name +
                   " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
-  if (paused_) {
-    // The plant stops before pause_k_ and stays there until RESUME, which waits its turn
-    // behind this request: a hand-over at pause_k_ or later needs no PAUSE of its own.
-    if (at > 0 && static_cast<long long>(at) < pause_k_)
-      return refuse("arm " + name + " is paused before sample " + std::to_string(pause_k_) +
-                    "; while paused a swap lands there or later (resume first for an earlier one)");
-    const long long k = at > 0 ? static_cast<long long>(at) : pause_k_;
-    if (const auto it = timeline_.find(k); it != timeline_.end()) {
-      if (it->second != to)
-        return refuse("a swap to " + it->second + " is scheduled at sample " + std::to_string(k) +
-                      " of arm " + name + " already; choose another sample");
-      return accepted(k, " (scheduled already)");
-    }
-    if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
-    const Reply on = activate(k, to);
-    if (!on.ready)
-      return refuse(to + " refused ACTIVATE at sample " + std::to_string(k) + ": " + on.detail);
-    const std::string outgoing = hand_over(k, to);
-    loop_.record_event(
-        name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
-        "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ", while paused)");
-    return accepted(k, " (while paused)");
-  }
+  // While an operator's pause holds the plant before pause_k_ it cannot pass K >= pause_k_
+  // before the RESUME, which waits its turn behind this request: no PAUSE of its own then.
+  const bool held = paused_;
+  if (held && at > 0 && static_cast<long long>(at) < pause_k_)
+    return refuse("arm " + name + " is paused before sample " + std::to_string(pause_k_) +
+                  "; while paused a swap lands there or later (resume first for an earlier one)");
   std::string last_refusal;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    const long long k = at > 0 ? static_cast<long long>(at)
-                               : std::max(joiner.last_k(), 0LL) +
-                                     (static_cast<long long>(loop_.options().swap_lead) << attempt);
+    const long long k = held && at == 0 ? pause_k_ : candidate(at, attempt);
     if (k >= samples)
       return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
                     std::to_string(samples - 1) + ")");
@@ -310,27 +299,28 @@ SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsig
     if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
     // Lockstep hand-over: the plant holds Profile K back until both controllers have
     // acknowledged their part, whatever the timing.
-    const auto pause = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
-                                   .target = "plant",
-                                   .at_sample = static_cast<unsigned long long>(k)});
-    const Reply paused = loop_.await_reply(pause, "plant", "PAUSE at sample " + std::to_string(k));
-    if (!paused.ready) {
-      if (at > 0)
-        return refuse("the plant cannot pause before sample " + std::to_string(k) + " of arm " +
-                      name + ": " + paused.detail);
-      last_refusal = paused.detail;
-      continue;  // the plant was faster: choose a later sample, twice as far ahead
+    if (!held) {
+      const Reply paused = pause_plant(k);
+      if (!paused.ready) {
+        if (at > 0)
+          return refuse("the plant cannot pause before sample " + std::to_string(k) + " of arm " +
+                        name + ": " + paused.detail);
+        last_refusal = paused.detail;
+        continue;  // the plant was faster: choose a later sample, twice as far ahead
+      }
     }
     const Reply on = activate(k, to);
     if (!on.ready) {
-      resume();
+      if (!held) resume();
       return refuse(to + " refused ACTIVATE at sample " + std::to_string(k) + ": " + on.detail);
     }
     const std::string outgoing = hand_over(k, to);
-    resume();
-    loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
-                       "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
-    return accepted(k, "");
+    if (!held) resume();
+    const std::string note = held ? ", while paused" : "";
+    loop_.record_event(
+        name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+        "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + note + ")");
+    return accepted(k, held ? " (while paused)" : "");
   }
   return refuse("the plant kept passing the chosen sample of arm " + name + " (" + last_refusal +
                 ")");

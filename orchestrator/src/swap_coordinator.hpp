@@ -52,9 +52,8 @@ class SwapCoordinator {
   /// The controller instance owning sample k of the running arm.
   std::string in_charge(long long k) const;
   /// An operator's pause of the running arm was accepted and not yet resumed (the plant
-  /// stops, or has stopped, before pause_sample()).
+  /// stops, or has stopped, before that sample).
   bool paused() const { return paused_; }
-  long long pause_sample() const { return pause_k_; }
 
  private:
   struct Outcome {
@@ -74,6 +73,11 @@ class SwapCoordinator {
   /// timeline gets K -> to. Returns the outgoing.
   std::string hand_over(long long k, const std::string& to);
   void resume();
+  /// The sample a request for `at` (0: the orchestrator chooses) tries at its `attempt`-th
+  /// try: `at` itself, or --swap-lead samples ahead of the plant, twice as far each try.
+  long long candidate(unsigned long long at, int attempt) const;
+  /// PAUSE plant at k; its answer.
+  Reply pause_plant(long long k);
   long long arm_samples() const;
   std::vector<std::string> instances() const;
   std::vector<std::string> arm_names() const;
