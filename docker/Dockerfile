@@ -7,7 +7,7 @@ ARG BASE_IMAGE=debian:bookworm-slim
 # ---- build: the project's own dependency script, a Release build without tests/benchmarks
 FROM ${BASE_IMAGE} AS build
 COPY scripts/install-deps.sh /src/scripts/install-deps.sh
-RUN /src/scripts/install-deps.sh --no-interop && rm -rf /var/lib/apt/lists/*
+RUN /src/scripts/install-deps.sh --no-interop --no-browser && rm -rf /var/lib/apt/lists/*
 COPY . /src
 ARG JOBS=2
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \

@@ -5,6 +5,8 @@
 #   scripts/install-deps.sh --system   also Docker, docker-compose and debootstrap (system tests)
 #   scripts/install-deps.sh --no-interop   without Fast DDS and fastddsgen (a Java program),
 #                                      which only tests/interop needs (the docker images)
+#   scripts/install-deps.sh --no-browser   without chromium, which only the dashboard's
+#                                      browser test needs (the docker images)
 set -euo pipefail
 
 packages=(
@@ -21,17 +23,23 @@ packages=(
 )
 system=0
 interop=1
+browser=1
 for arg in "$@"; do
   case "$arg" in
     --system) system=1 ;;
     --no-interop) interop=0 ;;
-    *) echo "install-deps: unknown option $arg (--system, --no-interop)" >&2; exit 2 ;;
+    --no-browser) browser=0 ;;
+    *) echo "install-deps: unknown option $arg (--system, --no-interop, --no-browser)" >&2; exit 2 ;;
   esac
 done
 if ((interop)); then
   # A second DDS implementation: tests/interop (ctest -R interop) builds a Fast DDS reader and
   # controller from idl/cdlab.idl with fastddsgen.
   packages+=(libfastrtps-dev fastddsgen)
+fi
+if ((browser)); then
+  # Debian's chromium, headless: e2e_dashboard_chromium drives the dashboard's page with it.
+  packages+=(chromium)
 fi
 if ((system)); then
   # apparmor: dockerd loads its default profile with apparmor_parser on AppArmor kernels.
