@@ -382,7 +382,7 @@ ArmDiagnosis diagnose_controller(const core::ControllerCore& designed,
 namespace {
 
 ArmDiagnosis diagnose_arm_with(const config::Scenario& s, const config::ArmSpec& arm,
-                               const core::ProcessModel& identified, const TruePlant* plant) {
+                               const core::ProcessModel& identified, const TruePlant& plant) {
   ArmDiagnosis out;
   out.arm = arm.name;
   out.controller = arm.controller;
@@ -399,8 +399,7 @@ ArmDiagnosis diagnose_arm_with(const config::Scenario& s, const config::ArmSpec&
     const core::ProcessModel model = arm.model == "true" ? config::true_model(s) : identified;
     auto core = config::build_controller(registry, s, arm.controller, arm.constraint_set);
     core->set_model(model);
-    const TruePlant own = plant ? TruePlant{} : true_plant(s);
-    ArmDiagnosis d = diagnose_controller(*core, model, plant ? *plant : own);
+    ArmDiagnosis d = diagnose_controller(*core, model, plant);
     d.arm = out.arm;
     d.controller = out.controller;
     d.kind = out.kind;
@@ -415,11 +414,6 @@ ArmDiagnosis diagnose_arm_with(const config::Scenario& s, const config::ArmSpec&
 }
 
 }  // namespace
-
-ArmDiagnosis diagnose_arm(const config::Scenario& s, const config::ArmSpec& arm,
-                          const core::ProcessModel& identified) {
-  return diagnose_arm_with(s, arm, identified, nullptr);
-}
 
 std::vector<ArmDiagnosis> diagnose_arms(const config::Scenario& s,
                                         const core::ProcessModel& identified) {
@@ -441,7 +435,7 @@ std::vector<ArmDiagnosis> diagnose_arms(const config::Scenario& s,
       out.push_back(std::move(d));
       continue;
     }
-    out.push_back(diagnose_arm_with(s, arm, identified, &*plant));
+    out.push_back(diagnose_arm_with(s, arm, identified, *plant));
   }
   return out;
 }

@@ -128,7 +128,6 @@ void ArmRecorder::add(long k, double t, const Eigen::VectorXd& y_clean,
   if (command.size() == applied.size() && !constraint_extent(command, cs_, 1e-4).satisfied)
     ++m_.constraint_violations;
   last_y_ = y_clean;
-  last_u_ = applied;
   if (keep_ && seen_++ % stride_ == 0) {
     if (t_.size() == kMaxSeriesSamples) thin_series();
     if ((seen_ - 1) % stride_ == 0) {

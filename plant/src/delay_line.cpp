@@ -47,8 +47,6 @@ int DelayLine::slot(int age) const {
   return ((newest_ - age) % cap + cap) % cap;
 }
 
-double DelayLine::last_start() const { return starts_(newest_); }
-
 void DelayLine::push(double t_start, const Eigen::Ref<const Eigen::VectorXd>& u) {
   if (u.size() != buffer_.rows()) {
     throw std::invalid_argument("DelayLine::push: input length " + std::to_string(u.size()) +

@@ -497,10 +497,4 @@ core::ControllerStepInfo QpfController::step(
   return out;
 }
 
-double QpfController::least_squares_cost(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
-                                         const Eigen::VectorXd& u) const {
-  const Eigen::VectorXd du = u - u_applied;
-  return (y + g_ * du).squaredNorm() + settings_.beta * du.squaredNorm();
-}
-
 }  // namespace cdlab::qpf

@@ -185,13 +185,10 @@ TruePlant true_plant(const config::Scenario& s);
 ArmDiagnosis diagnose_controller(const core::ControllerCore& designed,
                                  const core::ProcessModel& model, const TruePlant& plant);
 
-/// One arm: builds the arm's controller (config::build_controller, the nodes' glue), designs it
-/// for the arm's model (`identified`, or config::true_model(s) when arm.model is
-/// "true") and diagnoses it. External controllers: diagnosed = false, with a note. Never throws
-/// for a problem of the diagnosis itself: it becomes the note.
-ArmDiagnosis diagnose_arm(const config::Scenario& s, const config::ArmSpec& arm,
-                          const core::ProcessModel& identified);
-/// Every arm of the scenario, in order.
+/// Every arm of the scenario, in order: builds each arm's controller (config::build_controller,
+/// the nodes' glue), designs it for the arm's model (`identified`, or config::true_model(s)
+/// when arm.model is "true") and diagnoses it. External controllers: diagnosed = false, with a
+/// note. Never throws for a problem of the diagnosis itself: it becomes the note.
 std::vector<ArmDiagnosis> diagnose_arms(const config::Scenario& s,
                                         const core::ProcessModel& identified);
 

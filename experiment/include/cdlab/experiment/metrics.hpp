@@ -118,7 +118,6 @@ class ArmRecorder {
   const std::vector<Event>& events() const { return events_; }
   const Eigen::VectorXd& disturbance() const { return d_; }
   const Eigen::VectorXd& final_output() const { return last_y_; }
-  const Eigen::VectorXd& final_input() const { return last_u_; }
 
  private:
   /// Sum of y^2 over a run of samples, its value count and the range of per-sample sigma.
@@ -153,7 +152,7 @@ class ArmRecorder {
   std::vector<double> t_;
   std::vector<Eigen::VectorXd> y_, u_;
   std::vector<Event> events_;
-  Eigen::VectorXd last_y_, last_u_;
+  Eigen::VectorXd last_y_;
 };
 
 }  // namespace cdlab::experiment

@@ -65,7 +65,6 @@ class BumpTestRunner {
 
   BumpPhase phase() const { return phase_; }
   bool done() const { return phase_ == BumpPhase::done; }
-  int current_test() const { return test_; }
   /// Calls from the first (which starts test 0) to the one that records the last scan and
   /// sets done, inclusive: test i starts at call 2 W i, so (2 tests - 1) W + 1.
   std::int64_t samples_to_done() const;

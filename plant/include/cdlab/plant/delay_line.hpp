@@ -47,9 +47,6 @@ class DelayLine {
   /// Smallest breakpoint t_j + theta strictly greater than t, or +infinity if none.
   double next_breakpoint_after(double t) const;
 
-  /// Start time of the newest entry (-infinity before the first push).
-  double last_start() const;
-
  private:
   int slot(int age) const;  ///< ring index of the entry `age` pushes old (0 = newest)
 

@@ -98,8 +98,6 @@ class PlantSimulator {
 
   /// New disturbance from the current sample on (y_k is recomputed with the same v_k).
   void set_disturbance(const Eigen::Ref<const Eigen::VectorXd>& disturbance);
-  /// Switches noise from the next sample on (the current v_k is kept).
-  void set_noise(bool on) { noise_on_ = on; }
   /// Replaces the active constraint set (allocates; call between runs, not per sample).
   void set_constraints(const core::ConstraintSet& constraints);
 

@@ -121,11 +121,6 @@ class QpfController final : public core::ControllerCore {
   /// Stored entries of the factor's strict lower triangle (n (n - 1) / 2 when dense).
   Eigen::Index factor_nonzeros() const;
 
-  /// ||y + G (u - u_k)||^2 + beta ||u - u_k||^2 (no penalty): the least-squares cost the
-  /// constraints restrict. Allocates; for tests and reports.
-  double least_squares_cost(const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied,
-                            const Eigen::VectorXd& u) const;
-
  private:
   // Everything a Newton step needs to assemble and factor the Hessian for one model and
   // one set of rows (built before a commit, so set_model keeps its strong guarantee).
