@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Does the dashboard slow the loop? (issue 17: at most 5% fewer samples per second.)
+"""Does the dashboard slow the loop? (The goal: at most 5% fewer samples per second.)
 
 Runs one lockstep SVD arm of paper-5x5-table1 (the given model, every sample recorded) with
 `cdlab run`, alternately plain and with `--dashboard=127.0.0.1:0` plus one page: a client

@@ -7,7 +7,7 @@ target_link_libraries(bench_dds_roundtrip PRIVATE cdlab_orchestrator cdlab_dds c
 add_dependencies(bench_dds_roundtrip cdlab cdlab-plant cdlab-identifier cdlab-controller)
 # bench/common/loop_harness.hpp: the loop of processes every such benchmark brings up.
 target_include_directories(bench_dds_roundtrip PRIVATE ${PROJECT_SOURCE_DIR}/bench/common)
-# Issue 15: the per-process timeline of one lockstep sample (the nodes run with --timeline).
+# The per-process timeline of one lockstep sample (the nodes run with --timeline).
 add_executable(bench_timeline bench_timeline.cpp)
 target_include_directories(bench_timeline PRIVATE ${PROJECT_SOURCE_DIR}/bench/common)
 target_link_libraries(bench_timeline PRIVATE cdlab_orchestrator cdlab_dds cdlab_core cdlab_process

@@ -1,5 +1,5 @@
 // bench_timeline: where the microseconds of one lockstep sample go, process by process
-// (issue 15; bench/README.md "One sample, process by process").
+// (bench/README.md "One sample, process by process").
 //
 // The closed loop of real processes (bench/common/loop_harness.hpp) with cdlab-plant and the
 // arm's cdlab-controller (svd) started with --timeline FILE: each marks the instants of every

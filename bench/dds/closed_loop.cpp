@@ -1,4 +1,4 @@
-// Issue 8's benchmark, in the same run as the raw and typed round trips: the wall time of one
+// The closed-loop benchmark, in the same run as the raw and typed round trips: the wall time of one
 // closed-loop sample over DDS with the real cdlab-plant and cdlab-controller (svd) processes
 // (lockstep: Profile k -> SVD step -> ActuatorCommand k -> limits, CVODE to t_{k+1} -> AppliedInput
 // k), n = 45 (blown film) and n = 1000, plain and with DDS Security (--security: authenticated,

@@ -1,4 +1,4 @@
-# Issue 15: real-time jitter and per-process memory of the closed loop of real processes over
+# Real-time jitter and per-process memory of the closed loop of real processes over
 # DDS. Plain programs (CLI11 flags) that print every figure in one run; see bench/README.md.
 foreach(bench bench_realtime bench_memory)
   add_executable(${bench} ${bench}.cpp)

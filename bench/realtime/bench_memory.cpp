@@ -1,4 +1,4 @@
-// Issue 15, "Memory": the resident memory of every process of the closed loop (cdlab-plant,
+// The resident memory of every process of the closed loop (cdlab-plant,
 // cdlab-identifier, cdlab-controller svd, and this process in the orchestrator's role) at
 // n = 1000 in lockstep, after a warm-up and then at checkpoints up to --samples samples, and
 // its growth: VmRSS (resident now) and VmHWM (the peak) from /proc/<pid>/status.

@@ -1,4 +1,4 @@
-// Issue 15, "Real-time mode": the period jitter of the real plant (cdlab-plant --realtime
+// Real-time mode: the period jitter of the real plant (cdlab-plant --realtime
 // --speed S) closed by the real SVD controller process over DDS on loopback, and the share of
 // late samples. One run prints every figure.
 //

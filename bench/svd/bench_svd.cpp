@@ -1,6 +1,6 @@
 // SVD controller: design time (robust lambda search over all distinct gains) and per-sample
 // step time, for circulant n = 5 (paper), 45 (blown film), 1000 and 2000 (large dies; the
-// FFT path, issue 15).
+// FFT path).
 #include <benchmark/benchmark.h>
 
 #include <cmath>

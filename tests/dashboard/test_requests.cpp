@@ -1,5 +1,5 @@
-// The checks of the page's requests: every bad request is refused with a status and a reason
-// (issue 17), the listen address and the token.
+// The checks of the page's requests: every bad request is refused with a status and a reason,
+// the listen address and the token.
 #include <gtest/gtest.h>
 
 #include "cdlab/dashboard/requests.hpp"

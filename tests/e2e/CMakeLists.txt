@@ -1,4 +1,4 @@
-# End-to-end test of the dashboard in a real browser (issue 17): `cdlab run --dashboard`, Debian's
+# End-to-end test of the dashboard in a real browser: `cdlab run --dashboard`, Debian's
 # chromium headless driven over the DevTools protocol on loopback (domain 226). Skipped (77)
 # without chromium. Its artifact: build/tests/e2e/dashboard/dashboard.png.
 find_package(Python3 COMPONENTS Interpreter)

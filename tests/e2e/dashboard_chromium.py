@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""End-to-end test of the dashboard in a real browser (issue 17).
+"""End-to-end test of the dashboard in a real browser.
 
 Starts `cdlab run SCENARIO --dashboard=127.0.0.1:0` on loopback and drives Debian's chromium
 headless over the DevTools protocol (a WebSocket on loopback; stdlib only, no packages). Checks

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `cdlab dashboard` from an installed tree (issue 17: the page's files are installed with
+# `cdlab dashboard` from an installed tree (the page's files are installed with
 # cdlab): `cmake --install` into a fresh prefix, then the installed `cdlab dashboard` must find
 # its page in <prefix>/share/cdlab/dashboard, beside <prefix>/bin, and serve it with Debian's
 # Chart.js; its data routes answer before any run is there. Loopback only.

@@ -1,4 +1,4 @@
-// `cdlab dashboard` beside a real `cdlab run` on loopback (issue 17): the page's data updates
+// `cdlab dashboard` beside a real `cdlab run` on loopback: the page's data updates
 // between two reads and streams at >= 10 events per second; bad swap, pause and resume
 // requests get a clear error and change nothing; a good swap lands at the sample the page
 // asked for, a pause holds the plant (past the run's progress timeout) until resume, and all of

@@ -1,4 +1,4 @@
-// Issue 15: the SVD controller of a large circulant die stays on the FFT path (pseudo-SVD:
+// The SVD controller of a large circulant die stays on the FFT path (pseudo-SVD:
 // U = V = R, applied through FFTW) and its step() allocates nothing in steady state, at
 // n = 1000 and 2000. 2000 = 2^4 * 5^3 is not a power of two, so FFTW takes a mixed-radix plan
 // there (docs/DESIGN.md §5 notes that FFTW's plans for some sizes allocate inside
