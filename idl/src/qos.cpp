@@ -25,13 +25,17 @@ struct TopicPolicy {
 };
 
 /// In TopicKind order. The design in force per (run, controller) is transient-local, like the
-/// model: late joiners get it.
+/// model: late joiners get it. Control is transient-local too: a process that stalls for longer
+/// than the participant lease (1 s) is dropped by its peers and matched again when it is back,
+/// and a volatile writer would give the re-matched reader nothing it sent meanwhile (a RESET
+/// during the stall was never answered); the writer's history (the last 64 per run) reaches it
+/// instead, and the components' (run, seq) check drops what they had handled already.
 constexpr TopicPolicy kPolicies[] = {
     {TopicKind::profile, DDS_HISTORY_KEEP_ALL, 0, DDS_DURABILITY_VOLATILE},
     {TopicKind::command, DDS_HISTORY_KEEP_LAST, 4, DDS_DURABILITY_VOLATILE},
     {TopicKind::applied, DDS_HISTORY_KEEP_ALL, 0, DDS_DURABILITY_VOLATILE},
     {TopicKind::model, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
-    {TopicKind::control, DDS_HISTORY_KEEP_LAST, 64, DDS_DURABILITY_VOLATILE},
+    {TopicKind::control, DDS_HISTORY_KEEP_LAST, 64, DDS_DURABILITY_TRANSIENT_LOCAL},
     {TopicKind::status, DDS_HISTORY_KEEP_LAST, 16, DDS_DURABILITY_TRANSIENT_LOCAL},
     {TopicKind::design, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},
     {TopicKind::refusal, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL},

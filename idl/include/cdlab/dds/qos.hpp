@@ -6,7 +6,9 @@
 //                          with a lease of kCommandLeaseMs, so a dead controller loses
 //                          ownership within that lease
 //   ProcessModel           reliable, keep-last 1, TRANSIENT_LOCAL: late joiners get the model
-//   Control                reliable, keep-last 64, volatile
+//   Control                reliable, keep-last 64, TRANSIENT_LOCAL: a component that stalled
+//                          past the participant lease and was matched again gets the
+//                          Controls it missed (qos.cpp)
 //   Status                 reliable, keep-last 16 per component, TRANSIENT_LOCAL (a late
 //                          orchestrator sees who is up); writers offer automatic liveliness
 //                          with a lease of kStatusLeaseMs, so a process that dies loses its
