@@ -1,7 +1,8 @@
 # Interoperability (ctest -R interop): programs of another DDS implementation, eProsima Fast
 # DDS (Debian libfastrtps-dev, fastddsgen; scripts/install-deps.sh installs them), generated
 # at build time from cdlab's own idl/cdlab.idl, read and drive a run over loopback. DDS
-# domain ids 170-173. Where Fast DDS or fastddsgen is missing the test says so and is skipped
+# domain ids 170-173 (170 the hand-driven plant, 171 the observer, 172 the start gate, 173 the
+# foreign-controller recipe of docs/INTEROP.md); 174-179 are free. Where Fast DDS or fastddsgen is missing the test says so and is skipped
 # (exit 77); the IDL keyword check runs everywhere.
 
 add_executable(interop_idl_keywords idl_keywords_test.cpp)
@@ -44,7 +45,7 @@ add_custom_command(
 
 add_executable(cdlab-fastdds-peer fastdds_peer.cpp ${gen_sources})
 target_include_directories(cdlab-fastdds-peer PRIVATE ${gen_dir})
-target_link_libraries(cdlab-fastdds-peer PRIVATE fastrtps fastcdr)
+target_link_libraries(cdlab-fastdds-peer PRIVATE fastrtps fastcdr tomlplusplus::tomlplusplus)
 # Generated code is not ours to keep warning-free.
 set_source_files_properties(${gen_sources} PROPERTIES COMPILE_OPTIONS "-w")
 set_target_properties(cdlab-fastdds-peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -55,7 +56,8 @@ target_link_libraries(interop_fastdds PRIVATE cdlab_process cdlab_dds cdlab_plan
                       SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main cdlab_options)
 target_compile_definitions(interop_fastdds PRIVATE CDLAB_TEST_DOMAIN=170
                            CDLAB_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
-                           CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+                           CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           CDLAB_INTEROP_DOC="${CMAKE_SOURCE_DIR}/docs/INTEROP.md")
 add_dependencies(interop_fastdds cdlab-fastdds-peer cdlab cdlab-plant cdlab-identifier
                  cdlab-controller)
 add_test(NAME interop_fastdds COMMAND interop_fastdds)

@@ -1,7 +1,8 @@
 // A second DDS implementation reads and drives a run (ctest -R interop). The Fast DDS side is
 // cdlab-fastdds-peer (fastdds_peer.cpp), generated from idl/cdlab.idl by fastddsgen and linked
 // with Fast DDS only; the cdlab side is the real `cdlab run`, or the real cdlab-plant driven
-// by this test as orchestrator. Domains 170 (controller) and 171 (observer).
+// by this test as orchestrator. Domains 170 (controller), 171 (observer), 172 (start gate) and
+// 173 (the foreign-controller recipe of docs/INTEROP.md, as written there).
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -9,6 +10,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -264,8 +266,9 @@ TEST(Interop, StartGateWithoutObserverFailsNamingTheCounts) {
       << slurp(dir / "bad.log");
 }
 
-// A Fast DDS controller owns the plant's commands (EXCLUSIVE ownership, strength 30) and
-// answers every Profile in lockstep: each command is applied as sent.
+// A Fast DDS controller driven by hand (--active: it owns every sample, as a plant driven by
+// hand takes every source) owns the plant's commands (EXCLUSIVE ownership) and answers every
+// Profile in lockstep: each command is applied as sent.
 TEST(Interop, FastDdsControllerDrivesThePlantInLockstep) {
   const fs::path dir = fresh_dir("controller", "interop");
   plant_test::PlantHarness h;
@@ -273,7 +276,7 @@ TEST(Interop, FastDdsControllerDrivesThePlantInLockstep) {
   cdlab::orchestrator::ChildProcess controller(
       "cdlab-fastdds-peer",
       {kBin + "/cdlab-fastdds-peer", "control", "--domain", std::to_string(CDLAB_TEST_DOMAIN),
-       "--partition", h.partition(), "--samples", "100", "--idle-exit", "20", "--out",
+       "--partition", h.partition(), "--active", "--samples", "100", "--idle-exit", "20", "--out",
        (dir / "sent.txt").string()},
       (dir / "controller.log").string());
   ASSERT_TRUE(wait_for_text(dir / "controller.log", "matched the plant", 30s, &controller))
@@ -315,6 +318,113 @@ TEST(Interop, FastDdsControllerDrivesThePlantInLockstep) {
   const auto last =
       h.wait_status([](const plant_test::StatusRecord& s) { return s.state == "finished"; }, 10s);
   EXPECT_TRUE(last) << "the plant never finished";
+}
+
+// ------------------------------------------------------------ the recipe of docs/INTEROP.md
+
+/// The body of the first ```toml block of docs/INTEROP.md (the scenario snippet of "A foreign
+/// controller"); empty when there is none.
+std::string interop_doc_snippet() {
+  const std::string doc = slurp(CDLAB_INTEROP_DOC);
+  const std::string open = "\n```toml\n";
+  const auto at = doc.find(open);
+  if (at == std::string::npos) return {};
+  const auto body = at + open.size();
+  const auto end = doc.find("\n```", body);
+  if (end == std::string::npos) return {};
+  return doc.substr(body, end - body + 1);
+}
+
+/// A JSON array of numbers from the run record.
+std::vector<double> json_numbers(const std::string& text) {
+  return nlohmann::json::parse(text.empty() ? "[]" : text).get<std::vector<double>>();
+}
+
+// docs/INTEROP.md "A foreign controller", followed as written: the shipped paper-5x5-table1
+// with the document's snippet appended, cdlab-fastdds-peer found on PATH, `cdlab check`, then
+// `cdlab run`. The arm of the Fast DDS controller must have run closed loop under it: every
+// sample applied from "fastdds", none refused or held, each command the integral law of the
+// recorded profile (u_k = u_{k-1} - G y_k, G from the snippet's args), and sigma reduced.
+TEST(Interop, ForeignControllerRecipeOfTheDocRunsAsWritten) {
+  const int domain = CDLAB_TEST_DOMAIN + 3;
+  const fs::path dir = fresh_dir("recipe", "interop");
+  const std::string snippet = interop_doc_snippet();
+  ASSERT_FALSE(snippet.empty()) << "no ```toml block in " << CDLAB_INTEROP_DOC;
+  ASSERT_TRUE(cdlab::test::contains(snippet, "[controllers.fastdds]")) << snippet;
+  ASSERT_TRUE(cdlab::test::contains(snippet, "command = \"cdlab-fastdds-peer\"")) << snippet;
+  // The gain the law uses: the snippet's args = ["control", "--gain", "G"].
+  const std::string gain_flag = "\"--gain\", \"";
+  const auto g_at = snippet.find(gain_flag);
+  ASSERT_NE(g_at, std::string::npos) << snippet;
+  const double gain = std::stod(snippet.substr(g_at + gain_flag.size()));
+  ASSERT_GT(gain, 0.0);
+
+  const fs::path scenario = cdlab::test::write_file(
+      dir / "my.toml", cdlab::test::shipped_scenario("paper-5x5-table1") + "\n" + snippet);
+  // "with cdlab-fastdds-peer on PATH": the children of this test inherit it.
+  const char* old_path = std::getenv("PATH");
+  ASSERT_EQ(::setenv("PATH", (kBin + ":" + (old_path != nullptr ? old_path : "")).c_str(), 1), 0);
+
+  ASSERT_EQ(cdlab::test::run_cdlab({"check", scenario.string()}, dir / "check.log", 60), 0)
+      << slurp(dir / "check.log");
+  // A setting the peer does not take is refused by its --check-scenario, through cdlab check.
+  std::string bad_snippet = snippet;
+  bad_snippet.insert(bad_snippet.find('\n', bad_snippet.find("[controllers.fastdds]")) + 1,
+                     "gian = 0.5\n");
+  const fs::path bad = cdlab::test::write_file(
+      dir / "bad.toml", cdlab::test::shipped_scenario("paper-5x5-table1") + "\n" + bad_snippet);
+  EXPECT_NE(cdlab::test::run_cdlab({"check", bad.string()}, dir / "bad.log", 60), 0);
+  EXPECT_TRUE(cdlab::test::contains(slurp(dir / "bad.log"), "controllers.fastdds.gian"))
+      << slurp(dir / "bad.log");
+
+  const fs::path out = dir / "run";
+  const int rc = cdlab::test::run_cdlab(
+      {"run", scenario.string(), "--domain", std::to_string(domain), "--partition",
+       "recipe-" + std::to_string(::getpid()), "--out", out.string()},
+      dir / "run.log", 600);
+  ASSERT_EQ(rc, 0) << slurp(dir / "run.log") << slurp(out / "logs" / "fastdds.log");
+
+  // The design the orchestrator waits for after identification, from the Fast DDS side.
+  cdlab::test::RunDb db(out / "run.sqlite");
+  ASSERT_TRUE(db.is_open()) << db.error();
+  EXPECT_EQ(db.number("SELECT count(*) FROM event WHERE kind = 'design' AND detail LIKE "
+                      "'%\"controller\":\"fastdds\"%'"),
+            1);
+  // The arm's samples: every one applied from the foreign controller, none refused or held.
+  const auto applied = cdlab::test::applied_rows(out / "run.sqlite", "fastdds");
+  ASSERT_GT(applied.size(), 500u);
+  const auto profiles = db.query("SELECT k, y FROM profile WHERE arm = 'fastdds' ORDER BY k");
+  ASSERT_TRUE(profiles);
+  std::map<long long, std::vector<double>> y_at;
+  for (const auto& r : *profiles) y_at.emplace(std::stoll(r[0]), json_numbers(r[1]));
+  std::vector<double> previous(applied.front().u.size(), 0.0);  // u_{-1} = 0 (PROTOCOL.md)
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < applied.size(); ++i) {
+    const auto& a = applied[i];
+    SCOPED_TRACE("sample " + std::to_string(a.k));
+    ASSERT_EQ(a.k, static_cast<long long>(i));
+    EXPECT_EQ(a.controller, "fastdds");
+    EXPECT_EQ(a.flags & (cdlab_msg_APPLIED_REJECTED | cdlab_msg_APPLIED_HELD_NO_OWNER), 0)
+        << a.reason;
+    const auto y = y_at.find(a.k);
+    ASSERT_NE(y, y_at.end());
+    ASSERT_EQ(a.command.size(), previous.size());
+    ASSERT_EQ(y->second.size(), previous.size());
+    // Feedback: the command is the law applied to the measured profile of the same sample.
+    for (std::size_t j = 0; j < previous.size(); ++j)
+      EXPECT_NEAR(a.command[j], previous[j] - gain * y->second[j], 1e-12) << "actuator " << j;
+    previous = a.u;
+    ++checked;
+  }
+  EXPECT_EQ(checked, applied.size());
+  // And the loop it closed did something: the arm's sigma went down.
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  const nlohmann::json* arm = nullptr;
+  for (const auto& a : summary.at("arms"))
+    if (a.at("name") == "fastdds") arm = &a;
+  ASSERT_NE(arm, nullptr) << "no arm fastdds in summary.json";
+  EXPECT_EQ(arm->at("controller"), "fastdds");
+  EXPECT_LT(arm->at("sigma_final").get<double>(), arm->at("sigma_initial").get<double>());
 }
 
 }  // namespace
