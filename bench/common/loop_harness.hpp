@@ -342,8 +342,8 @@ class Loop {
   static constexpr auto kDesignTimeout = std::chrono::seconds(60);
   // After the last component's first Status: its transient-local history and the rest of
   // discovery settle (the orchestrator's kHistorySettle is 200 ms; the integration harness
-  // waits 300 ms). Control is volatile: a reader that has not yet matched our writer when a
-  // RESET goes out never gets it.
+  // waits 300 ms), so every component matches our Control writer before the first RESET
+  // (one matched later gets it from the writer's transient-local history, but later).
   static constexpr auto kDiscoverySettle = std::chrono::milliseconds(300);
   static inline int starts_ = 0;  // several loops in one process (Google Benchmark's calls)
 

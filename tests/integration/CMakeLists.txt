@@ -86,6 +86,12 @@ cdlab_integration_test(integration_supervision 80 supervision_test.cpp)
 target_link_libraries(integration_supervision PRIVATE cdlab_dds SQLite::SQLite3)
 add_dependencies(integration_supervision cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
+# ---- a controller stalled across a RESET (SIGSTOP past the participant lease) answers it
+# when it is back and the run completes (domain 228)
+cdlab_integration_test(integration_stall 228 stall_test.cpp)
+target_link_libraries(integration_stall PRIVATE cdlab_dds SQLite::SQLite3 nlohmann_json::nlohmann_json)
+add_dependencies(integration_stall cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
 # ---- oracle arms (domain ids 191-195): controllers design for the true model on an oracle
 # arm's RESET; `cdlab run` equals run_in_process bit for bit.
 cdlab_integration_test(integration_oracle 191 oracle_test.cpp)
