@@ -36,6 +36,7 @@
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -46,7 +47,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <toml++/toml.h>
 
 #include <atomic>
 #include <cerrno>
@@ -655,8 +655,7 @@ class Controller {
       const long long k = static_cast<long long>(pr_.k());
       if (a_.samples > 0 && k >= a_.samples) continue;
       if (!owns(pr_.k())) {
-        // DEACTIVATE at K: the instance goes once K - 1 is answered.
-        if (until_ && pr_.k() >= *until_) give_up();
+        if (until_ && pr_.k() >= *until_) give_up();  // K - 1 was not its to answer
         continue;
       }
       if (k == last_k_ && pr_.run_id() == last_run_k_) {
@@ -690,6 +689,9 @@ class Controller {
         std::fputc('\n', out_);
         std::fflush(out_);
       }
+      // DEACTIVATE at K: the instance goes right after K - 1, so the incoming controller's
+      // command for K reaches the plant whatever its strength.
+      if (until_ && pr_.k() + 1 >= *until_) give_up();
       if (a_.samples > 0 && k == a_.samples - 1) done_ = true;
     }
     return answered;
