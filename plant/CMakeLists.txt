@@ -10,7 +10,10 @@ add_library(cdlab_plant STATIC
   src/exact_discrete_plant.cpp
   src/structured_gain.cpp
   src/modal_propagator.cpp
-  src/plant_simulator.cpp)
+  src/plant_simulator.cpp
+  src/plant_lifecycle.cpp
+  src/ownership_timeline.cpp
+  src/command_guard.cpp)
 target_include_directories(cdlab_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_plant
   PUBLIC cdlab_core Eigen3::Eigen

@@ -1,0 +1,165 @@
+// CommandGuard and OwnershipTimeline (docs/PROTOCOL.md "Command guard"): who may steer sample
+// k, from the run's IDENTIFY / ACTIVATE / DEACTIVATE as the plant sees them on the wire.
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "cdlab/plant/command_guard.hpp"
+#include "cdlab/plant/ownership_timeline.hpp"
+
+namespace {
+
+using cdlab::plant::CommandGuard;
+using cdlab::plant::GuardSwitch;
+using cdlab::plant::OwnershipTimeline;
+
+constexpr const char* kRun = "run-1";
+
+/// "c3" and the like (appends: GCC 12's -Wrestrict misfires on "c" + std::string).
+std::string numbered(const char* prefix, std::size_t i) {
+  std::string s = prefix;
+  s += std::to_string(i);
+  return s;
+}
+
+}  // namespace
+
+TEST(OwnershipTimeline, ASourceOwnsFromItsSwitchOnUntilItsSwitchOff) {
+  OwnershipTimeline t;
+  EXPECT_TRUE(t.empty());
+  t.set("svd", 0, true);
+  t.set("svd", 50, false);
+  t.set("qpf", 50, true);
+  EXPECT_TRUE(t.owns("svd", 0));
+  EXPECT_TRUE(t.owns("svd", 49));
+  EXPECT_FALSE(t.owns("svd", 50));  // off from K, K included
+  EXPECT_FALSE(t.owns("qpf", 49));
+  EXPECT_TRUE(t.owns("qpf", 50));
+  EXPECT_TRUE(t.owns("qpf", 1'000'000));
+  EXPECT_FALSE(t.owns("intruder", 10));
+  EXPECT_EQ(t.owners_at(10), "'svd'");
+  EXPECT_EQ(t.owners_at(50), "'qpf'");
+  EXPECT_EQ(t.sources(), 2u);
+}
+
+TEST(OwnershipTimeline, SwitchesAreOrderedBySampleNotByArrival) {
+  OwnershipTimeline t;
+  t.set("svd", 30, false);  // the swap's DEACTIVATE may arrive before the ACTIVATE at 0
+  t.set("svd", 0, true);
+  EXPECT_TRUE(t.owns("svd", 29));
+  EXPECT_FALSE(t.owns("svd", 30));
+  // A second switch at the same sample replaces the first.
+  t.set("svd", 30, true);
+  EXPECT_TRUE(t.owns("svd", 30));
+}
+
+TEST(OwnershipTimeline, HotStandbyAndOwnerAreBothOnAndNamedInOrder) {
+  OwnershipTimeline t;
+  t.set("svd", 0, true);
+  t.set("svd-standby", 0, true);
+  EXPECT_EQ(t.owners_at(0), "'svd', 'svd-standby'");
+  EXPECT_EQ(OwnershipTimeline{}.owners_at(0), "nobody");
+  OwnershipTimeline u = t;
+  EXPECT_EQ(u, t);
+  u.clear();
+  EXPECT_TRUE(u.empty());
+  EXPECT_NE(u, t);
+}
+
+TEST(OwnershipTimeline, SizesAreBounded) {
+  OwnershipTimeline t;
+  for (std::size_t i = 0; i < OwnershipTimeline::kMaxSources; ++i) t.set(numbered("c", i), 0, true);
+  try {
+    t.set("one-too-many", 0, true);
+    FAIL() << "a 17th source was taken";
+  } catch (const std::length_error& e) {
+    EXPECT_NE(std::string(e.what()).find("one-too-many"), std::string::npos) << e.what();
+  }
+  OwnershipTimeline s;
+  for (std::size_t k = 0; k < OwnershipTimeline::kMaxSwitches; ++k) s.set("svd", k, k % 2 == 0);
+  EXPECT_THROW(s.set("svd", 100000, true), std::length_error);
+  s.set("svd", 3, true);  // replacing one is no new switch
+  EXPECT_TRUE(s.owns("svd", 3));
+}
+
+TEST(CommandGuard, UntilSomebodySaysWhoSteersEverySourceIsTaken) {
+  CommandGuard g;
+  g.begin(kRun, 1);
+  EXPECT_FALSE(g.armed());
+  EXPECT_TRUE(g.allows("anyone", 0));
+  EXPECT_TRUE(g.observe(GuardSwitch::activate, kRun, 2, "svd", "plant", 0));
+  EXPECT_TRUE(g.armed());
+  EXPECT_TRUE(g.allows("svd", 0));
+  EXPECT_FALSE(g.allows("anyone", 0));
+}
+
+TEST(CommandGuard, OwnerSourceAndSampleWindow) {
+  CommandGuard g;
+  g.begin(kRun, 10);
+  ASSERT_TRUE(g.observe(GuardSwitch::identify, kRun, 11, "identifier", "plant", 0));
+  ASSERT_TRUE(g.observe(GuardSwitch::deactivate, kRun, 12, "identifier", "plant", 40));
+  ASSERT_TRUE(g.observe(GuardSwitch::activate, kRun, 13, "svd", "plant", 40));
+  EXPECT_TRUE(g.allows("identifier", 39));
+  EXPECT_FALSE(g.allows("identifier", 40));
+  EXPECT_FALSE(g.allows("svd", 39));
+  EXPECT_TRUE(g.allows("svd", 40));
+  EXPECT_EQ(g.allowed_at(39), "'identifier'");
+  EXPECT_EQ(g.allowed_at(40), "'svd'");
+}
+
+TEST(CommandGuard, OtherRunsRepeatsOlderSeqsAndNonSourcesChangeNothing) {
+  CommandGuard g;
+  g.begin(kRun, 10);
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, "run-0", 20, "svd", "plant", 0));  // other run
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 10, "svd", "plant", 0));     // the RESET's
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 9, "svd", "plant", 0));      // older
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, "", 30, "svd", "plant", 0));       // no run
+  EXPECT_FALSE(g.armed());
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 11, "*", "plant", 0));
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 12, "plant", "plant", 0));
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 13, "", "plant", 0));
+  EXPECT_FALSE(g.armed());
+  ASSERT_TRUE(g.observe(GuardSwitch::activate, kRun, 14, "svd", "plant", 0));
+  // A duplicate on the wire (same seq) is not taken again: a DEACTIVATE with it does nothing.
+  EXPECT_FALSE(g.observe(GuardSwitch::deactivate, kRun, 14, "svd", "plant", 0));
+  EXPECT_TRUE(g.allows("svd", 5));
+  // A new RESET (begin) empties the timeline: nobody activated.
+  g.begin("run-2", 1);
+  EXPECT_FALSE(g.armed());
+  EXPECT_TRUE(g.timeline().empty());
+  EXPECT_FALSE(g.observe(GuardSwitch::activate, kRun, 15, "svd", "plant", 0));  // old run now
+  EXPECT_EQ(g.run(), "run-2");
+}
+
+TEST(CommandGuard, RefusalsAreCountedPerIdBoundedAndCut) {
+  CommandGuard g;
+  EXPECT_TRUE(g.refuse("intruder", 3));
+  EXPECT_FALSE(g.refuse("intruder", 7));
+  ASSERT_EQ(g.tallies().size(), 1u);
+  EXPECT_EQ(g.tallies()[0].count, 2u);
+  EXPECT_EQ(g.tallies()[0].first_k, 3u);
+  EXPECT_EQ(g.tallies()[0].last_k, 7u);
+  const std::string long_id(100, 'x');
+  EXPECT_TRUE(g.refuse(long_id, 8));
+  EXPECT_EQ(g.tallies()[1].id.size(), CommandGuard::kMaxIdLength);
+  EXPECT_FALSE(g.refuse(long_id + "y", 9));  // the same id once cut
+  for (std::size_t i = g.tallies().size(); i < CommandGuard::kMaxTallies; ++i)
+    EXPECT_TRUE(g.refuse(numbered("s", i), 10));
+  EXPECT_TRUE(g.refuse("past-the-bound-1", 11));  // the first of the others
+  EXPECT_FALSE(g.refuse("past-the-bound-2", 12));
+  EXPECT_EQ(g.tallies().size(), CommandGuard::kMaxTallies);
+  EXPECT_EQ(g.others(), 2u);
+  EXPECT_EQ(g.total(), 2u + 2u + CommandGuard::kMaxTallies - 2 + 2u);
+  g.clear_tallies();
+  EXPECT_EQ(g.total(), 0u);
+  EXPECT_TRUE(g.tallies().empty());
+}
+
+TEST(CommandGuard, RunIdsAreBounded) {
+  CommandGuard g;
+  EXPECT_THROW(g.begin(std::string(CommandGuard::kMaxRunIdLength + 1, 'r'), 1), std::length_error);
+  g.begin(std::string(CommandGuard::kMaxRunIdLength, 'r'), 1);
+  EXPECT_EQ(g.run().size(), CommandGuard::kMaxRunIdLength);
+}
