@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 
 #include "cdlab/dds/error.hpp"
@@ -67,8 +68,9 @@ void Component::request_stop() { StopSignals::request(); }
 void Component::attach(dds_entity_t condition) { waitset_.attach(condition, next_token_++); }
 
 void Component::status(cdlab_msg_StatusKind kind, const std::string& state,
-                       const std::string& detail, unsigned long long control_seq) {
-  assign_string(status_sample_->run_id, run_id_);
+                       const std::string& detail, unsigned long long control_seq,
+                       const std::string* run_id) {
+  assign_string(status_sample_->run_id, run_id != nullptr ? *run_id : run_id_);
   status_sample_->kind = kind;
   status_sample_->control_seq = control_seq;
   status_sample_->k = k_;
@@ -174,10 +176,35 @@ void Component::handle_control(const cdlab_msg_Control& c) {
              c);
     return;
   }
+  // A RESET the node refuses changes nothing (docs/PROTOCOL.md "Control handling"): what it
+  // switches below is put back then, so a stranger's bad RESET cannot take us out of our run.
+  struct Before {
+    std::string run_id, last_run;
+    unsigned long long k, last_seq;
+    bool have_last, stopped, orchestrator_seen;
+    dds_instance_handle_t run_writer;
+    Answer last_answer;
+    std::array<std::uint64_t, kMaxPublished> at_reset;
+  };
+  std::optional<Before> before;
+  const bool reset = c.command == cdlab_msg_CONTROL_RESET;
+  if (reset) {
+    before.emplace(Before{run_id_,
+                          last_run_,
+                          k_,
+                          last_seq_,
+                          have_last_,
+                          stopped_,
+                          orchestrator_seen_,
+                          run_writer_,
+                          last_answer_,
+                          {}});
+    for (std::size_t i = 0; i < counted_size_; ++i) before->at_reset[i] = counted_[i].at_reset;
+  }
   last_run_ = std::string(run);
   last_seq_ = c.seq;
   have_last_ = true;
-  if (c.command == cdlab_msg_CONTROL_RESET) {
+  if (reset) {
     run_id_ = std::string(run);
     k_ = 0;
     stopped_ = false;
@@ -198,6 +225,25 @@ void Component::handle_control(const cdlab_msg_Control& c) {
     a = exactly_me
             ? Answer::refuse(std::string(verb_name(c.command)) + " is not a command of " + id_)
             : Answer::ready(std::string(verb_name(c.command)) + ": nothing to do");
+  if (reset && a.kind == Answer::Kind::refused) {
+    // Back to the run we were in. The refusal answers the RESET's own run (its sender matches
+    // answers by run and seq; our run's orchestrator must not take it for one of its seqs).
+    const std::string refused_run = run_id_;
+    run_id_ = before->run_id;
+    last_run_ = before->last_run;
+    k_ = before->k;
+    last_seq_ = before->last_seq;
+    have_last_ = before->have_last;
+    stopped_ = before->stopped;
+    orchestrator_seen_ = before->orchestrator_seen;
+    run_writer_ = before->run_writer;
+    last_answer_ = before->last_answer;
+    for (std::size_t i = 0; i < counted_size_; ++i) counted_[i].at_reset = before->at_reset[i];
+    std::fprintf(stderr, "%s: refused RESET of run %s: %s (still in run %s)\n", id_.c_str(),
+                 refused_run.c_str(), a.detail.c_str(), run_id_.empty() ? "none" : run_id_.c_str());
+    status(cdlab_msg_STATUS_FAULT, "fault", a.detail, c.seq, &refused_run);
+    return;
+  }
   last_answer_ = a;
   if (c.command == cdlab_msg_CONTROL_STOP && a.kind == Answer::Kind::ready) stopped_ = true;
   answer(a, c);

@@ -17,92 +17,9 @@ constexpr const char* kHoldingDetail = "no live command writer; holding the last
 
 std::string text_or_empty(const char* s) { return std::string(dds::text(s)); }
 
-std::string_view cut(std::string_view id) {
-  return id.substr(0, std::min(id.size(), CommandGuard::kMaxIdLength));
-}
+std::string_view cut(std::string_view id) { return plant::CommandGuard::cut(id); }
 
 }  // namespace
-
-// ------------------------------------------------------------------------------ guard
-
-void CommandGuard::reset() {
-  sources_.clear();
-  armed_ = false;
-}
-
-void CommandGuard::clear_tallies() {
-  tallies_.clear();
-  others_ = 0;
-}
-
-bool CommandGuard::Source::on_at(unsigned long long k) const {
-  bool on = false;
-  for (const auto& s : switches) {
-    if (s.at > k) break;
-    on = s.on;
-  }
-  return on;
-}
-
-void CommandGuard::set(const std::string& id, unsigned long long at, bool on) {
-  armed_ = true;
-  auto src =
-      std::find_if(sources_.begin(), sources_.end(), [&](const Source& s) { return s.id == id; });
-  if (src == sources_.end()) {
-    if (sources_.size() >= kMaxSources)
-      throw std::length_error("more than " + std::to_string(kMaxSources) +
-                              " command sources activated in one arm");
-    sources_.push_back(Source{id, {}});
-    src = sources_.end() - 1;
-  }
-  auto& sw = src->switches;
-  auto it = std::lower_bound(sw.begin(), sw.end(), at,
-                             [](const Switch& s, unsigned long long k) { return s.at < k; });
-  if (it != sw.end() && it->at == at) {
-    it->on = on;
-    return;
-  }
-  if (sw.size() >= kMaxSwitches)
-    throw std::length_error("more than " + std::to_string(kMaxSwitches) +
-                            " activations of source " + id + " in one arm");
-  sw.insert(it, Switch{at, on});
-}
-
-bool CommandGuard::allows(std::string_view id, unsigned long long k) const {
-  if (!armed_) return true;
-  for (const auto& s : sources_)
-    if (s.id == id && s.on_at(k)) return true;
-  return false;
-}
-
-std::string CommandGuard::allowed_at(unsigned long long k) const {
-  std::string out;
-  for (const auto& s : sources_)
-    if (s.on_at(k)) out += (out.empty() ? "'" : ", '") + s.id + "'";
-  return out.empty() ? std::string("nobody") : out;
-}
-
-bool CommandGuard::refuse(std::string_view id, unsigned long long k) {
-  id = cut(id);
-  for (auto& t : tallies_)
-    if (t.id == id) {
-      ++t.count;
-      t.last_k = k;
-      return false;
-    }
-  if (tallies_.size() >= kMaxTallies) {
-    ++others_;
-    return others_ == 1;
-  }
-  tallies_.push_back(Tally{std::string(id), 1, k, k});
-  return true;
-}
-
-unsigned long long CommandGuard::total() const {
-  unsigned long long n = others_;
-  for (const auto& t : tallies_) n += t.count;
-  return n;
-}
 
 PlantNode::PlantNode(const PlantNodeOptions& options)
     : dds::Component(options.id, options.dds),
@@ -111,6 +28,7 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
       commands_(participant()),
       applied_writer_(participant()),
       refusal_writer_(participant()),
+      life_(options.realtime),
       observed_(participant()) {
   if (!(options_.speed > 0.0)) throw std::invalid_argument("--speed must be > 0");
   if (options_.timeout_ms < 1) throw std::invalid_argument("--timeout-ms must be >= 1");
@@ -120,44 +38,41 @@ PlantNode::PlantNode(const PlantNodeOptions& options)
   count_published(refusal_writer_);
 }
 
-std::string PlantNode::state() const {
-  if (failed_) return "fault";
-  switch (mode_) {
-    case Mode::idle:
-      return "idle";
-    case Mode::armed:
-      return "armed";
-    case Mode::lockstep:
-    case Mode::realtime:
-    case Mode::open_loop:
-      if (paused_) return "paused";
-      return holding_ ? "holding" : "running";
-    case Mode::finished:
-      return "finished";
-  }
-  return "idle";
+std::string PlantNode::state() const { return plant::to_string(life_.state()); }
+
+std::optional<Answer> PlantNode::refused(plant::PlantVerb verb) const {
+  plant::PlantLifecycle probe = life_;  // a copy: looks without moving
+  if (auto r = probe.apply(verb)) return Answer::refuse(r->message());
+  return std::nullopt;
+}
+
+std::optional<Answer> PlantNode::move(plant::PlantVerb verb) {
+  if (auto r = life_.apply(verb)) return Answer::refuse(r->message());
+  return std::nullopt;
+}
+
+void PlantNode::event(plant::PlantVerb verb) {
+  if (auto r = life_.apply(verb)) throw std::logic_error("plant lifecycle: " + r->message());
 }
 
 void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::ArmSetup& setup,
                     const std::string& run) {
-  // Whatever happens below, the previous run is over.
+  // Everything that can fail comes first: a refused RESET leaves the plant in its run.
+  auto settings = plant::scenario_plant_settings(scenario, setup.constraint_set);
+  auto plant = std::make_unique<plant::PlantSimulator>(std::move(settings));
+  plant::reset_for_arm(*plant, scenario, seed, setup);
+
+  // Committed: the previous arm is over.
   report_refusals();
-  guard_.clear_tallies();  // the sources are the observed RESET's (observe_controls)
+  guard_.clear_tallies();  // the timeline is the accepted RESET's (on_reset)
   tally_run_ = run;
   refused_pending_ = false;
   arm_name_ = setup.arm;
-  mode_ = Mode::idle;
-  failed_ = false;
-  holding_ = false;
   owned_ = false;
-  paused_ = false;
   pause_at_ = 0;
   pending_ = false;
   repeated_k_ = -1;
   until_ = 0;
-  auto settings = plant::scenario_plant_settings(scenario, setup.constraint_set);
-  auto plant = std::make_unique<plant::PlantSimulator>(std::move(settings));
-  plant::reset_for_arm(*plant, scenario, seed, setup);
   plant_ = std::move(plant);
   scenario_ = std::move(scenario);
   adopt_run(run);
@@ -186,12 +101,11 @@ void PlantNode::arm(config::Scenario scenario, std::uint64_t seed, const plant::
   const double ts = plant_->settings().ts;
   period_ = std::chrono::nanoseconds(static_cast<long long>(ts / options_.speed * 1e9));
   if (period_.count() < 1) period_ = std::chrono::nanoseconds(1);
-  mode_ = Mode::armed;
+  event(plant::PlantVerb::reset);
 }
 
 void PlantNode::start(unsigned long long until_sample) {
-  if (!plant_ || mode_ == Mode::idle) throw std::logic_error("plant is not armed: RESET first");
-  mode_ = options_.realtime ? Mode::realtime : Mode::lockstep;
+  if (auto r = life_.apply(plant::PlantVerb::start)) throw std::logic_error(r->message());
   until_ = until_sample;
   next_tick_ = Clock::now() + period_;
   publish_profile(false);
@@ -228,7 +142,7 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   if (until_ > 0 && applied_->k + 1 >= until_) {
     // The arm's last sample is applied: nothing past it is produced (the orchestrator owns
     // the end).
-    mode_ = Mode::finished;
+    event(plant::PlantVerb::finish);
     report_refusals();
     status(cdlab_msg_STATUS_HEARTBEAT, "finished",
            "arm finished after sample " + std::to_string(applied_->k));
@@ -240,8 +154,7 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
     // The integrator cannot go on (e.g. CVODE failed): one FAULT and a heartbeat "fault", then
     // no Profile until RESET, so repeated Profiles neither repeat the error nor look like
     // progress.
-    mode_ = Mode::idle;
-    failed_ = true;
+    event(plant::PlantVerb::fail);
     const std::string why = "integration from sample " + std::to_string(p.sample()) +
                             " failed: " + e.what() + "; the plant stopped (RESET to go on)";
     fault(why);
@@ -253,9 +166,10 @@ void PlantNode::finish_step(std::uint32_t flags, const char* reason) {
   // Profile k + 1 carries the input held on [t_k, t_k+1) and its limit mask.
   profile_->limited._length = applied_->limited._length;
   std::copy_n(applied_->limited._buffer, applied_->limited._length, profile_->limited._buffer);
-  if (mode_ == Mode::lockstep && pause_at_ > 0 &&
+  if (lockstep_clock() && pause_at_ > 0 &&
       static_cast<unsigned long long>(p.sample()) >= pause_at_) {
-    paused_ = true;  // Profile k is published on resume
+    // Profile k is published on resume.
+    if (life_.state() != plant::PlantState::paused) event(plant::PlantVerb::reach_pause);
     status(cdlab_msg_STATUS_HEARTBEAT, "paused",
            "paused before sample " + std::to_string(p.sample()));
     return;
@@ -314,12 +228,16 @@ bool PlantNode::take_command() {
 
 void PlantNode::update_holding() {
   const bool none = !owned_ || commands_.reader().alive_writers() == 0;
-  if (none && !holding_) {
-    holding_ = true;
+  if (none && life_.state() == plant::PlantState::running) {
+    event(plant::PlantVerb::lose_writer);
     status(cdlab_msg_STATUS_HEARTBEAT, "holding", kHoldingDetail);
   } else if (!none) {
-    holding_ = false;
+    regain_writer();
   }
+}
+
+void PlantNode::regain_writer() {
+  if (life_.state() == plant::PlantState::holding) event(plant::PlantVerb::regain_writer);
 }
 
 // ------------------------------------------------------------------------------ commands
@@ -330,7 +248,7 @@ void PlantNode::drop_commands() {
 }
 
 void PlantNode::lockstep_commands() {
-  while (mode_ == Mode::lockstep && take_command()) {
+  while (lockstep_clock() && take_command()) {
     const auto k = static_cast<unsigned long long>(plant_->sample());
     const auto kc = last_command().k;
     const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
@@ -338,14 +256,14 @@ void PlantNode::lockstep_commands() {
       // Held as for no command: a source nobody activated never steers, and the loop goes
       // on (the owner may be hidden from us by the stranger's ownership strength).
       refuse_source(who, kc);
-      holding_ = false;
+      regain_writer();
       dds::assign(applied_->limited, no_limits_);
       applied_->command._length = 0;
       finish_step(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
       continue;
     }
     if (kc == k) {
-      holding_ = false;
+      regain_writer();
       if (timeline_) {
         timeline_->mark_at(dds::TimelineEvent::plant_wake, kc, wake_ns_);
         timeline_->mark(dds::TimelineEvent::command_taken, kc);
@@ -367,7 +285,7 @@ void PlantNode::lockstep_commands() {
 }
 
 void PlantNode::lockstep_timeout() {
-  if (paused_) return;
+  if (!life_.lockstep()) return;  // paused: Profile K waits for RESUME
   if (Clock::now() - last_profile_ < std::chrono::milliseconds(options_.timeout_ms)) return;
   update_holding();
   publish_profile(true);
@@ -407,9 +325,8 @@ void PlantNode::realtime_commands() {
 
 void PlantNode::paced_ticks() {
   auto now = Clock::now();
-  while (now >= next_tick_ && (mode_ == Mode::realtime || mode_ == Mode::open_loop)) {
-    if (mode_ == Mode::open_loop) {
-      holding_ = false;
+  while (now >= next_tick_ && life_.paced()) {
+    if (life_.pacing() == plant::PlantPacing::open_loop) {
       step_held(cdlab_msg_APPLIED_OPEN_LOOP, "open loop: holding the applied input");
     } else {
       update_holding();
@@ -420,7 +337,7 @@ void PlantNode::paced_ticks() {
       } else if (refused_pending_) {
         refused_pending_ = false;
         step_held(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
-      } else if (holding_) {
+      } else if (life_.state() == plant::PlantState::holding) {
         step_held(cdlab_msg_APPLIED_HELD_NO_OWNER, kHoldingDetail);
       } else {
         step_held(0, "no new command: holding the last applied input");
@@ -438,29 +355,25 @@ void PlantNode::paced_ticks() {
 void PlantNode::observe_controls() {
   while (observed_.take()) {
     const cdlab_msg_Control& c = observed_.sample();
-    const std::string_view run = dds::text(c.run_id);
-    const std::string_view target = dds::text(c.target);
-    if (run.empty()) continue;
-    const bool reset = c.command == cdlab_msg_CONTROL_RESET && (target == "*" || target == id());
-    const bool switch_verb = c.command == cdlab_msg_CONTROL_ACTIVATE ||
-                             c.command == cdlab_msg_CONTROL_DEACTIVATE ||
-                             c.command == cdlab_msg_CONTROL_IDENTIFY;
-    if (!reset && !switch_verb) continue;
-    // The RESET itself opens the new timeline, in stream order: the Component may handle the
-    // RESET before or after this reader sees it, the activations always come after it here.
-    if (reset) {
-      if (run == observed_run_ && c.seq <= observed_seq_) continue;  // a repeat
-      guard_.reset();
-      observed_run_ = std::string(run);
-      observed_seq_ = c.seq;
-      continue;
+    plant::GuardSwitch verb;
+    switch (c.command) {
+      case cdlab_msg_CONTROL_IDENTIFY:
+        verb = plant::GuardSwitch::identify;
+        break;
+      case cdlab_msg_CONTROL_ACTIVATE:
+        verb = plant::GuardSwitch::activate;
+        break;
+      case cdlab_msg_CONTROL_DEACTIVATE:
+        verb = plant::GuardSwitch::deactivate;
+        break;
+      default:
+        // RESET too: only one the plant accepted begins a timeline (on_reset). The orchestrator
+        // sends the switches after the RESET's answers, so none comes before its RESET here.
+        continue;
     }
-    // A repeated (run, seq) changes nothing; an older one came before the last RESET.
-    if (run != observed_run_ || c.seq <= observed_seq_) continue;
-    observed_seq_ = c.seq;
-    if (target.empty() || target == "*" || target == id()) continue;  // not a command source
     guarded("Control", [&] {
-      guard_.set(std::string(target), c.at_sample, c.command != cdlab_msg_CONTROL_DEACTIVATE);
+      (void)guard_.observe(verb, dds::text(c.run_id), c.seq, dds::text(c.target), id(),
+                           c.at_sample);
     });
   }
 }
@@ -507,14 +420,9 @@ void PlantNode::note_source(const char* who) {
 
 // ------------------------------------------------------------------------------ control
 
-std::string PlantNode::not_armed(const char* verb) const {
-  if (mode_ == Mode::idle || !plant_)
-    return std::string(verb) + " refused: plant is not armed (RESET first)";
-  return {};
-}
-
 Answer PlantNode::on_reset(const cdlab_msg_Control& c) {
-  mode_ = Mode::idle;
+  // Parsed and built before anything changes: a RESET that cannot be used is refused and the
+  // plant stays in its run and state (the Component puts the run id back).
   config::Scenario s = config::parse_scenario(text_or_empty(c.scenario_toml), "<control>");
   plant::ArmSetup setup;
   setup.arm = text_or_empty(c.arm);
@@ -523,7 +431,12 @@ Answer PlantNode::on_reset(const cdlab_msg_Control& c) {
   if (setup.constraint_set.empty()) setup.constraint_set = s.identification.constraint_set;
   setup.disturbance_on = c.disturbance_on;
   setup.noise_on = c.noise_on;
+  if (run_id().size() > plant::CommandGuard::kMaxRunIdLength)
+    return Answer::refuse("RESET refused: run id of " + std::to_string(run_id().size()) +
+                          " characters (at most " +
+                          std::to_string(plant::CommandGuard::kMaxRunIdLength) + ")");
   arm(std::move(s), c.seed, setup, run_id());
+  guard_.begin(run_id(), c.seq);
   return Answer::ready("armed: run " + run_id() + ", arm " + setup.arm + ", " +
                        setup.constraint_set + ", seed " + std::to_string(c.seed) +
                        (setup.disturbance_on ? ", disturbance on" : "") +
@@ -531,8 +444,7 @@ Answer PlantNode::on_reset(const cdlab_msg_Control& c) {
 }
 
 Answer PlantNode::on_start(const cdlab_msg_Control& c) {
-  if (auto why = not_armed("START"); !why.empty()) return Answer::refuse(why);
-  if (mode_ != Mode::armed) return Answer::refuse("START refused: the clock is already running");
+  if (auto no = refused(plant::PlantVerb::start)) return *no;
   start(c.until_sample);
   return Answer::ready(
       std::string(options_.realtime ? "clock started (real time)" : "clock started (lockstep)") +
@@ -540,31 +452,30 @@ Answer PlantNode::on_start(const cdlab_msg_Control& c) {
 }
 
 Answer PlantNode::on_pause(const cdlab_msg_Control& c) {
-  if (auto why = not_armed("PAUSE"); !why.empty()) return Answer::refuse(why);
-  if (mode_ != Mode::lockstep && mode_ != Mode::armed)
-    return Answer::refuse("PAUSE refused: only a lockstep plant pauses at a sample");
+  if (auto no = refused(plant::PlantVerb::pause)) return *no;
   const auto k = static_cast<unsigned long long>(plant_->sample());
-  const bool published = mode_ == Mode::lockstep && !paused_;
+  const bool published = life_.lockstep();  // Profile k is out (not held by a pause)
   if (c.at_sample < k || (c.at_sample == k && published))
     return Answer::refuse("PAUSE refused: sample " + std::to_string(c.at_sample) +
                           " has passed (at " + std::to_string(k) + ")");
+  event(plant::PlantVerb::pause);
   pause_at_ = c.at_sample;
   return Answer::ready("will pause before sample " + std::to_string(c.at_sample));
 }
 
 Answer PlantNode::on_resume(const cdlab_msg_Control&) {
-  if (auto why = not_armed("RESUME"); !why.empty()) return Answer::refuse(why);
-  if (mode_ == Mode::open_loop) {
+  const bool open_loop = life_.paced() && life_.pacing() == plant::PlantPacing::open_loop;
+  const bool paused = life_.state() == plant::PlantState::paused;
+  if (auto no = move(plant::PlantVerb::resume)) return *no;
+  if (open_loop) {
     // Back to closed loop at the current sample; controllers answer this Profile.
-    mode_ = options_.realtime ? Mode::realtime : Mode::lockstep;
     pending_ = false;
     next_tick_ = Clock::now() + period_;
     publish_profile(true);
     return Answer::ready("closed loop resumed at sample " + std::to_string(plant_->sample()));
   }
   pause_at_ = 0;
-  if (mode_ == Mode::lockstep && paused_) {
-    paused_ = false;
+  if (paused) {
     publish_profile(false);
     return Answer::ready("resumed at sample " + std::to_string(plant_->sample()));
   }
@@ -572,19 +483,15 @@ Answer PlantNode::on_resume(const cdlab_msg_Control&) {
 }
 
 Answer PlantNode::on_open_loop(const cdlab_msg_Control&) {
-  if (auto why = not_armed("OPEN_LOOP"); !why.empty()) return Answer::refuse(why);
-  if (mode_ == Mode::armed) {
-    mode_ = Mode::open_loop;
-    publish_profile(false);
-  }
-  mode_ = Mode::open_loop;
-  holding_ = false;
+  const bool armed = life_.state() == plant::PlantState::armed;
+  if (auto no = move(plant::PlantVerb::open_loop)) return *no;
+  if (armed) publish_profile(false);
   next_tick_ = Clock::now() + period_;
   return Answer::ready("open loop from sample " + std::to_string(plant_->sample()));
 }
 
 Answer PlantNode::on_set_constraints(const cdlab_msg_Control& c) {
-  if (auto why = not_armed("SET_CONSTRAINTS"); !why.empty()) return Answer::refuse(why);
+  if (auto no = refused(plant::PlantVerb::set_constraints)) return *no;
   const std::string name = text_or_empty(c.constraint_set);
   plant_->set_constraints(scenario_->constraint_set(name));
   return Answer::ready("constraint set " + name);
@@ -592,9 +499,10 @@ Answer PlantNode::on_set_constraints(const cdlab_msg_Control& c) {
 
 Answer PlantNode::end_arm(unsigned long long end) {
   const auto k = static_cast<unsigned long long>(plant_->sample());
-  if (mode_ == Mode::finished)
+  if (life_.state() == plant::PlantState::finished)
     return Answer::ready("finished already after sample " + std::to_string(applied_->k) +
                          " (STOP at sample " + std::to_string(end) + ")");
+  event(plant::PlantVerb::stop_at);
   if (k < end) {
     // Sample end - 1 is not applied yet: the arm runs on to it, as START's until_sample would.
     if (until_ == 0 || end < until_) until_ = end;
@@ -603,11 +511,9 @@ Answer PlantNode::end_arm(unsigned long long end) {
   }
   // Samples end .. k - 1 were applied already: they are past the arm's end, and nothing more
   // is produced. The arm's state is kept (finished, not idle) until the next RESET.
-  mode_ = Mode::finished;
-  paused_ = false;
+  event(plant::PlantVerb::finish);
   pause_at_ = 0;
   pending_ = false;
-  holding_ = false;
   report_refusals();
   return Answer::ready("arm ended at sample " + std::to_string(end) + " (STOP at sample " +
                        std::to_string(end) + "); the plant was at sample " + std::to_string(k));
@@ -615,16 +521,14 @@ Answer PlantNode::end_arm(unsigned long long end) {
 
 Answer PlantNode::on_stop(const cdlab_msg_Control& c) {
   // STOP with at_sample E: the orchestrator ends a running arm early (it settled).
-  if (c.at_sample > 0 && plant_ && !failed_ && mode_ != Mode::idle && mode_ != Mode::armed)
+  if (c.at_sample > 0 && (life_.clock_runs() || life_.state() == plant::PlantState::finished))
     return end_arm(c.at_sample);
   report_refusals();
-  const bool was = mode_ != Mode::idle;
-  mode_ = Mode::idle;
-  failed_ = false;
-  paused_ = false;
+  const plant::PlantState was = life_.state();
+  event(plant::PlantVerb::stop);
   pause_at_ = 0;
-  holding_ = false;
-  return Answer::ready(was ? "stopped at sample " + std::to_string(plant_ ? plant_->sample() : 0)
+  return Answer::ready(was != plant::PlantState::idle && was != plant::PlantState::fault
+                           ? "stopped at sample " + std::to_string(plant_ ? plant_->sample() : 0)
                            : "idle");
 }
 
@@ -633,10 +537,10 @@ Answer PlantNode::on_stop(const cdlab_msg_Control& c) {
 std::chrono::nanoseconds PlantNode::wait_budget() const {
   std::chrono::nanoseconds budget = std::chrono::milliseconds(100);
   const auto now = Clock::now();
-  if (mode_ == Mode::lockstep) {
+  if (lockstep_clock()) {
     const auto due = last_profile_ + std::chrono::milliseconds(options_.timeout_ms);
     budget = std::min<std::chrono::nanoseconds>(budget, due - now);
-  } else if (mode_ == Mode::realtime || mode_ == Mode::open_loop) {
+  } else if (life_.paced()) {
     budget = std::min<std::chrono::nanoseconds>(budget, next_tick_ - now);
   }
   return std::max<std::chrono::nanoseconds>(budget, std::chrono::nanoseconds(0));
@@ -647,24 +551,17 @@ void PlantNode::on_wake() {
   // Before any command is taken: who may steer (Controls are written before the START or
   // RESUME that lets the commands come).
   observe_controls();
-  switch (mode_) {
-    case Mode::idle:
-    case Mode::armed:
-    case Mode::finished:
-      drop_commands();
-      break;
-    case Mode::lockstep:
-      lockstep_commands();
-      if (mode_ == Mode::lockstep) lockstep_timeout();
-      break;
-    case Mode::realtime:
-      realtime_commands();
-      paced_ticks();
-      break;
-    case Mode::open_loop:
-      drop_commands();  // nobody steers the plant in open loop
-      paced_ticks();
-      break;
+  if (lockstep_clock()) {
+    lockstep_commands();
+    lockstep_timeout();
+  } else if (life_.paced() && life_.pacing() == plant::PlantPacing::realtime) {
+    realtime_commands();
+    paced_ticks();
+  } else if (life_.paced()) {
+    drop_commands();  // nobody steers the plant in open loop
+    paced_ticks();
+  } else {
+    drop_commands();  // idle, armed, finished, fault
   }
 }
 

@@ -43,65 +43,12 @@
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/sample_timeline.hpp"
+#include "cdlab/plant/command_guard.hpp"
+#include "cdlab/plant/plant_lifecycle.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
 
 namespace cdlab::plant_node {
-
-/// Which command source the plant takes at each sample, as the orchestrator set it up: the
-/// plant reads every Control of its run (also those addressed to others) and keeps, per
-/// source, the timeline of IDENTIFY/ACTIVATE (on from K) and DEACTIVATE (off from K). A
-/// command of a source that is not on at the sample is refused and counted per
-/// controller_id. Until the first IDENTIFY/ACTIVATE after a RESET nobody has said who steers,
-/// and every source is taken (a plant driven by hand, without an orchestrator).
-///
-/// controller_id is what the writer says it is: without --security (docs/SECURITY.md) this is
-/// a guard against mistakes (a stray controller, a test program on the wrong partition), not
-/// against an attacker, who writes the activated id or outweighs the owner's strength.
-class CommandGuard {
- public:
-  static constexpr std::size_t kMaxSources = 16;    ///< instances with a timeline
-  static constexpr std::size_t kMaxSwitches = 256;  ///< per source and arm
-  static constexpr std::size_t kMaxTallies = 8;     ///< refused ids counted by name
-  static constexpr std::size_t kMaxIdLength = 64;   ///< longer ids are cut in reports
-  struct Tally {
-    std::string id;
-    unsigned long long count = 0;
-    unsigned long long first_k = 0, last_k = 0;
-  };
-
-  /// A RESET of the plant: nobody activated.
-  void reset();
-  /// A new arm: nothing counted.
-  void clear_tallies();
-  /// Source `id` owns the commands from sample `at` on (`on`) or no more (`!on`).
-  void set(const std::string& id, unsigned long long at, bool on);
-  bool armed() const { return armed_; }
-  bool allows(std::string_view id, unsigned long long k) const;
-  /// "svd" or "svd, svd-standby": the sources on at k (for messages).
-  std::string allowed_at(unsigned long long k) const;
-  /// Counts one refused command of `id` at sample k; true for the first one of that id.
-  bool refuse(std::string_view id, unsigned long long k);
-  const std::vector<Tally>& tallies() const { return tallies_; }
-  /// Refusals of ids past kMaxTallies (counted together).
-  unsigned long long others() const { return others_; }
-  unsigned long long total() const;
-
- private:
-  struct Switch {
-    unsigned long long at;
-    bool on;
-  };
-  struct Source {
-    std::string id;
-    std::vector<Switch> switches;  // sorted by at
-    bool on_at(unsigned long long k) const;
-  };
-  std::vector<Source> sources_;
-  std::vector<Tally> tallies_;
-  unsigned long long others_ = 0;
-  bool armed_ = false;
-};
 
 struct PlantNodeOptions {
   dds::DdsOptions dds;
@@ -117,6 +64,7 @@ class PlantNode : public dds::Component {
 
   /// Arms the plant as a Control RESET would (throws config::ScenarioError or
   /// std::invalid_argument when the scenario or the arm cannot be used).
+  /// Nothing changes when it throws (the plant stays in its run and state).
   void arm(config::Scenario scenario, std::uint64_t seed, const plant::ArmSetup& setup,
            const std::string& run_id);
   /// Starts the clock as START would (Profile 0); until_sample 0: no end. Requires arm().
@@ -137,9 +85,16 @@ class PlantNode : public dds::Component {
   void on_wake() override;
 
  private:
-  enum class Mode { idle, armed, lockstep, realtime, open_loop, finished };
-  /// Refusal text when the plant cannot take `verb` now (not armed); empty when it can.
-  std::string not_armed(const char* verb) const;
+  /// The refusal of `verb` in the current state (nothing changes), or nullopt when the state
+  /// takes it; refused() only looks, move() also moves.
+  std::optional<dds::Answer> refused(plant::PlantVerb verb) const;
+  std::optional<dds::Answer> move(plant::PlantVerb verb);
+  /// The loop's own events (finish, fail, ...): a refusal there is a bug of this node.
+  void event(plant::PlantVerb verb);
+  /// Lockstep bookkeeping applies (running or holding in lockstep, or paused).
+  bool lockstep_clock() const {
+    return life_.lockstep() || life_.state() == plant::PlantState::paused;
+  }
 
   /// Takes the next valid command of the run; tracks whether its instance has an owner.
   bool take_command();
@@ -159,6 +114,8 @@ class PlantNode : public dds::Component {
   void finish_step(std::uint32_t flags, const char* reason);
   void publish_profile(bool repeat);
   void update_holding();
+  /// A command of the owner came (or a live writer is back): holding ends.
+  void regain_writer();
   /// Reads every Control of the run (any target) into guard_ (docs/PROTOCOL.md "Command guard").
   void observe_controls();
   /// Counts a refused command of `who`; Status INFO for the first one of each id in the arm.
@@ -183,19 +140,18 @@ class PlantNode : public dds::Component {
 
   std::optional<config::Scenario> scenario_;
   std::unique_ptr<plant::PlantSimulator> plant_;
-  Mode mode_ = Mode::idle;
-  bool failed_ = false;                // the integrator failed (mode_ idle, state word "fault")
+  // The one lifecycle state (idle, armed, running, holding, paused, finished, fault) and the
+  // pacing of a running plant; every Control verb and loop event goes through it.
+  plant::PlantLifecycle life_;
   std::chrono::nanoseconds period_{};  // Ts / speed of wall time
   std::chrono::steady_clock::time_point next_tick_{};
   std::chrono::steady_clock::time_point last_profile_{};
-  bool holding_ = false;
   bool owned_ = false;  // the run's command instance was alive at the last take
   // Lockstep pause (for live swaps): Profile pause_at_ is not published until resumed, so the
   // orchestrator can hand the loop over at exactly that sample whatever the timing.
   unsigned long long pause_at_ = 0;  ///< 0: no pause requested
-  bool paused_ = false;
-  long long repeated_k_ = -1;     // last sample re-published with repeat = true
-  unsigned long long until_ = 0;  ///< START's until_sample (0: no end)
+  long long repeated_k_ = -1;        // last sample re-published with repeat = true
+  unsigned long long until_ = 0;     ///< START's until_sample (0: no end)
 
   // Real time: the latest valid command received since the last sample.
   Eigen::VectorXd pending_u_;
@@ -207,10 +163,8 @@ class PlantNode : public dds::Component {
 
   // The command guard: who may steer at each sample (from the run's Controls).
   dds::Subscription<cdlab_msg_Control> observed_;
-  CommandGuard guard_;
+  plant::CommandGuard guard_;
   std::string arm_name_;
-  std::string observed_run_;
-  unsigned long long observed_seq_ = 0;
   bool reported_ = true;        // the arm's refusals were reported (or there were none)
   std::string refused_reason_;  // real time: why the next tick holds (a refused command)
   bool refused_pending_ = false;

@@ -134,11 +134,17 @@ TEST(PlantNode, MalformedResetIsRefusedNamingTheKeyAndTheNodeStaysUp) {
   EXPECT_EQ(garbage->kind, cdlab_msg_STATUS_FAULT);
   EXPECT_EQ(garbage->detail.rfind("RESET: ", 0), 0u) << garbage->detail;
   EXPECT_EQ(garbage->state, "fault");
-  // Not armed: START is refused.
+  // Not armed, and in no run (the refused RESETs changed nothing): START is refused.
   const auto early = h.start();
   ASSERT_TRUE(early.has_value());
   EXPECT_EQ(early->kind, cdlab_msg_STATUS_FAULT);
-  EXPECT_NE(early->detail.find("not armed"), std::string::npos) << early->detail;
+  EXPECT_NE(early->detail.find("RESET first"), std::string::npos) << early->detail;
+  EXPECT_NE(early->detail.find("in run none"), std::string::npos) << early->detail;
+  // Of its own run too (the standalone one, armed by nobody): not armed.
+  const auto unarmed = h.answer(h.send(cdlab_msg_CONTROL_START, "plant", ""));
+  ASSERT_TRUE(unarmed.has_value());
+  EXPECT_EQ(unarmed->kind, cdlab_msg_STATUS_FAULT);
+  EXPECT_NE(unarmed->detail.find("not armed"), std::string::npos) << unarmed->detail;
   // A good RESET afterwards works; the plant reports armed.
   const auto good = h.reset("good", 1, {"svd", "CS-1", true, false});
   ASSERT_TRUE(good.has_value());

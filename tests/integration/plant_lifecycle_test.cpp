@@ -266,8 +266,15 @@ TEST(PlantLifecycle, ExceptionInAHandlerIsAFaultAndThePlantStaysUp) {
   EXPECT_EQ(bad->kind, cdlab_msg_STATUS_FAULT);
   EXPECT_EQ(bad->detail.rfind("RESET: ", 0), 0u) << bad->detail;
   EXPECT_TRUE(h.process().running());
-  // The failed RESET ended the previous arm: nothing is published any more.
-  EXPECT_TRUE(h.stays_quiet(500ms));
+  // A refused RESET changes nothing (docs/PROTOCOL.md "Control handling"): the arm of run exc
+  // goes on where it was.
+  h.set_run_id("exc");
+  const auto beat =
+      h.wait_status([](const StatusRecord& s) { return s.kind == cdlab_msg_STATUS_HEARTBEAT; }, 2s,
+                    h.status_count());
+  ASSERT_TRUE(beat.has_value());
+  EXPECT_EQ(beat->run_id, "exc");
+  EXPECT_EQ(h.closed_loop(6, 8).size(), 2u);
   const auto good = h.reset("exc-3", 8, kArm);
   ASSERT_TRUE(good.has_value());
   ASSERT_EQ(good->kind, cdlab_msg_STATUS_READY) << good->detail;

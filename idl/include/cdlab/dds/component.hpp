@@ -81,7 +81,10 @@ class Component {
   // ------------------------------------------------------------------ hooks
   /// The state word on heartbeats (docs/PROTOCOL.md lists every word).
   virtual std::string state() const = 0;
-  /// RESET: run_id() is already the Control's run id.
+  /// RESET: run_id() is already the Control's run id. A node that refuses the RESET (a
+  /// refusal or an exception) must not have changed its state: it checks everything (the
+  /// scenario parsed, the new arm built) before it commits; the component then goes back to
+  /// the run it was in and answers FAULT with the RESET's run id.
   virtual Answer on_reset(const cdlab_msg_Control& c) = 0;
   virtual Answer on_identify(const cdlab_msg_Control&) { return Answer::unsupported(); }
   virtual Answer on_activate(const cdlab_msg_Control&) { return Answer::unsupported(); }
@@ -104,8 +107,9 @@ class Component {
   WaitSet& waitset() { return waitset_; }
   /// Wake the loop when `condition` triggers (a reader's condition()).
   void attach(dds_entity_t condition);
+  /// `run_id`: the Status's run id when not ours (the answer to a refused RESET).
   void status(cdlab_msg_StatusKind kind, const std::string& state, const std::string& detail,
-              unsigned long long control_seq = 0);
+              unsigned long long control_seq = 0, const std::string* run_id = nullptr);
   /// Status FAULT (state "fault") with the current sample; also printed on stderr.
   void fault(const std::string& detail, unsigned long long control_seq = 0);
   void info(const std::string& detail) { status(cdlab_msg_STATUS_INFO, state(), detail); }
