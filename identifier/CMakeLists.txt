@@ -5,7 +5,8 @@ add_library(cdlab_identifier STATIC
   src/bump_test_runner.cpp
   src/least_squares.cpp
   src/dynamics_fit.cpp
-  src/identify.cpp)
+  src/identify.cpp
+  src/identifier_lifecycle.cpp)
 target_include_directories(cdlab_identifier PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_identifier PUBLIC cdlab_core Eigen3::Eigen PRIVATE cdlab_options)
 set_target_properties(cdlab_identifier PROPERTIES POSITION_INDEPENDENT_CODE ON)

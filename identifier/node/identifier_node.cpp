@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "cdlab/config/scenario.hpp"
@@ -28,6 +29,7 @@
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/convert.hpp"
 #include "cdlab/identifier/bump_test_runner.hpp"
+#include "cdlab/identifier/identifier_lifecycle.hpp"
 #include "cdlab/identifier/identify.hpp"
 #include "cdlab/identifier/scenario_setup.hpp"
 
@@ -60,27 +62,37 @@ class IdentifierNode : public dds::Component {
   }
 
  protected:
-  std::string state() const override {
-    if (identifying_) return "identifying";
-    if (runner_ && !runner_->done()) return "armed";
-    return "idle";
-  }
+  std::string state() const override { return ident::to_string(life_.state()); }
 
   Answer on_reset(const cdlab_msg_Control& c) override {
+    // Everything that can fail first: a RESET the identifier refuses changes nothing (it stays
+    // in its run and state; the Component puts the run id back).
+    config::Scenario parsed =
+        config::parse_scenario(std::string(dds::text(c.scenario_toml)), "<control>");
+    Eigen::VectorXd truth = config::true_gains(parsed);
+    const bool given = parsed.identification.mode == "given";
+    std::optional<core::ProcessModel> given_model;
+    std::optional<ident::BumpPlan> plan;
+    if (given)
+      given_model = ident::scenario_given_model(parsed);
+    else
+      plan = ident::scenario_bump_plan(parsed);
+
+    // Committed: forget everything of the previous arm.
     if (run_id() != model_run_) version_ = 0;
     model_run_ = run_id();
-    scenario_.reset();
     runner_.reset();
-    identifying_ = false;
+    pending_abort_.reset();
     commands_.reset(run_id(), 0);
     // Profiles of the previous arm (same run id) may still arrive: after a RESET of everyone
     // the plant restarts at k = 0, so the samples count from there.
     synced_ = dds::text(c.target) == id();
-    scenario_ = config::parse_scenario(std::string(dds::text(c.scenario_toml)), "<control>");
+    scenario_ = std::move(parsed);
     const config::Scenario& s = *scenario_;
-    truth_ = config::true_gains(s);
-    if (s.identification.mode == "given") {
-      core::ProcessModel m = ident::scenario_given_model(s);
+    truth_ = std::move(truth);
+    move(given ? ident::IdentifierVerb::reset_given : ident::IdentifierVerb::reset_plan);
+    if (given) {
+      core::ProcessModel m = std::move(*given_model);
       m.version = ++version_;
       ident::GainEstimate est;
       est.gains = m.gains;
@@ -93,7 +105,7 @@ class IdentifierNode : public dds::Component {
       status(cdlab_msg_STATUS_DONE, state(), summary(m, rep, "given"));
       return Answer::ready("given model published");
     }
-    runner_.emplace(ident::scenario_bump_plan(s));
+    runner_.emplace(std::move(*plan));
     y_.resize(s.plant.n);
     commands_.reset(run_id(), s.plant.n);
     return Answer::ready("bump plan: " + std::to_string(runner_->plan().tests) + " tests, " +
@@ -101,25 +113,32 @@ class IdentifierNode : public dds::Component {
   }
 
   Answer on_identify(const cdlab_msg_Control& c) override {
-    if (!runner_ || runner_->done())
-      return Answer::refuse(scenario_ && scenario_->identification.mode == "given"
-                                ? "nothing to identify: identification.mode = \"given\""
-                                : "not armed: no usable RESET (or the plan already ran)");
+    if (life_.find(ident::IdentifierVerb::identify) == nullptr) {
+      if (scenario_ && scenario_->identification.mode == "given")
+        return Answer::refuse("nothing to identify: identification.mode = \"given\"");
+      return Answer::refuse(life_.apply(ident::IdentifierVerb::identify)->message());
+    }
     listen();
-    identifying_ = true;
+    move(ident::IdentifierVerb::identify);
     commands_.activate(c.at_sample);
     last_profile_ = Clock::now();
     return Answer::ready("identifying from sample " + std::to_string(c.at_sample));
   }
 
   Answer on_deactivate(const cdlab_msg_Control& c) override {
+    move(ident::IdentifierVerb::deactivate);
     commands_.deactivate(c.at_sample);
-    if (identifying_ && !commands_.owns_from(c.at_sample)) pending_abort_ = c.at_sample;
+    if (identifying() && !commands_.owns_from(c.at_sample)) pending_abort_ = c.at_sample;
     return Answer::ready("owns no sample from " + std::to_string(c.at_sample) + " on");
   }
 
   Answer on_stop(const cdlab_msg_Control&) override {
-    if (identifying_) abort("stopped");
+    if (identifying()) abort("stopped");
+    // The run is over for us: idle and ready for the next one (an arm's plan that never ran
+    // is dropped, so no "armed" of an old run is left behind).
+    move(ident::IdentifierVerb::stop);
+    runner_.reset();
+    pending_abort_.reset();
     commands_.stop();
     return Answer::ready("idle");
   }
@@ -129,15 +148,21 @@ class IdentifierNode : public dds::Component {
   void on_wake() override {
     while (profiles_ && profiles_->take()) {
       if (!guarded("Profile", [&] { on_profile(profiles_->sample()); })) {
-        identifying_ = false;
+        if (identifying()) move(ident::IdentifierVerb::abort);
         commands_.stop();
       }
     }
     check_silence();
-    if (!identifying_) profiles_.reset();  // deleting the reader detaches its condition
+    if (!identifying()) profiles_.reset();  // deleting the reader detaches its condition
   }
 
  private:
+  bool identifying() const { return life_.state() == ident::IdentifierState::identifying; }
+  /// A move the node only makes where the table has it: a refusal here is a bug of this node.
+  void move(ident::IdentifierVerb verb) {
+    if (auto r = life_.apply(verb)) throw std::logic_error("identifier lifecycle: " + r->message());
+  }
+
   /// Subscribes to Profile for an identification. The reader exists only while identifying:
   /// otherwise the plant would send every Profile of every arm to a process that drops it,
   /// one more message and one more wake-up per sample on the loop's path (bench/README.md).
@@ -157,7 +182,7 @@ class IdentifierNode : public dds::Component {
       if (p.k != 0) return;
       synced_ = true;
     }
-    if (!identifying_) return;
+    if (!identifying()) return;
     last_profile_ = Clock::now();
     if (commands_.answered(p.k)) {
       commands_.resend();  // repeat: same command, no second step
@@ -180,7 +205,7 @@ class IdentifierNode : public dds::Component {
 
   /// The plan is done: the same identify() call as the in-process experiment.
   void finish() {
-    identifying_ = false;
+    move(ident::IdentifierVerb::done);
     commands_.stop();
     const config::Scenario& s = *scenario_;
     std::optional<Eigen::VectorXd> c_true;
@@ -209,15 +234,15 @@ class IdentifierNode : public dds::Component {
   }
 
   void check_silence() {
-    if (!identifying_ || Clock::now() - last_profile_ < kPlantSilence) return;
-    identifying_ = false;
+    if (!identifying() || Clock::now() - last_profile_ < kPlantSilence) return;
+    move(ident::IdentifierVerb::abort);
     commands_.stop();
     fault("plant stopped answering: no Profile for 10 s");
   }
 
   /// Ends the identification without a model (not a fault: another writer took over).
   void abort(const std::string& why) {
-    identifying_ = false;
+    move(ident::IdentifierVerb::abort);
     pending_abort_.reset();
     commands_.stop();
     info("identification stopped without a model: " + why);
@@ -234,7 +259,8 @@ class IdentifierNode : public dds::Component {
   // Out: the bump tests' commands.
   dds::CommandWriter commands_;
   std::optional<ident::BumpTestRunner> runner_;
-  bool identifying_ = false;
+  // idle, armed (plan built), identifying: every verb and event goes through it.
+  ident::IdentifierLifecycle life_;
   std::optional<unsigned long long> pending_abort_;
   // Out: the models.
   dds::Writer<cdlab_msg_ProcessModel> models_;

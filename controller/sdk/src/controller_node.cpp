@@ -89,15 +89,8 @@ class ControllerNode : public dds::Component {
   }
 
   Answer on_reset(const cdlab_msg_Control& c) override {
-    core_.reset();
-    in_force_.reset();
-    oracle_ = false;  // until this RESET's arm says otherwise
-    scenario_.reset();
-    seen_ = false;
-    warned_ = false;
-    // See the header: after a RESET of everyone the plant restarts at k = 0.
-    synced_ = dds::text(c.target) == id();
-    commands_.reset(run_id(), 0);
+    // Parsed and built before anything changes: a RESET the controller refuses leaves it in
+    // its run and state (the Component puts the run id back).
     config::Scenario s =
         config::parse_scenario(std::string(dds::text(c.scenario_toml)), "<control>");
     const config::ControllerSpec& spec = s.controller(id());
@@ -106,7 +99,18 @@ class ControllerNode : public dds::Component {
                             "\" but this node serves \"" + kind_ + "\"");
     std::string cs(dds::text(c.constraint_set));
     if (cs.empty()) cs = s.identification.constraint_set;
-    core_ = config::build_controller(registry_, s, id(), cs);
+    auto core = config::build_controller(registry_, s, id(), cs);
+
+    // Committed: forget the previous arm.
+    in_force_.reset();
+    oracle_ = false;  // until this RESET's arm says otherwise
+    scenario_.reset();
+    seen_ = false;
+    warned_ = false;
+    // See the header: after a RESET of everyone the plant restarts at k = 0.
+    synced_ = dds::text(c.target) == id();
+    commands_.reset(run_id(), 0);
+    core_ = std::move(core);
     // Echoed in every ControllerDesign: kept only when it is a name a scenario could have.
     const std::string_view arm = dds::text(c.arm);
     arm_ = arm.size() <= config::limits::kMaxNameLength ? std::string(arm) : std::string();
