@@ -66,6 +66,20 @@ target_link_libraries(integration_orchestrator PRIVATE cdlab_experiment cdlab_dd
 add_dependencies(integration_orchestrator cdlab cdlab-plant cdlab-identifier cdlab-controller)
 set_tests_properties(integration_orchestrator PROPERTIES TIMEOUT 900)
 
+# ---- two `cdlab run --attach` in a row with components started by hand (domain 229: the
+# ids past 230 that were free are no valid --domain of cdlab and its components)
+cdlab_integration_test(integration_attached_runs 229 attached_runs_test.cpp)
+target_link_libraries(integration_attached_runs PRIVATE cdlab_dds cdlab_config SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_attached_runs cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
+# ---- the components' exit after kill -9 of `cdlab run` (domain 228, the trials one after
+# another)
+cdlab_integration_test(integration_orphan_exit 228 orphan_exit_test.cpp)
+target_link_libraries(integration_orphan_exit PRIVATE cdlab_dds SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_orphan_exit cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
 # ---- command guard and hot-standby failover (domain ids 90-99)
 cdlab_integration_test(integration_command_guard 90 command_guard_test.cpp)
 target_link_libraries(integration_command_guard PRIVATE cdlab_dds SQLite::SQLite3
