@@ -16,6 +16,7 @@ std::atomic<dds_entity_t> g_wake_guard{0};
 // parent-death SIGTERM hung for good). A thread of StopSignals reads the pipe and sets the
 // guard condition from ordinary thread context.
 std::atomic<int> g_pipe_write{-1};
+std::atomic<pid_t> g_parent{0};  // exit_when_orphaned(): 0 when no parent is watched
 constexpr char kSignalled = 1;
 constexpr char kQuit = 0;
 
@@ -38,6 +39,12 @@ StopSignals::StopSignals() {
     waker_ = std::thread([fd = pipe_[0]] {
       char b = kQuit;
       while (::read(fd, &b, 1) == 1 && b == kSignalled) {
+        if (orphaned()) {
+          // Only async-signal-safe calls: other threads may hold stdio's or Cyclone's locks.
+          static constexpr char kMessage[] = "parent gone: exiting at once\n";
+          (void)!::write(2, kMessage, sizeof kMessage - 1);
+          ::_exit(0);
+        }
         const dds_entity_t guard = g_wake_guard.load();
         if (guard > 0) (void)dds_set_guardcondition(guard, true);
       }
@@ -65,6 +72,12 @@ StopSignals::~StopSignals() {
   }
   for (const int fd : pipe_)
     if (fd >= 0) ::close(fd);
+}
+
+void StopSignals::exit_when_orphaned(pid_t parent) { g_parent.store(parent); }
+bool StopSignals::orphaned() {
+  const pid_t parent = g_parent.load();
+  return parent > 0 && ::getppid() != parent;
 }
 
 bool StopSignals::requested() { return g_stop.load(); }

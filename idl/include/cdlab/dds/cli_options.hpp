@@ -17,6 +17,7 @@
 
 #include "cdlab/dds/participant.hpp"
 #include "cdlab/dds/qos.hpp"
+#include "cdlab/dds/signals.hpp"
 
 namespace cdlab::dds {
 
@@ -78,9 +79,12 @@ inline const CLI::Validator UnsignedInteger(
 
 /// --parent-pid P: this process gets SIGTERM when its parent dies (Linux parent-death
 /// signal), so the components of a `cdlab run` never outlive an orchestrator killed with
-/// kill -9. If the parent is already gone (not P any more), the signal is raised at once.
+/// kill -9; with the handlers of StopSignals installed that SIGTERM ends the process at once
+/// (StopSignals::exit_when_orphaned). If the parent is already gone (not P any more), the
+/// signal is raised at once.
 inline void exit_with_parent(pid_t parent) {
   if (parent <= 0) return;
+  StopSignals::exit_when_orphaned(parent);
   (void)::prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (::getppid() != parent) (void)::raise(SIGTERM);
 }

@@ -7,6 +7,7 @@
 
 #include <dds/dds.h>
 #include <signal.h>
+#include <sys/types.h>
 
 #include <thread>
 
@@ -28,6 +29,16 @@ class StopSignals {
   static void set_wake_guard(dds_entity_t guard);
   /// Clears the guard registration if it is `guard`.
   static void clear_wake_guard(dds_entity_t guard);
+  /// `parent` (the orchestrator that started this process, --parent-pid) is watched: a signal
+  /// that comes once it is gone (its parent-death SIGTERM) ends the process at once, from the
+  /// waker thread, with exit code 0, instead of stopping the loop. Nobody is left to report
+  /// to, and the orderly way out costs up to a second: the loop may sit in a reliable write
+  /// that waits for the dead orchestrator's reader until its lease ends, and each writer
+  /// with samples it never acknowledged lingers on deletion (WriterLingerDuration, one writer
+  /// after the other). Peers drop the process after the participant lease (1 s).
+  static void exit_when_orphaned(pid_t parent);
+  /// The watched parent is gone (this process was reparented).
+  static bool orphaned();
 
  private:
   struct sigaction old_int_ {};
