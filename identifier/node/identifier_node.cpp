@@ -14,7 +14,10 @@
 //   runner done    identify, publish ProcessModel (version increasing per run), Status DONE,
 //                  give up the command instance.
 //   no Profile for 10 s while identifying: FAULT "plant stopped answering", no model.
-//   STOP           stop identifying, give up the instance.
+//   STOP           stop identifying, give up the instance, drop the plan: idle (an arm's
+//                  plan that never ran must not keep an attached identifier "armed" in an
+//                  old run). The states are ident::IdentifierLifecycle's; a RESET is parsed and
+//                  its plan built before anything changes (refused: nothing changes).
 
 #include <CLI/CLI.hpp>
 #include <chrono>

@@ -3,10 +3,15 @@
 //
 // The node only maps topics to the plant library; every number comes from the scenario text of
 // the Control RESET through plant::scenario_plant_settings / plant::reset_for_arm, so a run
-// over DDS is bit-identical to the in-process path fed the same commands. The lifecycle
-// (Control, errors, heartbeats) is dds::Component's.
+// over DDS is bit-identical to the in-process path fed the same commands.
+// Control handling (errors, duplicates, heartbeats) is dds::Component's.
 //
-// Modes after a RESET (state word on Status in brackets):
+// The lifecycle is plant::PlantLifecycle (the state words of docs/PROTOCOL.md, a table of
+// moves): every Control verb and every event of the loop (pause reached, writer lost or back,
+// last sample, integration failure) goes through it, and a verb the state does not take is
+// refused naming both. A RESET is parsed and built before anything changes (refused: the
+// plant stays in its run and state). What each state does (state word in brackets; lockstep,
+// real time and open loop are the pacings of a running plant):
 //   armed      [armed]    plant at k = 0, clock stopped; commands are taken and dropped.
 //   finished   [finished] START's until_sample reached: AppliedInput until - 1 published, no
 //                         further Profile; commands are dropped until the next RESET.

@@ -7,7 +7,9 @@
 //              its timers), a heartbeat every 500 ms.
 //   Control    only samples whose target is this id or "*"; a repeated (run_id, seq) is
 //              answered again with the first answer and not executed twice, an older one
-//              is dropped; RESET takes the Control's run id; any other verb of another run
+//              is dropped; RESET takes the Control's run id (a RESET the node refuses
+//              changes nothing: the run id and bookkeeping are put back, the FAULT answer
+//              carries the refused RESET's run id); any other verb of another run
 //              is refused (target = this id) or ignored (target "*"); SHUTDOWN ends run().
 //              Each verb calls its hook; the hook's Answer becomes Status READY or FAULT
 //              with control_seq = the Control's seq. A verb the node does not implement is
