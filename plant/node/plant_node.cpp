@@ -252,35 +252,34 @@ void PlantNode::lockstep_commands() {
     const auto k = static_cast<unsigned long long>(plant_->sample());
     const auto kc = last_command().k;
     const char* who = last_command().controller_id != nullptr ? last_command().controller_id : "";
-    if (kc == k && !guard_.allows(who, k)) {
-      // Held as for no command: a source nobody activated never steers, and the loop goes
-      // on (the owner may be hidden from us by the stranger's ownership strength).
-      refuse_source(who, kc);
-      regain_writer();
-      dds::assign(applied_->limited, no_limits_);
-      applied_->command._length = 0;
-      finish_step(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
-      continue;
+    switch (guard_.judge_lockstep(who, kc, k, repeated_k_)) {
+      case plant::LockstepVerdict::apply:
+        regain_writer();
+        if (timeline_) {
+          timeline_->mark_at(dds::TimelineEvent::plant_wake, kc, wake_ns_);
+          timeline_->mark(dds::TimelineEvent::command_taken, kc);
+        }
+        step_with(dds::view(last_command().u), who, kc);
+        break;
+      case plant::LockstepVerdict::hold_refused:
+        refuse_source(who, kc);
+        regain_writer();
+        dds::assign(applied_->limited, no_limits_);
+        applied_->command._length = 0;
+        finish_step(cdlab_msg_APPLIED_REJECTED, refused_reason_.c_str());
+        break;
+      case plant::LockstepVerdict::duplicate:
+        break;
+      case plant::LockstepVerdict::count_refused:
+        refuse_source(who, kc);
+        break;
+      case plant::LockstepVerdict::stale:
+      case plant::LockstepVerdict::future:
+        fault(std::string(kc < k ? "stale" : "future") + " command for sample " +
+              std::to_string(kc) + " while at " + std::to_string(k) + " from " + who +
+              "; ignored, waiting for " + std::to_string(k));
+        break;
     }
-    if (kc == k) {
-      regain_writer();
-      if (timeline_) {
-        timeline_->mark_at(dds::TimelineEvent::plant_wake, kc, wake_ns_);
-        timeline_->mark(dds::TimelineEvent::command_taken, kc);
-      }
-      step_with(dds::view(last_command().u), who, kc);
-      continue;
-    }
-    // A controller that answered k re-sends it when Profile k is repeated; if the first copy
-    // already moved the plant on, the second is a harmless duplicate, not a fault.
-    if (kc + 1 == k && repeated_k_ == static_cast<long long>(kc)) continue;
-    if (!guard_.allows(who, k) && !guard_.allows(who, kc)) {
-      refuse_source(who, kc);  // counted, not a fault per sample of a stranger
-      continue;
-    }
-    fault(std::string(kc < k ? "stale" : "future") + " command for sample " + std::to_string(kc) +
-          " while at " + std::to_string(k) + " from " + who + "; ignored, waiting for " +
-          std::to_string(k));
   }
 }
 

@@ -39,6 +39,38 @@ bool CommandGuard::allows(std::string_view id, unsigned long long k) const {
   return !armed_ || timeline_.owns(id, k);
 }
 
+const char* to_string(LockstepVerdict verdict) {
+  switch (verdict) {
+    case LockstepVerdict::apply:
+      return "apply";
+    case LockstepVerdict::hold_refused:
+      return "hold (refused source)";
+    case LockstepVerdict::duplicate:
+      return "duplicate";
+    case LockstepVerdict::count_refused:
+      return "count (refused source)";
+    case LockstepVerdict::stale:
+      return "stale";
+    case LockstepVerdict::future:
+      return "future";
+  }
+  return "?";
+}
+
+LockstepVerdict CommandGuard::judge_lockstep(std::string_view id, unsigned long long kc,
+                                             unsigned long long k, long long repeated) const {
+  // Held as for no command when the source is not on: a source nobody activated never
+  // steers, and the loop goes on (the owner may be hidden from us by the stranger's
+  // ownership strength).
+  if (kc == k) return allows(id, k) ? LockstepVerdict::apply : LockstepVerdict::hold_refused;
+  // A controller that answered k re-sends it when Profile k is repeated; if the first copy
+  // already moved the plant on, the second is a harmless duplicate, not a fault.
+  if (kc + 1 == k && repeated == static_cast<long long>(kc)) return LockstepVerdict::duplicate;
+  // A stranger's command for another sample is counted, not a fault per sample.
+  if (!allows(id, k) && !allows(id, kc)) return LockstepVerdict::count_refused;
+  return kc < k ? LockstepVerdict::stale : LockstepVerdict::future;
+}
+
 bool CommandGuard::refuse(std::string_view id, unsigned long long k) {
   id = cut(id);
   for (auto& t : tallies_)

@@ -163,3 +163,31 @@ TEST(CommandGuard, RunIdsAreBounded) {
   g.begin(std::string(CommandGuard::kMaxRunIdLength, 'r'), 1);
   EXPECT_EQ(g.run().size(), CommandGuard::kMaxRunIdLength);
 }
+
+TEST(CommandGuard, LockstepVerdictsForTheSampleOtherSamplesAndDuplicates) {
+  using V = cdlab::plant::LockstepVerdict;
+  CommandGuard g;
+  g.begin(kRun, 1);
+  // Nobody said who steers: the sample's command of anyone is applied; others are faults.
+  EXPECT_EQ(g.judge_lockstep("anyone", 7, 7, -1), V::apply);
+  EXPECT_EQ(g.judge_lockstep("anyone", 5, 7, -1), V::stale);
+  EXPECT_EQ(g.judge_lockstep("anyone", 9, 7, -1), V::future);
+  ASSERT_TRUE(g.observe(GuardSwitch::activate, kRun, 2, "svd", "plant", 0));
+  ASSERT_TRUE(g.observe(GuardSwitch::deactivate, kRun, 3, "svd", "plant", 10));
+  ASSERT_TRUE(g.observe(GuardSwitch::activate, kRun, 4, "qpf", "plant", 10));
+  EXPECT_EQ(g.judge_lockstep("svd", 7, 7, -1), V::apply);
+  EXPECT_EQ(g.judge_lockstep("qpf", 7, 7, -1), V::hold_refused);    // not on yet
+  EXPECT_EQ(g.judge_lockstep("svd", 10, 10, -1), V::hold_refused);  // off from 10
+  EXPECT_EQ(g.judge_lockstep("qpf", 10, 10, -1), V::apply);
+  // The re-sent answer to a repeated Profile k - 1 that already moved the plant on.
+  EXPECT_EQ(g.judge_lockstep("svd", 6, 7, 6), V::duplicate);
+  EXPECT_EQ(g.judge_lockstep("svd", 6, 7, 5), V::stale);  // 6 was not repeated: a stale one
+  EXPECT_EQ(g.judge_lockstep("svd", 5, 7, 5), V::stale);  // not the sample just before
+  // Another sample from a source of the run is a fault; from a stranger, counted only.
+  EXPECT_EQ(g.judge_lockstep("svd", 8, 7, -1), V::future);
+  EXPECT_EQ(g.judge_lockstep("intruder", 8, 7, -1), V::count_refused);
+  EXPECT_EQ(g.judge_lockstep("intruder", 3, 7, -1), V::count_refused);
+  // A source on at kc but not at k (svd's command for 9 while at 10) is still the run's.
+  EXPECT_EQ(g.judge_lockstep("svd", 9, 11, -1), V::stale);
+  EXPECT_STREQ(to_string(V::duplicate), "duplicate");
+}

@@ -26,6 +26,18 @@ namespace cdlab::plant {
 /// The Control verbs the guard reads.
 enum class GuardSwitch { identify, activate, deactivate };
 
+/// What a lockstep plant waiting for sample k does with a command for sample kc
+/// (docs/PROTOCOL.md "Lockstep" 3-4, "Command guard").
+enum class LockstepVerdict {
+  apply,          ///< kc = k from a source on at k: checked, limited, applied
+  hold_refused,   ///< kc = k from a source not on at k: the held input is applied, counted
+  duplicate,      ///< kc = k - 1 re-sent for a repeated Profile the first copy answered: dropped
+  count_refused,  ///< another sample, from a source on at neither k nor kc: counted only
+  stale,          ///< kc < k from a source of the run: FAULT, the plant keeps waiting for k
+  future,         ///< kc > k from a source of the run: FAULT, the plant keeps waiting for k
+};
+const char* to_string(LockstepVerdict verdict);
+
 class CommandGuard {
  public:
   static constexpr std::size_t kMaxTallies = 8;        ///< refused ids counted by name
@@ -57,6 +69,10 @@ class CommandGuard {
   bool allows(std::string_view id, unsigned long long k) const;
   /// "'svd'" or "'svd', 'svd-standby'" (or "nobody"): the sources on at k (for messages).
   std::string allowed_at(unsigned long long k) const { return timeline_.owners_at(k); }
+  /// The verdict on a command of `id` for sample `kc` while the plant waits for k;
+  /// `repeated` is the last sample whose Profile was re-published (repeat = true; -1: none).
+  LockstepVerdict judge_lockstep(std::string_view id, unsigned long long kc, unsigned long long k,
+                                 long long repeated) const;
   /// Counts one refused command of `id` at sample k; true for the first one of that id.
   bool refuse(std::string_view id, unsigned long long k);
   const std::vector<Tally>& tallies() const { return tallies_; }
