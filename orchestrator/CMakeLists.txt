@@ -8,6 +8,7 @@ target_link_libraries(cdlab_process PRIVATE cdlab_options)
 add_library(cdlab_orchestrator STATIC
   src/text_format.cpp
   src/run_record.cpp
+  src/run_record_reader.cpp src/report_command.cpp
   src/report.cpp
   src/report_summary.cpp
   src/report_spectrum.cpp

@@ -30,6 +30,11 @@
 namespace fs = std::filesystem;
 using namespace cdlab;
 
+namespace cdlab::orchestrator {
+/// `cdlab report` (report_command.cpp): the exit code.
+int report_command(const std::string& run_dir, const std::string& out_dir);
+}  // namespace cdlab::orchestrator
+
 namespace {
 
 orchestrator::Timeout from_seconds(double s) {
@@ -245,6 +250,15 @@ int main(int argc, char** argv) {
                     "folder for montecarlo.json or sweep.json and its figures (default "
                     "runs/<scenario>-mc or runs/<scenario>-sweep)");
 
+  // ---- report
+  auto* report = app.add_subcommand(
+      "report",
+      "write a run folder's summary.json, report.md and figures again from its run.sqlite");
+  std::string report_dir, report_out;
+  report->add_option("run_dir", report_dir, "run folder of `cdlab run` (holds run.sqlite)")
+      ->required();
+  report->add_option("--out", report_out, "write there instead of into RUN_DIR");
+
   // ---- swap
   auto* swap = app.add_subcommand("swap", "hand the loop of a running run to another controller");
   std::string to;
@@ -381,6 +395,7 @@ int main(int argc, char** argv) {
       std::cout << s.origin << ": scenario " << s.name << " is valid\n";
       return 0;
     }
+    if (*report) return orchestrator::report_command(report_dir, report_out);
     if (*swap) {
       const auto answer = orchestrator::request_swap(dds_swap, to, swap_arm, swap_at, swap_timeout);
       if (!answer.accepted) {

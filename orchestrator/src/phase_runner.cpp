@@ -236,6 +236,7 @@ void PhaseRunner::identify(experiment::ExperimentResult& res) {
   res.model = *loop_.designs().model();
   if (loop_.designs().true_gains().size() == res.model.gains.size())
     res.true_gains = loop_.designs().true_gains();
+  loop_.record().result_model(res.model, res.true_gains);
 }
 
 void PhaseRunner::collect_designs(experiment::ExperimentResult& res) {
@@ -262,6 +263,7 @@ void PhaseRunner::collect_designs(experiment::ExperimentResult& res) {
   for (const auto& [name, spec] : s_.controllers) {
     const ReceivedDesign& d = *loop_.designs().design(name);
     res.designs[name] = d.report;
+    loop_.record().design(name, "", d.kind, d.model, d.model_version, d.report);
     const nlohmann::json j = {{"controller", name},
                               {"kind", d.kind},
                               {"model", d.model},
@@ -300,6 +302,7 @@ void PhaseRunner::collect_arm_designs(const config::ArmSpec& arm,
   for (const auto& name : names) {
     const ReceivedDesign& d = *loop_.designs().design(name);
     res.arm_designs[arm.name][name] = d.report;
+    loop_.record().design(name, arm.name, d.kind, d.model, d.model_version, d.report);
     const nlohmann::json j = {{"controller", name},
                               {"kind", d.kind},
                               {"arm", arm.name},
@@ -333,6 +336,8 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   experiment::ArmRecorder recorder(arm.name, arm.controller, s_.constraint_set(arm.constraint_set),
                                    plant::scenario_disturbance(s_, o.seed),
                                    experiment::settle_rule(s_), true);
+  loop_.record().arm(static_cast<int>(index), arm.name, arm.controller, arm.constraint_set,
+                     arm.model, recorder.disturbance());
   loop_.call({.verb = cdlab_msg_CONTROL_ACTIVATE, .target = arm.controller, .at_sample = 0},
              {arm.controller}, "ACTIVATE at sample 0 of arm " + arm.name);
   const std::size_t failovers_before = loop_.failovers().size();
@@ -404,6 +409,7 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
                     "failover",
                     line,
                     {}});
+    loop_.record().arm_event(arm.name, recorder.events().back());
     summary_.push_back("arm " + arm.name + ": failover: " + line);
   }
   for (std::size_t i = refusals_before; i < loop_.refusals().size(); ++i) {
@@ -415,12 +421,14 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
                     "refused",
                     line,
                     {}});
+    loop_.record().arm_event(arm.name, recorder.events().back());
     summary_.push_back("arm " + arm.name + ": " + line);
   }
   swaps_.end_arm();
   loop_.samples().end_arm();
   res.arms.push_back(recorder.metrics());
   res.arms.back().model = arm.model;
+  loop_.record().arm_end(arm.name, recorder.samples(), res.arms.back());
   res.records.push_back(std::move(recorder));
 }
 

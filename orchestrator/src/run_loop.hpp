@@ -104,6 +104,8 @@ class RunLoop {
                     const std::string& detail) {
     record_.event(phase, k, t, kind, detail);
   }
+  /// The run record, for the rows the report is made of (result_model, design, arm, ...).
+  RunRecord& record() { return record_; }
   /// A row of the run record's table `published`.
   void record_published(const std::string& phase, const std::string& component,
                         const std::string& topic, unsigned long long count) {

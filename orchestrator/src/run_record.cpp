@@ -32,6 +32,16 @@ std::string json_array(const Eigen::VectorXd& v) {
   return s;
 }
 
+std::string json_matrix(const Eigen::MatrixXd& m) {
+  std::string s = "[";
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    if (r) s += ',';
+    s += json_array(m.row(r).transpose());
+  }
+  s += ']';
+  return s;
+}
+
 RunRecord::RunRecord(const std::string& path) : path_(path) {
   const int rc =
       sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
@@ -87,6 +97,28 @@ RunRecord::RunRecord(const std::string& path) : path_(path) {
         "REAL)");
     // What the plant wrote per phase (its Status.published when the phase ended).
     exec("CREATE TABLE published(arm TEXT, component TEXT, topic TEXT, count INTEGER)");
+    // What the report is made of beyond the samples (docs/DESIGN.md §10, `cdlab report`).
+    exec(
+        "CREATE TABLE result_model(version INTEGER, structure TEXT, n INTEGER, parameters TEXT, "
+        "parameter_covariance TEXT, gains TEXT, gain_radius TEXT, confident TEXT, u TEXT, "
+        "v TEXT, tau REAL, theta REAL, noise_variance REAL, true_gains TEXT)");
+    exec(
+        "CREATE TABLE design(instance TEXT, arm TEXT, kind TEXT, model TEXT, "
+        "model_version INTEGER)");
+    exec(
+        "CREATE TABLE design_fact(instance TEXT, arm TEXT, name TEXT, fact_values TEXT, "
+        "unit TEXT, text TEXT)");
+    exec(
+        "CREATE TABLE arm(idx INTEGER, name TEXT, controller TEXT, constraint_set TEXT, "
+        "model TEXT, disturbance TEXT)");
+    exec(
+        "CREATE TABLE arm_event(arm TEXT, k INTEGER, t REAL, kind TEXT, detail TEXT, "
+        "to_controller TEXT)");
+    exec(
+        "CREATE TABLE arm_end(arm TEXT, samples INTEGER, settled INTEGER, "
+        "constraint_violations INTEGER, sigma_initial REAL, sigma_final REAL, "
+        "two_sigma_initial REAL, two_sigma_final REAL, duration REAL, sigma_window_min REAL, "
+        "sigma_window_max REAL, max_abs_u REAL, max_bending REAL)");
     commit();
     if (query_text("PRAGMA auto_vacuum") != "1") {
       // A record written before auto_vacuum (or by hand): its tables are empty now, so this
@@ -358,11 +390,11 @@ void RunRecord::run(const std::string& run_id, const std::string& scenario, unsi
   if (const int rc = sqlite3_finalize(st); rc != SQLITE_OK) fail("finalizing a statement", rc);
 }
 
-void RunRecord::refused(const RefusedCommands& r) {
-  sqlite3_stmt* st = prepare("INSERT INTO refused VALUES(?,?,?,?,?)");
+template <class... Values>
+void RunRecord::once(const char* sql, const Values&... values) {
+  sqlite3_stmt* st = prepare(sql);
   try {
-    immediate(st, r.arm, r.controller, static_cast<sqlite3_int64>(r.count),
-              static_cast<sqlite3_int64>(r.first_k), static_cast<sqlite3_int64>(r.last_k));
+    immediate(st, values...);
   } catch (...) {
     sqlite3_finalize(st);
     throw;
@@ -370,16 +402,75 @@ void RunRecord::refused(const RefusedCommands& r) {
   if (const int rc = sqlite3_finalize(st); rc != SQLITE_OK) fail("finalizing a statement", rc);
 }
 
+void RunRecord::refused(const RefusedCommands& r) {
+  once("INSERT INTO refused VALUES(?,?,?,?,?)", r.arm, r.controller,
+       static_cast<sqlite3_int64>(r.count), static_cast<sqlite3_int64>(r.first_k),
+       static_cast<sqlite3_int64>(r.last_k));
+}
+
 void RunRecord::published(const std::string& arm, const std::string& component,
                           const std::string& topic, unsigned long long count) {
-  sqlite3_stmt* st = prepare("INSERT INTO published VALUES(?,?,?,?)");
+  once("INSERT INTO published VALUES(?,?,?,?)", arm, component, topic,
+       static_cast<sqlite3_int64>(count));
+}
+
+void RunRecord::result_model(const core::ProcessModel& m, const Eigen::VectorXd& true_gains) {
+  Eigen::VectorXd confident(static_cast<Eigen::Index>(m.confident.size()));
+  for (std::size_t i = 0; i < m.confident.size(); ++i)
+    confident(static_cast<Eigen::Index>(i)) = m.confident[i] ? 1.0 : 0.0;
+  once("INSERT INTO result_model VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+       static_cast<sqlite3_int64>(m.version), core::to_string(m.structure), m.n,
+       json_array(m.parameters), json_matrix(m.parameter_covariance), json_array(m.gains),
+       json_array(m.gain_radius), json_array(confident), json_matrix(m.u), json_matrix(m.v), m.tau,
+       m.theta, m.noise_variance, json_array(true_gains));
+}
+
+void RunRecord::design(const std::string& instance, const std::string& arm, const std::string& kind,
+                       const std::string& model, unsigned long model_version,
+                       const core::DesignReport& report) {
+  // One transaction: a design is never recorded without its facts.
+  if (db_ == nullptr) throw std::logic_error("run record " + path_ + ": written after close()");
+  if (!in_batch_) begin();
+  sqlite3_stmt* st = prepare("INSERT INTO design VALUES(?,?,?,?,?)");
+  sqlite3_stmt* fact = nullptr;
   try {
-    immediate(st, arm, component, topic, static_cast<sqlite3_int64>(count));
+    insert(st, instance, arm, kind, model, static_cast<sqlite3_int64>(model_version));
+    fact = prepare("INSERT INTO design_fact VALUES(?,?,?,?,?,?)");
+    for (const auto& f : report.facts) {
+      const Eigen::VectorXd values = Eigen::Map<const Eigen::VectorXd>(
+          f.values.data(), static_cast<Eigen::Index>(f.values.size()));
+      insert(fact, instance, arm, f.name, json_array(values), f.unit, f.text);
+    }
   } catch (...) {
     sqlite3_finalize(st);
+    sqlite3_finalize(fact);
     throw;
   }
-  if (const int rc = sqlite3_finalize(st); rc != SQLITE_OK) fail("finalizing a statement", rc);
+  const int rc1 = sqlite3_finalize(st);
+  const int rc2 = sqlite3_finalize(fact);
+  if (rc1 != SQLITE_OK) fail("finalizing a statement", rc1);
+  if (rc2 != SQLITE_OK) fail("finalizing a statement", rc2);
+  commit();
+}
+
+void RunRecord::arm(int index, const std::string& name, const std::string& controller,
+                    const std::string& constraint_set, const std::string& model,
+                    const Eigen::VectorXd& disturbance) {
+  once("INSERT INTO arm VALUES(?,?,?,?,?,?)", index, name, controller, constraint_set, model,
+       json_array(disturbance));
+}
+
+void RunRecord::arm_event(const std::string& arm, const experiment::Event& e) {
+  once("INSERT INTO arm_event VALUES(?,?,?,?,?,?)", arm, static_cast<sqlite3_int64>(e.k), e.t,
+       e.kind, e.detail, e.to);
+}
+
+void RunRecord::arm_end(const std::string& arm, long long samples,
+                        const experiment::ArmMetrics& m) {
+  once("INSERT INTO arm_end VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)", arm, sqlite3_int64{samples},
+       m.settled ? 1 : 0, m.constraint_violations, m.sigma_initial, m.sigma_final,
+       m.two_sigma_initial, m.two_sigma_final, m.duration, m.sigma_window_min, m.sigma_window_max,
+       m.max_abs_u, m.max_bending);
 }
 
 void RunRecord::profile(const std::string& arm, long long k, double t, const Eigen::VectorXd& y,

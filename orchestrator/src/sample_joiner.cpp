@@ -123,6 +123,7 @@ void SampleJoiner::flush() {
                                  ": sample applied from " + s.controller +
                                  (ok ? "" : " (NOT the incoming controller)");
       recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail, sw->second});
+      record_.arm_event(label_, recorder_->events().back());
       record_.event(label_, next_k_, s.t, "swap-applied", detail);
     }
     pending_.erase(it);

@@ -80,6 +80,11 @@ cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
 target_link_libraries(integration_run_record PRIVATE cdlab_orchestrator SQLite::SQLite3)
 add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
+# ---- `cdlab report` (domain ids 250-251): the run folder written again from run.sqlite alone
+# equals the one `cdlab run` wrote, byte for byte.
+cdlab_integration_test(integration_report 250 report_test.cpp)
+add_dependencies(integration_report cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
 # ---- supervision (domain ids 80-89): deaths, a killed orchestrator, a failing integrator,
 # collisions of runs
 cdlab_integration_test(integration_supervision 80 supervision_test.cpp)

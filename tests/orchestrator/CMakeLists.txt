@@ -1,6 +1,6 @@
 # Unit tests of the orchestrator's report writer: the spatial spectrum against closed forms,
 # summary.json and report.md of in-process results (no DDS).
-add_executable(cdlab_orchestrator_tests test_spectrum.cpp test_report.cpp)
+add_executable(cdlab_orchestrator_tests test_spectrum.cpp test_report.cpp test_run_record_reader.cpp)
 target_link_libraries(cdlab_orchestrator_tests PRIVATE cdlab_orchestrator GTest::gtest_main
                                                        cdlab_options)
 gtest_discover_tests(cdlab_orchestrator_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)

@@ -8,6 +8,11 @@
 // batch, and the file it leaves opens, passes integrity_check and holds a gap-free prefix of
 // the samples. close() leaves only run.sqlite (no -wal, no -shm). Vectors are stored as JSON
 // arrays so `sqlite3 run.sqlite` users can read them directly.
+//
+// Besides the raw data, the record holds what the run's report is made of and the samples
+// do not say (tables result_model, design, design_fact, arm, arm_event, arm_end): so
+// `cdlab report` can write the run folder again from the record alone
+// (run_record_reader.hpp).
 
 #include <sqlite3.h>
 
@@ -15,6 +20,10 @@
 #include <chrono>
 #include <optional>
 #include <string>
+
+#include "cdlab/core/design_report.hpp"
+#include "cdlab/core/process_model.hpp"
+#include "cdlab/experiment/metrics.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -64,6 +73,25 @@ class RunRecord {
   void published(const std::string& arm, const std::string& component, const std::string& topic,
                  unsigned long long count);
 
+  /// Table `result_model`: the model the run's arms and report use, whole (structure,
+  /// covariance, directions, noise variance), and the true gains the report compares with.
+  void result_model(const core::ProcessModel& m, const Eigen::VectorXd& true_gains);
+  /// Tables `design` and `design_fact`: the design `instance` reported for the identified
+  /// model (`arm` empty) or for the true model of oracle arm `arm`, as the report shows it.
+  void design(const std::string& instance, const std::string& arm, const std::string& kind,
+              const std::string& model, unsigned long model_version,
+              const core::DesignReport& report);
+  /// Table `arm`: arm number `index` of the scenario as it starts, with the disturbance its
+  /// metrics start from.
+  void arm(int index, const std::string& name, const std::string& controller,
+           const std::string& constraint_set, const std::string& model,
+           const Eigen::VectorXd& disturbance);
+  /// Table `arm_event`: an event of the arm's recorder (experiment::Event), in its order.
+  void arm_event(const std::string& arm, const experiment::Event& e);
+  /// Table `arm_end`: the arm ended after `samples` samples with these metrics (the live
+  /// recorder's, which a replay of the recorded samples must give bit for bit).
+  void arm_end(const std::string& arm, long long samples, const experiment::ArmMetrics& m);
+
   /// Commits the open batch if it is kBatchAge old (the run loop calls this on every pump).
   void commit_if_due();
   /// Commits the open batch, if any.
@@ -94,6 +122,9 @@ class RunRecord {
   /// Any other row: committed at once, with the open batch.
   template <class... Values>
   void immediate(sqlite3_stmt* st, const Values&... values);
+  /// immediate() with a statement prepared for this row only.
+  template <class... Values>
+  void once(const char* sql, const Values&... values);
   void begin();
   [[noreturn]] void fail(const std::string& what, int rc) const;
 
@@ -110,5 +141,7 @@ class RunRecord {
 
 /// "[1.5,2,...]" with full double precision (round-trips exactly).
 std::string json_array(const Eigen::VectorXd& v);
+/// A matrix as a JSON array of its rows, each a json_array.
+std::string json_matrix(const Eigen::MatrixXd& m);
 
 }  // namespace cdlab::orchestrator
