@@ -80,9 +80,10 @@ cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
 target_link_libraries(integration_run_record PRIVATE cdlab_orchestrator SQLite::SQLite3)
 add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
-# ---- `cdlab report` (domain ids 250-251): the run folder written again from run.sqlite alone
+# ---- `cdlab report` (domain ids 228-229): the run folder written again from run.sqlite alone
 # equals the one `cdlab run` wrote, byte for byte.
-cdlab_integration_test(integration_report 250 report_test.cpp)
+cdlab_integration_test(integration_report 228 report_test.cpp)
+target_link_libraries(integration_report PRIVATE SQLite::SQLite3)
 add_dependencies(integration_report cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
 # ---- supervision (domain ids 80-89): deaths, a killed orchestrator, a failing integrator,

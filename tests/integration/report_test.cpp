@@ -1,9 +1,11 @@
-// `cdlab report RUN_DIR --out OTHER` (domain ids 250-251): the run folder written again from
+// `cdlab report RUN_DIR --out OTHER` (domain ids 228-229): the run folder written again from
 // run.sqlite alone equals the one `cdlab run` wrote, byte for byte (every file but run.sqlite
 // and logs/); the default writes into RUN_DIR and leaves run.sqlite alone; a folder without a
-// record and a file that is no database exit 2 naming the file.
+// record, a file that is no database, a partial record and one of an older cdlab exit 2
+// naming the file.
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <set>
@@ -18,6 +20,15 @@ namespace {
 
 constexpr int kDomain = CDLAB_TEST_DOMAIN;
 
+/// Runs `sql` on the database at `db`; false on any SQLite error.
+bool exec_sql(const fs::path& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  bool ok = sqlite3_open(db.c_str(), &h) == SQLITE_OK;
+  ok = ok && sqlite3_exec(h, sql.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK;
+  sqlite3_close(h);
+  return ok;
+}
+
 /// Every regular file under `root` but run.sqlite and logs/, relative to it.
 std::set<std::string> outputs(const fs::path& root) {
   std::set<std::string> out;
@@ -31,8 +42,7 @@ std::set<std::string> outputs(const fs::path& root) {
 
 /// `cdlab run ARGS --out dir/run`, then `cdlab report dir/run --out dir/again`: the same files
 /// with the same bytes.
-void expect_report_equals_run(const fs::path& dir, std::vector<std::string> run_args,
-                              int domain) {
+void expect_report_equals_run(const fs::path& dir, std::vector<std::string> run_args, int domain) {
   run_args.insert(run_args.end(),
                   {"--out", (dir / "run").string(), "--domain", std::to_string(domain)});
   run_args.insert(run_args.begin(), "run");
@@ -70,6 +80,24 @@ TEST(IntegrationReport, Paper5x5Seed3RegeneratesTheRunFolderByteForByte) {
   EXPECT_EQ(outputs(dir / "run"), outputs(dir / "again"));
   EXPECT_TRUE(slurp(dir / "run" / "run.sqlite") == record);
   EXPECT_FALSE(fs::exists(dir / "run" / "run.sqlite-wal"));
+
+  // The real record made partial (its last arm never ended, no end of the run), and one of an
+  // older cdlab (no result_model): exit 2, saying so.
+  for (const auto& [sql, expected] :
+       {std::pair<std::string, std::string>{
+            "DELETE FROM event WHERE kind = 'phase' AND detail = 'finished'; DELETE FROM "
+            "arm_end WHERE rowid = (SELECT max(rowid) FROM arm_end)",
+            "records a run that did not finish"},
+        {"DROP TABLE result_model", "has no table result_model"}}) {
+    fs::remove_all(dir / "broken");
+    fs::create_directories(dir / "broken");
+    fs::copy_file(dir / "run" / "run.sqlite", dir / "broken" / "run.sqlite");
+    ASSERT_TRUE(exec_sql(dir / "broken" / "run.sqlite", sql)) << sql;
+    EXPECT_EQ(run_cdlab({"report", (dir / "broken").string()}, dir / "broken.log", 60), 2) << sql;
+    const std::string log = slurp(dir / "broken.log");
+    EXPECT_TRUE(contains(log, (dir / "broken" / "run.sqlite").string() + ": " + expected)) << log;
+    EXPECT_FALSE(fs::exists(dir / "broken" / "summary.json"));
+  }
   fs::remove_all(dir);
 }
 

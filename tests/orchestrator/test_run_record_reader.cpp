@@ -100,8 +100,8 @@ Written write_record(const fs::path& path, bool finish = true) {
   r.true_gains = config::true_gains(s);
   r.designs = experiment::design_reports(s, r.model);
   // Facts the JSON of summary.json could not carry exactly: a NaN, a denormal, 1/3.
-  r.designs["qpf"].add("odd", {std::numeric_limits<double>::quiet_NaN(), 4.9e-324, 1.0 / 3.0},
-                       "1", "a text");
+  r.designs["qpf"].add("odd", {std::numeric_limits<double>::quiet_NaN(), 4.9e-324, 1.0 / 3.0}, "1",
+                       "a text");
   r.arm_designs["qpf"]["svd"].add("lambda", {0.1 + 0.2}, "time");
 
   RunRecord rec(path.string());
@@ -122,8 +122,8 @@ Written write_record(const fs::path& path, bool finish = true) {
     const config::ArmSpec& arm = s.run.arms[a];
     const bool odd = arm.name == "qpf";
     const Eigen::VectorXd d = random();
-    experiment::ArmRecorder live(arm.name, arm.controller, s.constraint_set(arm.constraint_set),
-                                 d, experiment::settle_rule(s), true);
+    experiment::ArmRecorder live(arm.name, arm.controller, s.constraint_set(arm.constraint_set), d,
+                                 experiment::settle_rule(s), true);
     rec.arm(static_cast<int>(a), arm.name, arm.controller, arm.constraint_set, arm.model, d);
     struct Sample {
       double t;
@@ -143,8 +143,8 @@ Written write_record(const fs::path& path, bool finish = true) {
       rec.profile(arm.name, k, samples[k].t, samples[k].y + random(), samples[k].y);
     };
     const auto applied = [&](long long k) {
-      rec.applied(arm.name, k, samples[k].t, arm.controller, samples[k].command, samples[k].u,
-                  none, 0, "");
+      rec.applied(arm.name, k, samples[k].t, arm.controller, samples[k].command, samples[k].u, none,
+                  0, "");
     };
     for (long long k = 0; k < n; ++k) {
       profile(k);
