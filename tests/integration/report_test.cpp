@@ -78,6 +78,8 @@ TEST(IntegrationReport, Paper5x5Seed3RegeneratesTheRunFolderByteForByte) {
       << slurp(dir / "inplace.log");
   EXPECT_EQ(slurp(dir / "run" / "summary.json"), summary);
   EXPECT_EQ(outputs(dir / "run"), outputs(dir / "again"));
+  for (const auto& f : outputs(dir / "again"))
+    EXPECT_TRUE(slurp(dir / "run" / f) == slurp(dir / "again" / f)) << f << " differs in place";
   EXPECT_TRUE(slurp(dir / "run" / "run.sqlite") == record);
   EXPECT_FALSE(fs::exists(dir / "run" / "run.sqlite-wal"));
 
