@@ -86,9 +86,10 @@ struct Written {
 };
 
 /// Writes `path`. The samples are random (the reader does not care what made them) with:
-/// in arm "qpf" a repeated Profile of sample 3 (other values: the first must count), the
-/// AppliedInputs of samples 6 and 7 in swapped order, a held input at sample 2 (no command:
-/// the applied u is its command, and it breaks CS-1), and rows past the arm's end.
+/// in arm "qpf" a repeated Profile of sample 3 (other values: the first must count) and the
+/// Profile of 2 after both, the AppliedInputs of samples 6 and 7 in swapped order, a held input at
+/// sample 2 (no command: the applied u is its command, and it breaks CS-1), and rows past the arm's
+/// end.
 Written write_record(const fs::path& path, bool finish = true) {
   Written w{config::parse_scenario(kScenario, "tiny"), {}};
   const config::Scenario& s = w.s;
@@ -147,9 +148,11 @@ Written write_record(const fs::path& path, bool finish = true) {
                   0, "");
     };
     for (long long k = 0; k < n; ++k) {
-      profile(k);
-      if (odd && k == 3)
+      if (!odd || k != 2) profile(k);
+      if (odd && k == 3) {
         rec.profile(arm.name, k, samples[k].t, random(), random());  // a repeat, never used
+        profile(2);  // late: both rows of 3 are read before 2 is found
+      }
       if (odd && k == 6) continue;
       applied(k);
       if (odd && k == 7) applied(6);
