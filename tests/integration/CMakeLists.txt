@@ -96,9 +96,9 @@ cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
 target_link_libraries(integration_run_record PRIVATE cdlab_orchestrator SQLite::SQLite3)
 add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
-# ---- `cdlab report` (domain ids 228-229): the run folder written again from run.sqlite alone
+# ---- `cdlab report` (domain ids 214-215): the run folder written again from run.sqlite alone
 # equals the one `cdlab run` wrote, byte for byte.
-cdlab_integration_test(integration_report 228 report_test.cpp)
+cdlab_integration_test(integration_report 214 report_test.cpp)
 target_link_libraries(integration_report PRIVATE SQLite::SQLite3)
 add_dependencies(integration_report cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
@@ -109,8 +109,8 @@ target_link_libraries(integration_supervision PRIVATE cdlab_dds SQLite::SQLite3)
 add_dependencies(integration_supervision cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
 # ---- a controller stalled across a RESET (SIGSTOP past the participant lease) answers it
-# when it is back and the run completes (domain 228)
-cdlab_integration_test(integration_stall 228 stall_test.cpp)
+# when it is back and the run completes (domain 216)
+cdlab_integration_test(integration_stall 216 stall_test.cpp)
 target_link_libraries(integration_stall PRIVATE cdlab_dds SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(integration_stall cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
