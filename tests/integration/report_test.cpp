@@ -1,4 +1,4 @@
-// `cdlab report RUN_DIR --out OTHER` (domain ids 228-229): the run folder written again from
+// `cdlab report RUN_DIR --out OTHER` (domain ids 214-215): the run folder written again from
 // run.sqlite alone equals the one `cdlab run` wrote, byte for byte (every file but run.sqlite
 // and logs/); the default writes into RUN_DIR and leaves run.sqlite alone; a folder without a
 // record, a file that is no database, a partial record and one of an older cdlab exit 2

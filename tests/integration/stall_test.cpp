@@ -7,7 +7,7 @@
 //
 // The RESET is made to fall inside the stall by an operator's pause: qpf is stopped while arm
 // svd runs, `cdlab pause` holds that arm for 1.5 s, `cdlab resume` lets it end, and the RESET
-// of arm qpf goes out while qpf has been stopped for longer than the lease. Domain 228.
+// of arm qpf goes out while qpf has been stopped for longer than the lease. Domain 216.
 
 #include <gtest/gtest.h>
 #include <signal.h>
