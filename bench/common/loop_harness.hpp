@@ -38,9 +38,9 @@
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/components.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/process/child_process.hpp"
+#include "cdlab/run/components.hpp"
 
 namespace cdlab::bench {
 

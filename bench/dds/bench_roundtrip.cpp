@@ -17,7 +17,7 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "domains.hpp"
 
 namespace {

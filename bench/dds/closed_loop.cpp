@@ -26,9 +26,9 @@
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/identifier/scenario_setup.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "domains.hpp"
 #include "loop_harness.hpp"
 

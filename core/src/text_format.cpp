@@ -1,8 +1,8 @@
-#include "text_format.hpp"
+#include "cdlab/core/text_format.hpp"
 
 #include <cstdio>
 
-namespace cdlab::orchestrator {
+namespace cdlab::core {
 
 std::string fixed(double x, int digits) {
   char buf[64];
@@ -28,4 +28,4 @@ std::string seconds(std::chrono::milliseconds d) {
   return buf;
 }
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::core

@@ -37,7 +37,7 @@ endforeach()
 # matrix files resolved by the orchestrator and sent inline, names safe in gnuplot scripts.
 cdlab_integration_test(integration_scenario_transport 25 scenario_transport_test.cpp)
 target_link_libraries(integration_scenario_transport PRIVATE cdlab_dds cdlab_plant_setup
-                      cdlab_config cdlab_orchestrator SQLite::SQLite3
+                      cdlab_config cdlab_report SQLite::SQLite3
                       nlohmann_json::nlohmann_json)
 add_dependencies(integration_scenario_transport cdlab cdlab-plant cdlab-identifier
                  cdlab-controller)
@@ -77,7 +77,7 @@ add_dependencies(integration_failover cdlab cdlab-plant cdlab-identifier cdlab-c
 # ---- the run record (domain ids 62-64): RunRecord alone, and `cdlab run` with a reader
 # polling run.sqlite and a kill -9 of the orchestrator.
 cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
-target_link_libraries(integration_run_record PRIVATE cdlab_orchestrator SQLite::SQLite3)
+target_link_libraries(integration_run_record PRIVATE cdlab_record SQLite::SQLite3)
 add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
 # ---- supervision (domain ids 80-89): deaths, a killed orchestrator, a failing integrator,

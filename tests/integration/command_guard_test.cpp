@@ -21,7 +21,7 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

@@ -25,9 +25,9 @@
 #include "cdlab/dds/convert.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace cdlab::testing {

@@ -20,7 +20,7 @@
 #include "cdlab/dds/participant.hpp"
 #include "cdlab/dds/sample.hpp"
 #include "cdlab/experiment/in_process.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

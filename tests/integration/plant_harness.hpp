@@ -20,8 +20,8 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace plant_test {

@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 namespace cdlab::test {
 

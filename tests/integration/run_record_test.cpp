@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/run_record.hpp"
+#include "cdlab/process/child_process.hpp"
+#include "cdlab/record/run_record.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

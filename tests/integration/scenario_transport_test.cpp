@@ -20,10 +20,11 @@
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
 #include "cdlab/experiment/metrics.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/report.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/process/child_process.hpp"
+#include "cdlab/report/gnuplot.hpp"
+#include "cdlab/report/run_folder.hpp"
 #include "plant_harness.hpp"
 #include "run_harness.hpp"
 

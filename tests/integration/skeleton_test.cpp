@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 using cdlab::orchestrator::ChildProcess;
 

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 namespace fs = std::filesystem;
 using cdlab::orchestrator::ChildProcess;

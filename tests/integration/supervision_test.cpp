@@ -24,7 +24,7 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

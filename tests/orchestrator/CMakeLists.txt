@@ -1,22 +1,22 @@
 # Unit tests of the orchestrator's report writer: the spatial spectrum against closed forms,
 # summary.json and report.md of in-process results (no DDS).
 add_executable(cdlab_orchestrator_tests test_spectrum.cpp test_report.cpp)
-target_link_libraries(cdlab_orchestrator_tests PRIVATE cdlab_orchestrator GTest::gtest_main
+target_link_libraries(cdlab_orchestrator_tests PRIVATE cdlab_report GTest::gtest_main
                                                        cdlab_options)
 gtest_discover_tests(cdlab_orchestrator_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)
 
 # The per-direction diagnosis in the run folder (report_diagnosis.cpp).
 add_executable(cdlab_report_diagnosis_tests test_report_diagnosis.cpp)
-target_link_libraries(cdlab_report_diagnosis_tests PRIVATE cdlab_orchestrator GTest::gtest_main
+target_link_libraries(cdlab_report_diagnosis_tests PRIVATE cdlab_report GTest::gtest_main
                                                            cdlab_options)
 gtest_discover_tests(cdlab_report_diagnosis_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)
 
 # The display relay over loopback DDS (domain 222): decimation with the time passed in, and the
 # RESET for late joiners.
 add_executable(cdlab_display_relay_tests test_display_relay.cpp)
-target_link_libraries(cdlab_display_relay_tests PRIVATE cdlab_orchestrator GTest::gtest_main
+target_link_libraries(cdlab_display_relay_tests PRIVATE cdlab_run GTest::gtest_main
                                                         cdlab_options)
-target_include_directories(cdlab_display_relay_tests PRIVATE ${CMAKE_SOURCE_DIR}/orchestrator/src)
+target_include_directories(cdlab_display_relay_tests PRIVATE ${CMAKE_SOURCE_DIR}/orchestrator/run/src)
 target_compile_definitions(cdlab_display_relay_tests PRIVATE CDLAB_TEST_DOMAIN=222)
 gtest_discover_tests(cdlab_display_relay_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS unit)

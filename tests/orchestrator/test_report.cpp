@@ -15,7 +15,7 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/report/run_folder.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

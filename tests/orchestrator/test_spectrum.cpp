@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-#include "cdlab/orchestrator/spectrum.hpp"
+#include "cdlab/report/spectrum.hpp"
 
 namespace cdlab::orchestrator {
 namespace {

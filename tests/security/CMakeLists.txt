@@ -23,6 +23,6 @@ cdlab_security_test(security_attacks 70 GTest::gtest_main attack_test.cpp)
 cdlab_security_test(security_capture 72 "" capture_test.cpp)
 
 add_executable(security_settings settings_test.cpp)
-target_link_libraries(security_settings PRIVATE cdlab_orchestrator GTest::gtest_main cdlab_options)
+target_link_libraries(security_settings PRIVATE cdlab_security cdlab_dds GTest::gtest_main cdlab_options)
 add_test(NAME security_settings COMMAND security_settings)
 set_tests_properties(security_settings PROPERTIES TIMEOUT 60 LABELS unit)

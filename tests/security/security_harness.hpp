@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "../integration/run_harness.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 namespace cdlab::security_test {
 

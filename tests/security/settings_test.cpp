@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "cdlab/dds/participant.hpp"
-#include "cdlab/orchestrator/security_init.hpp"
+#include "cdlab/security/security_init.hpp"
 
 namespace {
 

@@ -15,10 +15,10 @@
 
 #include "cdlab/dashboard/json_text.hpp"
 #include "cdlab/dashboard/requests.hpp"
+#include "cdlab/dashboard_server/dashboard_server.hpp"
 #include "cdlab/dds/signals.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/dashboard.hpp"
-#include "cdlab/orchestrator/remote.hpp"
+#include "cdlab/process/child_process.hpp"
+#include "cdlab/remote/remote.hpp"
 #include "dashboard_feed.hpp"
 
 // Last: <resolv.h>, which httplib.h includes, defines the macro _res, a name Eigen's headers

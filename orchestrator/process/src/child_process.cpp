@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

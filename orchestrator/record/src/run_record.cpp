@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/run_record.hpp"
+#include "cdlab/record/run_record.hpp"
 
 #include <charconv>
 

@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/remote.hpp"
+#include "cdlab/remote/remote.hpp"
 
 #include <unistd.h>
 
@@ -23,7 +23,7 @@ namespace {
 /// Control `verb` to "orchestrator" of the run on this domain/partition; its answer.
 SwapAnswer request(const dds::DdsOptions& o, cdlab_msg_ControlCommand verb, const char* what,
                    const std::string& to, const std::string& arm, unsigned long long at_sample,
-                   Timeout timeout) {
+                   core::Timeout timeout) {
   dds::Participant p(o.domain, o.partition, o.network);
   dds::Writer<cdlab_msg_Control> control(p);
   dds::Subscription<cdlab_msg_Status> status(p);
@@ -79,19 +79,20 @@ SwapAnswer request(const dds::DdsOptions& o, cdlab_msg_ControlCommand verb, cons
 }  // namespace
 
 SwapAnswer request_swap(const dds::DdsOptions& o, const std::string& to, const std::string& arm,
-                        unsigned long long at_sample, Timeout timeout) {
+                        unsigned long long at_sample, core::Timeout timeout) {
   return request(o, cdlab_msg_CONTROL_SWAP, "swap", to, arm, at_sample, timeout);
 }
 
-SwapAnswer request_pause(const dds::DdsOptions& o, unsigned long long at_sample, Timeout timeout) {
+SwapAnswer request_pause(const dds::DdsOptions& o, unsigned long long at_sample,
+                         core::Timeout timeout) {
   return request(o, cdlab_msg_CONTROL_PAUSE, "pause", "", "", at_sample, timeout);
 }
 
-SwapAnswer request_resume(const dds::DdsOptions& o, Timeout timeout) {
+SwapAnswer request_resume(const dds::DdsOptions& o, core::Timeout timeout) {
   return request(o, cdlab_msg_CONTROL_RESUME, "resume", "", "", 0, timeout);
 }
 
-BusSnapshot listen(const dds::DdsOptions& o, Timeout duration) {
+BusSnapshot listen(const dds::DdsOptions& o, core::Timeout duration) {
   dds::Participant p(o.domain, o.partition, o.network);
   dds::Subscription<cdlab_msg_Status> status(p);
   dds::Subscription<cdlab_msg_Profile> profiles(p);

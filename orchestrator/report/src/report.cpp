@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/report/run_folder.hpp"
 
 #include <unistd.h>
 
@@ -12,12 +12,15 @@
 #include <iomanip>
 #include <sstream>
 
-#include "cdlab/orchestrator/child_process.hpp"
-#include "report_diagnosis.hpp"
+#include "cdlab/core/text_format.hpp"
+#include "cdlab/record/json_codecs.hpp"
+#include "cdlab/report/diagnosis_report.hpp"
+#include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
-#include "text_format.hpp"
 
 namespace cdlab::orchestrator {
+using core::fixed;
+using core::general;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -39,85 +42,7 @@ std::string paper_sigma(const config::Scenario& s, const std::string& key) {
   return it == s.paper.sigma.end() ? "—" : fixed(it->second);
 }
 
-/// gnuplot's path on PATH, or empty (looked up here: no shell runs anywhere in cdlab).
-std::string find_gnuplot() {
-  const char* path = std::getenv("PATH");
-  const std::string dirs = path != nullptr ? path : "/usr/bin:/bin";
-  for (std::size_t start = 0; start <= dirs.size();) {
-    const std::size_t end = std::min(dirs.find(':', start), dirs.size());
-    const fs::path p = fs::path(start == end ? "." : dirs.substr(start, end - start)) / "gnuplot";
-    if (::access(p.c_str(), X_OK) == 0 && fs::is_regular_file(p)) return p.string();
-    start = end + 1;
-  }
-  return {};
-}
-
 }  // namespace
-
-std::string gnuplot_string(const std::string& text) {
-  // In a single-quoted gnuplot string only '' is special (one quote); a line break would end
-  // the command, so control characters become spaces. Names are validated to a safe set
-  // (config), and this holds whatever reaches a script.
-  std::string out = "'";
-  for (const char c : text) {
-    if (c == '\'') {
-      out += "''";
-    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
-
-bool draw_gnuplot(const std::string& dir, const std::vector<std::string>& scripts,
-                  const std::string& what) {
-  const std::string gnuplot = find_gnuplot();
-  if (gnuplot.empty()) {
-    std::fprintf(stderr, "cdlab: gnuplot not found; the %s's .dat and .gp files are in %s\n",
-                 what.c_str(), dir.c_str());
-    return false;
-  }
-  bool ok = true;
-  for (const auto& script : scripts) {
-    ChildProcess plot("gnuplot", {gnuplot, script}, (fs::path(dir) / "gnuplot.log").string(), dir);
-    const auto rc = plot.wait(std::chrono::seconds(60));
-    if (!rc || *rc != 0) ok = false;
-  }
-  if (!ok)
-    std::fprintf(stderr, "cdlab: gnuplot reported errors, see %s/gnuplot.log\n", dir.c_str());
-  return ok;
-}
-
-json model_json(const core::ProcessModel& m) {
-  json j;
-  j["params"] = vec(m.parameters);
-  j["gains"] = vec(m.gains);
-  j["ci_radius"] = vec(m.gain_radius);
-  j["confident"] = m.confident;
-  j["tau"] = m.tau;
-  j["theta"] = m.theta;
-  return j;
-}
-
-json design_facts_json(const core::DesignReport& report) {
-  json facts = json::object();
-  for (const auto& f : report.facts) {
-    json values;
-    if (f.values.size() == 1)
-      values = f.values.front();
-    else
-      values = f.values;
-    if (f.values.empty() && !f.text.empty())
-      facts[f.name] = f.text;
-    else if (!f.text.empty())
-      facts[f.name] = {{"values", values}, {"text", f.text}};
-    else
-      facts[f.name] = values;
-  }
-  return facts;
-}
 
 namespace {
 
@@ -166,10 +91,6 @@ json summary_with(const config::Scenario& s, const experiment::ExperimentResult&
 }
 
 }  // namespace
-
-json summary_json(const config::Scenario& s, const experiment::ExperimentResult& r) {
-  return summary_with(s, r, report_detail::arm_spectra(s, r));
-}
 
 std::string sigma_table(const config::Scenario& s, const experiment::ExperimentResult& r) {
   std::ostringstream o;

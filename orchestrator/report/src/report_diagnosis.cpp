@@ -1,4 +1,4 @@
-#include "report_diagnosis.hpp"
+#include "cdlab/report/diagnosis_report.hpp"
 
 #include <array>
 #include <cmath>
@@ -6,10 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "cdlab/orchestrator/report.hpp"
-#include "text_format.hpp"
+#include "cdlab/core/text_format.hpp"
+#include "cdlab/report/gnuplot.hpp"
 
 namespace cdlab::orchestrator {
+using core::fixed;
+using core::general;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

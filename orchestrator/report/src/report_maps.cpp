@@ -5,11 +5,12 @@
 #include <cmath>
 #include <sstream>
 
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/core/text_format.hpp"
+#include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
-#include "text_format.hpp"
 
 namespace cdlab::orchestrator::report_detail {
+using core::general;
 namespace fs = std::filesystem;
 
 namespace {

@@ -10,7 +10,7 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
-#include "cdlab/orchestrator/spectrum.hpp"
+#include "cdlab/report/spectrum.hpp"
 
 namespace cdlab::orchestrator::report_detail {
 

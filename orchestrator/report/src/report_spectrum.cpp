@@ -15,11 +15,13 @@
 
 #include "cdlab/config/true_model.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/core/text_format.hpp"
+#include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
-#include "text_format.hpp"
 
 namespace cdlab::orchestrator::report_detail {
+using core::fixed;
+using core::general;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

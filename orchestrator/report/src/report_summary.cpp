@@ -6,10 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cdlab/core/text_format.hpp"
 #include "report_parts.hpp"
-#include "text_format.hpp"
 
 namespace cdlab::orchestrator::report_detail {
+using core::fixed;
+using core::join;
 
 std::string table_cell(const std::string& text) {
   if (text.empty()) return "—";

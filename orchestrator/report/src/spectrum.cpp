@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/spectrum.hpp"
+#include "cdlab/report/spectrum.hpp"
 
 #include <stdexcept>
 #include <string>

@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/sweep_figure.hpp"
+#include "cdlab/report/sweep_figure.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
 
 namespace cdlab::orchestrator {

@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/components.hpp"
+#include "cdlab/run/components.hpp"
 
 #include <unistd.h>
 #include <algorithm>
@@ -9,10 +9,11 @@
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/controllers/builtin.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
-#include "text_format.hpp"
+#include "cdlab/core/text_format.hpp"
+#include "cdlab/process/child_process.hpp"
 
 namespace cdlab::orchestrator {
+using core::seconds;
 
 namespace fs = std::filesystem;
 
@@ -118,7 +119,7 @@ std::vector<LaunchSpec> launch_plan(const config::Scenario& s, const std::string
   return plan;
 }
 
-void check_controllers(const config::Scenario& s, Timeout timeout) {
+void check_controllers(const config::Scenario& s, core::Timeout timeout) {
   config::validate_controllers(controllers::builtin_controllers(), s);
   for (const auto& [name, spec] : s.controllers) {
     if (!spec.external()) continue;

@@ -7,7 +7,7 @@
 
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/convert.hpp"
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/record/json_codecs.hpp"
 
 namespace cdlab::orchestrator {
 

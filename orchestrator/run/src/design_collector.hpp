@@ -12,7 +12,7 @@
 #include "cdlab/core/process_model.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/run_record.hpp"
+#include "cdlab/record/run_record.hpp"
 
 namespace cdlab::orchestrator {
 

@@ -7,27 +7,30 @@
 #include <set>
 #include <stdexcept>
 
-#include "cdlab/orchestrator/report.hpp"
+#include "cdlab/core/text_format.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
+#include "cdlab/record/json_codecs.hpp"
 #include "reader_census.hpp"
-#include "text_format.hpp"
 
 namespace cdlab::orchestrator {
+using core::general;
+using core::join;
+using core::seconds;
 
 namespace {
 
 /// How long the best-effort STOP after an error waits for answers (at most answer_timeout).
-constexpr Timeout kAbortStopTimeout{2000};
+constexpr core::Timeout kAbortStopTimeout{2000};
 
 /// How long a run listens for another run on its domain and partition before it starts
 /// anything. Status is transient-local, so another run's comes with discovery (on one host
 /// within this window; discover() keeps checking while it waits for the components).
-constexpr Timeout kListenForOthers{300};
+constexpr core::Timeout kListenForOthers{300};
 /// Another orchestrator counts while its heartbeats (every 500 ms) keep coming.
-constexpr Timeout kOtherRunFresh{1500};
+constexpr core::Timeout kOtherRunFresh{1500};
 /// A Status writer's history (up to 16 old samples, whose states are over) comes in a burst
 /// after its first sample; its state counts once that has passed.
-constexpr Timeout kHistorySettle{200};
+constexpr core::Timeout kHistorySettle{200};
 
 /// The state words of a component taking part in a run (docs/PROTOCOL.md); idle, standby and
 /// fault are not.
@@ -128,8 +131,8 @@ void PhaseRunner::wait_readers() {
   const RunOptions& o = loop_.options();
   const int wanted = o.wait_readers.value_or(s_.run.wait_readers);
   if (wanted <= 0) return;
-  const Timeout timeout = o.wait_readers_timeout.value_or(
-      Timeout(static_cast<long long>(std::llround(s_.run.wait_readers_timeout * 1000.0))));
+  const core::Timeout timeout = o.wait_readers_timeout.value_or(
+      core::Timeout(static_cast<long long>(std::llround(s_.run.wait_readers_timeout * 1000.0))));
   const ReaderCensus census(loop_.participant());
   const std::string profile = dds::TopicTraits<cdlab_msg_Profile>::name;
   const std::string applied = dds::TopicTraits<cdlab_msg_AppliedInput>::name;

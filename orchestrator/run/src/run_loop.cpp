@@ -7,11 +7,13 @@
 #include <set>
 #include <stdexcept>
 
+#include "cdlab/core/text_format.hpp"
 #include "cdlab/dds/component.hpp"
-#include "cdlab/orchestrator/components.hpp"
-#include "text_format.hpp"
+#include "cdlab/run/components.hpp"
 
 namespace cdlab::orchestrator {
+using core::join;
+using core::seconds;
 
 namespace fs = std::filesystem;
 
@@ -141,7 +143,8 @@ std::vector<std::string> RunLoop::lost_components() {
 }
 
 std::vector<std::string> RunLoop::collect(unsigned long long seq,
-                                          const std::vector<std::string>& who, Timeout timeout,
+                                          const std::vector<std::string>& who,
+                                          core::Timeout timeout,
                                           std::map<std::string, Reply>& replies) {
   std::set<std::string> missing(who.begin(), who.end());
   const auto deadline = Clock::now() + timeout;
@@ -185,7 +188,7 @@ void RunLoop::call(const Command& c, const std::vector<std::string>& who, const 
   await(send(c), who, what);
 }
 
-std::vector<std::string> RunLoop::wait_children_exit(Timeout timeout) {
+std::vector<std::string> RunLoop::wait_children_exit(core::Timeout timeout) {
   const auto deadline = Clock::now() + timeout;
   std::vector<std::string> stopped;
   for (auto& c : children_) {

@@ -18,9 +18,9 @@
 #include "cdlab/dds/participant.hpp"
 #include "cdlab/dds/signals.hpp"
 #include "cdlab/dds/waitset.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
-#include "cdlab/orchestrator/dds_run.hpp"
-#include "cdlab/orchestrator/run_record.hpp"
+#include "cdlab/process/child_process.hpp"
+#include "cdlab/record/run_record.hpp"
+#include "cdlab/run/run_options.hpp"
 #include "control_channel.hpp"
 #include "design_collector.hpp"
 #include "display_relay.hpp"
@@ -65,7 +65,7 @@ class RunLoop {
   /// Waits until every component of `who` answered Control `seq` or `timeout` passed; the
   /// answers that came are put into `replies`. Returns the components that did not answer.
   std::vector<std::string> collect(unsigned long long seq, const std::vector<std::string>& who,
-                                   Timeout timeout, std::map<std::string, Reply>& replies);
+                                   core::Timeout timeout, std::map<std::string, Reply>& replies);
   /// collect() with answer_timeout; throws naming the component that refused `what` (with its
   /// detail) or the ones that did not answer.
   void await(unsigned long long seq, const std::vector<std::string>& who, const std::string& what);
@@ -95,7 +95,7 @@ class RunLoop {
 
   /// Waits until the children exit (after SHUTDOWN); stops those still running after
   /// `timeout`. Returns the ids of those that had to be stopped.
-  std::vector<std::string> wait_children_exit(Timeout timeout);
+  std::vector<std::string> wait_children_exit(core::Timeout timeout);
 
   /// An event of the run at the current sample of the current phase.
   void event(const std::string& kind, const std::string& detail);

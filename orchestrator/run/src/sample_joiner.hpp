@@ -19,7 +19,7 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/experiment/metrics.hpp"
-#include "cdlab/orchestrator/run_record.hpp"
+#include "cdlab/record/run_record.hpp"
 #include "control_channel.hpp"
 #include "display_relay.hpp"
 

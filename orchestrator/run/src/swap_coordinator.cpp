@@ -5,9 +5,10 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "text_format.hpp"
+#include "cdlab/core/text_format.hpp"
 
 namespace cdlab::orchestrator {
+using core::join;
 
 SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop) : s_(s), loop_(loop) {}
 

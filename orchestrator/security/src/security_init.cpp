@@ -1,4 +1,4 @@
-#include "cdlab/orchestrator/security_init.hpp"
+#include "cdlab/security/security_init.hpp"
 
 #include <sys/stat.h>
 
@@ -10,7 +10,7 @@
 
 #include "cdlab/dds/participant.hpp"
 #include "cdlab/dds/topics.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 
 namespace cdlab::orchestrator {
 

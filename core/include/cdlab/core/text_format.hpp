@@ -1,11 +1,12 @@
 #pragma once
-// Text formatting shared by the orchestrator's reports and messages (one copy of each).
+// Text formatting shared by the reports and messages of the orchestrator's libraries (one copy
+// of each).
 
 #include <chrono>
 #include <string>
 #include <vector>
 
-namespace cdlab::orchestrator {
+namespace cdlab::core {
 
 /// `x` with `digits` decimals ("0.5416").
 std::string fixed(double x, int digits = 4);
@@ -16,4 +17,4 @@ std::string join(const std::vector<std::string>& items);
 /// A duration in seconds for messages ("2.5 s").
 std::string seconds(std::chrono::milliseconds d);
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::core

@@ -18,9 +18,9 @@
 
 #include <string>
 
+#include "cdlab/core/timeout.hpp"
 #include "cdlab/dashboard/live_model.hpp"
 #include "cdlab/dds/cli_options.hpp"
-#include "cdlab/orchestrator/dds_run.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -35,7 +35,7 @@ struct DashboardOptions {
   int period_ms = 100;       ///< fast events: 10 per second (the issue asks >= 10)
   int slow_period_ms = 500;  ///< slow events
   int max_clients = 4;       ///< /events streams at once (each holds a server thread)
-  Timeout swap_timeout{10000};
+  core::Timeout swap_timeout{10000};
   dashboard::ModelSettings model;
 
   /// Throws std::invalid_argument naming the option: --listen parses, period 10..100 ms,

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "cdlab/core/timeout.hpp"
 #include "cdlab/dds/cli_options.hpp"
-#include "cdlab/orchestrator/dds_run.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -26,14 +26,15 @@ struct SwapAnswer {
 /// or FAULT, told apart by the Status kind); throws std::runtime_error when no run is found or
 /// it does not answer within `timeout`.
 SwapAnswer request_swap(const dds::DdsOptions& dds, const std::string& to, const std::string& arm,
-                        unsigned long long at_sample, Timeout timeout);
+                        unsigned long long at_sample, core::Timeout timeout);
 
 /// `cdlab pause [--at-sample K]`: asks the orchestrator, with Control PAUSE, to hold the
 /// running arm before sample K (default: --swap-lead samples ahead; docs/PROTOCOL.md "Pause and
 /// resume"). Lockstep only: a real-time plant refuses. Answer and errors as request_swap.
-SwapAnswer request_pause(const dds::DdsOptions& dds, unsigned long long at_sample, Timeout timeout);
+SwapAnswer request_pause(const dds::DdsOptions& dds, unsigned long long at_sample,
+                         core::Timeout timeout);
 /// `cdlab resume`: Control RESUME to the orchestrator; the paused arm goes on.
-SwapAnswer request_resume(const dds::DdsOptions& dds, Timeout timeout);
+SwapAnswer request_resume(const dds::DdsOptions& dds, core::Timeout timeout);
 
 /// What `cdlab status` saw on a domain/partition while listening.
 struct BusSnapshot {
@@ -49,6 +50,6 @@ struct BusSnapshot {
 
 /// Listens for `duration`: the components whose Status arrived (with their latest state word)
 /// and how many Profiles and AppliedInputs were published meanwhile.
-BusSnapshot listen(const dds::DdsOptions& dds, Timeout duration);
+BusSnapshot listen(const dds::DdsOptions& dds, core::Timeout duration);
 
 }  // namespace cdlab::orchestrator

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/core/timeout.hpp"
 #include "cdlab/dds/cli_options.hpp"
-#include "cdlab/orchestrator/dds_run.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -50,6 +50,6 @@ std::string resolve_executable(const std::string& command, const std::string& ke
 /// instance's executable runs with `ARGS... --check-scenario FILE --id NAME` (its output goes
 /// to this process's stdout/stderr); a non-zero exit throws config::ScenarioError naming the
 /// instance and the exit code, no exit within `timeout` std::runtime_error.
-void check_controllers(const config::Scenario& s, Timeout timeout);
+void check_controllers(const config::Scenario& s, core::Timeout timeout);
 
 }  // namespace cdlab::orchestrator

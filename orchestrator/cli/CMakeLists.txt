@@ -1,0 +1,22 @@
+# The `cdlab` executable: one file per subcommand (subcommand.hpp lists them); main.cpp only
+# dispatches. The only place that defines subcommands (tests/architecture checks it).
+add_executable(cdlab
+  main.cpp
+  timeout_option.cpp
+  study.cpp
+  run.cpp
+  montecarlo.cpp
+  sweep.cpp
+  merge.cpp
+  swap.cpp
+  pause_resume.cpp
+  status.cpp
+  dashboard.cpp
+  scenarios.cpp
+  check.cpp
+  security.cpp)
+target_link_libraries(cdlab PRIVATE cdlab_run cdlab_report cdlab_remote cdlab_process
+                      cdlab_security cdlab_dashboard_server cdlab_experiment CLI11::CLI11
+                      cdlab_options)
+
+install(TARGETS cdlab RUNTIME DESTINATION bin)

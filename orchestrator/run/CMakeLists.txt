@@ -1,0 +1,17 @@
+# `cdlab run` over DDS: the components of a run and the live run split by responsibility
+# (include/cdlab/run/dds_run.hpp lists the pieces; their headers are private, src/).
+add_library(cdlab_run STATIC
+  src/run_options.cpp
+  src/components.cpp
+  src/control_channel.cpp
+  src/reader_census.cpp
+  src/sample_joiner.cpp
+  src/display_relay.cpp
+  src/design_collector.cpp
+  src/run_loop.cpp
+  src/swap_coordinator.cpp
+  src/phase_runner.cpp
+  src/dds_run.cpp)
+target_include_directories(cdlab_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cdlab_run PUBLIC cdlab_experiment cdlab_dds
+                      PRIVATE cdlab_record cdlab_process Threads::Threads cdlab_options)
