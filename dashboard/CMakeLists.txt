@@ -1,4 +1,4 @@
-# The live dashboard's pure part (issue 17; docs/DESIGN.md "Dashboard"): the bounded,
+# The live dashboard's pure part (docs/DESIGN.md "Dashboard"): the bounded,
 # decimating model of a run, its JSON, and the checks of the page's requests. No DDS and no
 # HTTP: the node (server/, `cdlab dashboard`) feeds and serves it.
 add_library(cdlab_dashboard STATIC src/live_model.cpp src/json_text.cpp src/requests.cpp)

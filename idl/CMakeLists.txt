@@ -16,6 +16,7 @@ add_library(cdlab_dds STATIC
   src/component.cpp
   src/signals.cpp
   src/command_writer.cpp
-  src/liveliness_watch.cpp)
+  src/liveliness_watch.cpp
+  src/discovery.cpp)
 target_include_directories(cdlab_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_dds PUBLIC cdlab_msg cdlab_core CLI11::CLI11 Eigen3::Eigen CycloneDDS::ddsc PRIVATE cdlab_options)

@@ -1,7 +1,7 @@
 #pragma once
 // The closed loop of real cdlab-plant, cdlab-identifier and cdlab-controller (svd) processes,
 // brought up as `cdlab run` drives an arm (docs/PROTOCOL.md "Phases of a run";
-// orchestrator/src/phase_runner.cpp): the components started from the orchestrator's
+// orchestrator/run/src/phase_runner.cpp): the components started from the orchestrator's
 // launch_plan (--parent-pid, the run's DDS options, pinned to loopback by the default
 // NetworkSettings), a run id and a partition of its own per start (the processes of an earlier
 // start can never answer this one's Controls), every component's Status before the first

@@ -50,4 +50,9 @@ void LivelinessWatch::forget(dds_instance_handle_t writer) {
   lapsed_since_.erase(writer);
 }
 
+bool LivelinessWatch::take(Sample<cdlab_msg_Status>& out, dds_sample_info_t& info) {
+  void* buffer = out.get();
+  return check(dds_take(reader_.get(), &buffer, &info, 1, 1), "dds_take") > 0;
+}
+
 }  // namespace cdlab::dds

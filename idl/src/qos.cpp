@@ -89,6 +89,12 @@ Qos reader_qos(TopicKind kind) {
   return q;
 }
 
+Qos keep_all_reader_qos(TopicKind kind) {
+  Qos q = reader_qos(kind);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  return q;
+}
+
 Qos display_data_writer_qos() {
   Qos q;
   dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);

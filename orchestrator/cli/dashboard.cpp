@@ -49,7 +49,7 @@ class DashboardCommand : public Subcommand {
         ->type_name("P");
   }
 
-  const dds::DdsOptions* dds_options() const override { return &o_.dds; }
+  const dds::DdsOptions* participant_options() const override { return &o_.dds; }
 
   int run() override {
     try {

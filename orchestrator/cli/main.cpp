@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   for (const auto& command : commands) {
     if (!command->parsed()) continue;
     // Bad network or security settings are bad options: refused before anything starts.
-    if (const dds::DdsOptions* d = command->dds_options()) try {
+    if (const dds::DdsOptions* d = command->participant_options()) try {
         d->network.validate();
       } catch (const std::invalid_argument& e) {
         std::fprintf(stderr, "cdlab %s: %s\n", command->name().c_str(), e.what());

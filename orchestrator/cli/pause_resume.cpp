@@ -35,7 +35,7 @@ class PauseCommand : public Subcommand {
     add_timeout(*app_, "--timeout", timeout_, "how long to wait for the orchestrator's answer");
   }
 
-  const dds::DdsOptions* dds_options() const override { return &dds_; }
+  const dds::DdsOptions* participant_options() const override { return &dds_; }
 
   int run() override {
     return report_answer(orchestrator::request_pause(dds_, at_, timeout_), "pause");
@@ -55,7 +55,7 @@ class ResumeCommand : public Subcommand {
     add_timeout(*app_, "--timeout", timeout_, "how long to wait for the orchestrator's answer");
   }
 
-  const dds::DdsOptions* dds_options() const override { return &dds_; }
+  const dds::DdsOptions* participant_options() const override { return &dds_; }
 
   int run() override {
     return report_answer(orchestrator::request_resume(dds_, timeout_), "resume");

@@ -84,7 +84,7 @@ class RunCommand : public Subcommand {
         ->capture_default_str();
   }
 
-  const dds::DdsOptions* dds_options() const override { return &dds_; }
+  const dds::DdsOptions* participant_options() const override { return &dds_; }
 
   int run() override {
     // Validate every scenario (and its controllers) before starting anything.

@@ -19,7 +19,7 @@ class StatusCommand : public Subcommand {
     add_timeout(*app_, "--listen", listen_for_, "how long to listen");
   }
 
-  const dds::DdsOptions* dds_options() const override { return &dds_; }
+  const dds::DdsOptions* participant_options() const override { return &dds_; }
 
   int run() override {
     const auto snap = orchestrator::listen(dds_, listen_for_);

@@ -21,7 +21,7 @@ class Subcommand {
   bool parsed() const { return app_->parsed(); }
   const std::string& name() const { return app_->get_name(); }
   /// Its DDS settings, which main() checks before anything starts; nullptr without any.
-  virtual const dds::DdsOptions* dds_options() const { return nullptr; }
+  virtual const dds::DdsOptions* participant_options() const { return nullptr; }
   /// Does the work; returns the exit status. Throws on failures (main() reports them).
   virtual int run() = 0;
 

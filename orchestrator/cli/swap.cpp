@@ -28,7 +28,7 @@ class SwapCommand : public Subcommand {
     add_timeout(*app_, "--timeout", timeout_, "how long to wait for the orchestrator's answer");
   }
 
-  const dds::DdsOptions* dds_options() const override { return &dds_; }
+  const dds::DdsOptions* participant_options() const override { return &dds_; }
 
   int run() override {
     const auto answer = orchestrator::request_swap(dds_, to_, arm_, at_, timeout_);

@@ -1,7 +1,9 @@
-# Architecture test: the dependency arrows run one way. Each node executable's link closure
-# (its link libraries and, transitively, theirs) is written at configure time; the test checks
-# that no node links the in-process experiment, that cdlab-plant links no controller or
-# identifier code, and that no node source includes experiment/ headers.
+# Architecture test: the dependency arrows run one way. The link closure (its link libraries
+# and, transitively, theirs) of each node executable and of the libraries that must stay free of
+# DDS is written at configure time; the test checks that no node links the in-process
+# experiment or any orchestrator library, that cdlab-plant links no controller or identifier
+# code, that the run record, the report and the dashboard's model link no DDS (and the model no
+# HTTP), and the source rules of check_dependencies.sh.
 
 function(cdlab_link_closure target out_var)
   set(seen "")
@@ -33,7 +35,7 @@ function(cdlab_link_closure target out_var)
 endfunction()
 
 set(closures "")
-foreach(exe cdlab-plant cdlab-identifier cdlab-controller)
+foreach(exe cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_dashboard)
   if(TARGET ${exe})
     cdlab_link_closure(${exe} deps)
     string(APPEND closures "${exe}: ${deps}\n")

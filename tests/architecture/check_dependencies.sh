@@ -8,7 +8,7 @@ status=0
 bad() { echo "architecture: $*" >&2; status=1; }
 
 closure() { grep "^$1: " "$CLOSURES" | sed "s/^$1: //" | tr ';' ' '; }
-for exe in cdlab-plant cdlab-identifier cdlab-controller; do
+for exe in cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_dashboard; do
   grep -q "^$exe: " "$CLOSURES" || bad "no link closure for $exe"
 done
 forbid() {  # forbid EXE LIB...
@@ -18,12 +18,36 @@ forbid() {  # forbid EXE LIB...
     [[ "$deps" == *" $lib "* ]] && bad "$exe links $lib"
   done
 }
+# The orchestrator's libraries (orchestrator/*/, docs/DESIGN.md "Layout") and the dashboard's
+# server: no node links any of them.
+orchestrator_libs="cdlab_process cdlab_record cdlab_report cdlab_run cdlab_remote cdlab_security
+  cdlab_dashboard_server"
+# shellcheck disable=SC2086
 forbid cdlab-plant cdlab_experiment cdlab_identifier cdlab_identifier_setup cdlab_svd cdlab_qpf \
-  cdlab_loopshaping cdlab_controllers cdlab_controller_sdk cdlab_orchestrator
+  cdlab_loopshaping cdlab_controllers cdlab_controller_sdk $orchestrator_libs
+# shellcheck disable=SC2086
 forbid cdlab-identifier cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_svd cdlab_qpf \
-  cdlab_loopshaping cdlab_controllers cdlab_orchestrator
+  cdlab_loopshaping cdlab_controllers $orchestrator_libs
+# shellcheck disable=SC2086
 forbid cdlab-controller cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_identifier \
-  cdlab_identifier_setup cdlab_orchestrator
+  cdlab_identifier_setup $orchestrator_libs
+
+# The run record and the report work on converted values (no DDS), so the in-process studies
+# and the tests use them without a domain; the dashboard's model is pure (no DDS, no HTTP).
+dds_libs="cdlab_dds cdlab_msg cdlab_msg_generated CycloneDDS::ddsc"
+# shellcheck disable=SC2086
+forbid cdlab_record $dds_libs
+# shellcheck disable=SC2086
+forbid cdlab_report $dds_libs
+# shellcheck disable=SC2086
+forbid cdlab_dashboard $dds_libs PkgConfig::HTTPLIB
+
+# ... nor do their sources include DDS headers.
+for dir in orchestrator/record orchestrator/report dashboard/src dashboard/include; do
+  if grep -rnE '#include [<"](dds/|cdlab/dds/|cdlab\.h)' "$SRC/$dir" >/dev/null; then
+    bad "$dir includes DDS headers: $(grep -rlnE '#include [<"](dds/|cdlab/dds/|cdlab\.h)' "$SRC/$dir" | tr '\n' ' ')"
+  fi
+done
 
 # No node source includes the experiment, and the plant node no controller or identifier.
 for dir in plant/node identifier/node controller/node controller/sdk; do
@@ -44,6 +68,14 @@ for dir in core config idl plant identifier controller/sdk controller/node exper
          xargs -0 -r awk -v re="$names" '{ code = $0; sub(/\/\/.*/, "", code); if (code ~ re) print FILENAME ":" FNR ": " $0 }')
   [[ -n "$hits" ]] && bad "a shipped controller kind is named in $dir:"$'\n'"$hits"
 done
+
+# Subcommands of `cdlab` are defined in orchestrator/cli/ only, one file each (CLI11's
+# add_subcommand); nodes and libraries take options, not subcommands.
+sub_hits=$(find "$SRC" \( -path "$SRC/build*" -o -path "$SRC/.git" -o -path "$SRC/orchestrator/cli" \) -prune -o \
+             \( -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.cc' \) -print0 |
+           xargs -0 -r awk '{ code = $0; sub(/\/\/.*/, "", code);
+                              if (code ~ /add_subcommand[ ]*\(/) print FILENAME ":" FNR ": " $0 }')
+[[ -n "$sub_hits" ]] && bad "a subcommand is defined outside orchestrator/cli/:"$'\n'"$sub_hits"
 
 # Nothing runs a shell: child processes start from an argument vector (ChildProcess), so no
 # scenario text, name or CLI value can become shell syntax. Comments may mention the calls.

@@ -106,30 +106,17 @@ inline std::unique_ptr<orchestrator::ChildProcess> start_controller(const config
 /// ownership stays EXCLUSIVE (RxO: a shared reader would not match the command writers).
 class CommandTap {
  public:
-  explicit CommandTap(const dds::Participant& p) : topic_(p) {
-    const dds::Qos q = dds::reader_qos(dds::TopicKind::command);
-    dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
-    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), q.get(), nullptr),
-                          "dds_create_reader");
-    condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                             "dds_create_readcondition");
-  }
+  explicit CommandTap(const dds::Participant& p)
+      : sub_(p, dds::TopicTraits<cdlab_msg_ActuatorCommand>::name,
+             dds::keep_all_reader_qos(dds::TopicKind::command)) {}
   /// Takes one sample into sample() (valid or an instance state change); false when none is
   /// there.
-  bool take(dds_sample_info_t& info) {
-    void* buffer = sample_.get();
-    const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
-    dds::check(n, "dds_take");
-    return n > 0;
-  }
-  const cdlab_msg_ActuatorCommand& sample() const { return *sample_; }
-  dds_entity_t condition() const { return condition_.get(); }
+  bool take(dds_sample_info_t& info) { return sub_.take(info); }
+  const cdlab_msg_ActuatorCommand& sample() const { return sub_.sample(); }
+  dds_entity_t condition() const { return sub_.condition(); }
 
  private:
-  dds::Topic<cdlab_msg_ActuatorCommand> topic_;  // declared first: deleted after the reader
-  dds::Entity reader_;
-  dds::Entity condition_;
-  dds::Sample<cdlab_msg_ActuatorCommand> sample_;
+  dds::Subscription<cdlab_msg_ActuatorCommand> sub_;
 };
 
 class Harness {

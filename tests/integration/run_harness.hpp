@@ -3,7 +3,7 @@
 // scratch folders, reading and writing small files, `cdlab ARGS...` started or run to its end,
 // waiting for a line in a child's log, the pids `cdlab run` reports, the shipped
 // paper-5x5-table1 with its [run] and [[arms]] replaced, and queries of a run record
-// (run.sqlite, orchestrator/include/cdlab/orchestrator/run_record.hpp).
+// (run.sqlite, orchestrator/record/include/cdlab/record/run_record.hpp).
 //
 // Needs CDLAB_BIN_DIR (the built executables) and CDLAB_SOURCE_DIR (the repository) defined,
 // as cdlab_integration_test and cdlab_security_test define them.

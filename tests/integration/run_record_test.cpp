@@ -1,6 +1,6 @@
-// The run record survives its readers and a kill -9 of the orchestrator (orchestrator/include/
-// cdlab/orchestrator/run_record.hpp): RunRecord on its own (batches, close, reset of an old
-// file), and `cdlab run` with a reader polling run.sqlite from this process.
+// The run record survives its readers and a kill -9 of the orchestrator
+// (orchestrator/record/include/ cdlab/record/run_record.hpp): RunRecord on its own (batches, close,
+// reset of an old file), and `cdlab run` with a reader polling run.sqlite from this process.
 
 #include <gtest/gtest.h>
 #include <signal.h>

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <thread>
 
 #include "cdlab/dds/cli_options.hpp"
 #include "cdlab/dds/endpoint.hpp"
@@ -48,7 +49,7 @@ int main(int argc, char** argv) {
       }
     }
     // Let the last command reach the plant before the writer goes away.
-    dds_sleepfor(DDS_MSECS(200));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
     std::printf("skeleton_controller: %lld samples, %d errors\n", expected, errors);
     return errors == 0 ? 0 : 1;
   } catch (const std::exception& e) {

@@ -265,8 +265,7 @@ TEST(Supervision, AttachedComponentStalledPastItsLeaseIsForgivenButNotForever) {
   const auto found_by = Clock::now() + 10s;
   while (writer == 0 && Clock::now() < found_by) {
     dds_sample_info_t info;
-    void* buffer = st.get();
-    if (dds_take(watch.reader(), &buffer, &info, 1, 1) > 0) {
+    if (watch.take(st, info)) {
       if (info.valid_data && st->component_id != nullptr && std::string(st->component_id) == "svd")
         writer = info.publication_handle;
     } else {

@@ -1,4 +1,4 @@
-// The display relay (orchestrator/src/display_relay.hpp) over loopback DDS on its own domain:
+// The display relay (orchestrator/run/src/display_relay.hpp) over loopback DDS on its own domain:
 // what a display gets for a stream of samples, with the time passed in (no clock is read, so
 // the decimation is checked exactly): at most one Profile and AppliedInput per period, the
 // latest when the period is over, repeats never, the last one of a lull at the next flush, and
@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <thread>
 #include <vector>
 
 #include "cdlab/dds/endpoint.hpp"
@@ -33,7 +34,7 @@ struct Display {
     const auto deadline = std::chrono::steady_clock::now() + wait;
     while (std::chrono::steady_clock::now() < deadline && out.size() < expected) {
       while (sub.take()) out.push_back(sub.sample().k);
-      dds_sleepfor(DDS_MSECS(5));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     while (sub.take()) out.push_back(sub.sample().k);
     return out;
@@ -57,7 +58,7 @@ TEST(DisplayRelay, RelaysTheLatestSampleAtMostOncePerPeriodAndTheResetForLateJoi
   for (int i = 0; i < 500; ++i) {
     if (profiles.sub.reader().matched_writers() > 0 && applied.sub.reader().matched_writers() > 0)
       break;
-    dds_sleepfor(DDS_MSECS(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_GT(profiles.sub.reader().matched_writers(), 0u);
 
@@ -106,7 +107,7 @@ TEST(DisplayRelay, RelaysTheLatestSampleAtMostOncePerPeriodAndTheResetForLateJoi
   bool got = false;
   for (int i = 0; i < 300 && !got; ++i) {
     got = resets.take();
-    if (!got) dds_sleepfor(DDS_MSECS(10));
+    if (!got) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_TRUE(got);
   EXPECT_EQ(resets.sample().seq, 7u);

@@ -41,7 +41,7 @@ std::unique_ptr<dds::Writer<T>> try_writer(const dds::Participant& p, std::int32
     report[key] = "created";
     return w;
   } catch (const dds::DdsError& e) {
-    report[key] = dds_strretcode(e.code());
+    report[key] = e.code_name();
     return nullptr;
   }
 }
@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
     report["command_readers_matched"] = max_matched;
     report["participant"] = "created";
   } catch (const dds::DdsError& e) {
-    report["participant"] = dds_strretcode(e.code());
+    report["participant"] = e.code_name();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "security_attacker: %s\n", e.what());
     return 1;

@@ -11,40 +11,9 @@ namespace cdlab::orchestrator {
 
 namespace {
 
-/// A reader of one of the display topics (dds/topics.hpp) with its QoS (dds/qos.hpp).
-template <class T>
-class DisplayReader {
- public:
-  /// Frames kept between two rounds of the feed: 2 ms at 20 per second is one; the rest is
-  /// headroom for a relay of another implementation that sends more.
-  static constexpr std::int32_t kDepth = 32;
-  DisplayReader(const dds::Participant& p, const char* topic, const dds::Qos& qos)
-      : topic_(p, topic) {
-    reader_ = dds::Entity(dds_create_reader(p.subscriber(), topic_.get(), qos.get(), nullptr),
-                          "dds_create_reader");
-    condition_ = dds::Entity(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                             "dds_create_readcondition");
-  }
-  /// The next sample with valid data into sample(); false when none is left.
-  bool take() {
-    dds_sample_info_t info;
-    void* buffer = sample_.get();
-    for (;;) {
-      const dds_return_t n = dds_take(reader_.get(), &buffer, &info, 1, 1);
-      dds::check(n, "dds_take");
-      if (n == 0) return false;
-      if (info.valid_data) return true;
-    }
-  }
-  const T& sample() const { return *sample_; }
-  dds_entity_t condition() const { return condition_.get(); }
-
- private:
-  dds::Topic<T> topic_;  // declared first: deleted after the reader
-  dds::Entity reader_;
-  dds::Entity condition_;
-  dds::Sample<T> sample_;
-};
+/// Display frames a reader keeps between two rounds of the feed: 2 ms at 20 per second is one;
+/// the rest is headroom for a relay of another implementation that sends more.
+constexpr std::int32_t kDisplayDepth = 32;
 
 std::span<const double> span_of(const dds_sequence_double& s) {
   return {s._buffer, s._buffer != nullptr ? s._length : 0u};
@@ -110,9 +79,9 @@ struct DashboardFeed::Readers {
   explicit Readers(const dds::DdsOptions& o)
       : participant(o.domain, o.partition, o.network),
         profiles(participant, dds::kDisplayProfileTopic,
-                 dds::display_data_reader_qos(DisplayReader<cdlab_msg_Profile>::kDepth)),
+                 dds::display_data_reader_qos(kDisplayDepth)),
         applied(participant, dds::kDisplayAppliedTopic,
-                dds::display_data_reader_qos(DisplayReader<cdlab_msg_AppliedInput>::kDepth)),
+                dds::display_data_reader_qos(kDisplayDepth)),
         resets(participant, dds::kDisplayResetTopic, dds::display_reset_qos()),
         statuses(participant),
         controls(participant),
@@ -122,9 +91,10 @@ struct DashboardFeed::Readers {
                             statuses.condition(), controls.condition(), designs.condition()});
   }
   dds::Participant participant;
-  DisplayReader<cdlab_msg_Profile> profiles;
-  DisplayReader<cdlab_msg_AppliedInput> applied;
-  DisplayReader<cdlab_msg_Control> resets;
+  // The display topics (dds/topics.hpp), each on its own topic handle with its QoS.
+  dds::Subscription<cdlab_msg_Profile> profiles;
+  dds::Subscription<cdlab_msg_AppliedInput> applied;
+  dds::Subscription<cdlab_msg_Control> resets;
   dds::Subscription<cdlab_msg_Status> statuses;
   dds::Subscription<cdlab_msg_Control> controls;
   dds::Subscription<cdlab_msg_ControllerDesign> designs;

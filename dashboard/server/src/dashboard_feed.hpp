@@ -1,16 +1,17 @@
 #pragma once
-// The dashboard's DDS side (issue 17): one more participant on the run's domain and partition
+// The dashboard's DDS side: one more participant on the run's domain and partition
 // that reads the display topics (the orchestrator's decimated Profile and AppliedInput, about
 // 20 per second, and its latest RESET: dds/topics.hpp), Status, Control and ControllerDesign,
 // and fills a dashboard::LiveModel. Read-only: it writes nothing (requests go through
-// request_swap / request_pause, remote.hpp, on a participant of their own).
+// request_swap / request_pause, cdlab/remote/remote.hpp, on a participant of their own).
 //
-// It must not slow the loop (issue 17: at most 5% fewer samples per second in lockstep):
+// It must not slow the loop (the dashboard's budget: at most 5% fewer samples per second in
+// lockstep):
 //   - it matches none of the plant's data writers: reading the plant's Profile and
 //     AppliedInput itself, even best-effort, made the plant send every sample to one more
 //     participant, in the loop's thread (5-20% fewer samples per second, bench/dashboard).
 //     The orchestrator, which takes every sample anyway, relays a copy 20 times a second
-//     (orchestrator/src/display_relay.hpp); the sigma trend and the map are therefore of the
+//     (orchestrator/run/src/display_relay.hpp); the sigma trend and the map are therefore of the
 //     relayed samples, which is what a display of 10 pushes a second can show.
 //   - the display data are best-effort on both sides: a dashboard that falls behind loses a
 //     frame and never holds the orchestrator back.

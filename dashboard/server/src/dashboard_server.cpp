@@ -1,4 +1,4 @@
-// `cdlab dashboard`: the HTTP side (cdlab/orchestrator/dashboard.hpp lists the routes).
+// `cdlab dashboard`: the HTTP side (cdlab/dashboard_server/dashboard_server.hpp lists the routes).
 
 #include <algorithm>
 #include <atomic>

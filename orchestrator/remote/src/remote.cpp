@@ -5,6 +5,7 @@
 #include <atomic>
 #include <map>
 #include <stdexcept>
+#include <thread>
 
 #include "cdlab/dds/component.hpp"
 #include "cdlab/dds/endpoint.hpp"
@@ -38,7 +39,7 @@ SwapAnswer request(const dds::DdsOptions& o, cdlab_msg_ControlCommand verb, cons
     if (Clock::now() > deadline)
       throw std::runtime_error("no cdlab run found on domain " + std::to_string(o.domain) +
                                ", partition " + o.partition);
-    dds_sleepfor(DDS_MSECS(kPoll.count()));
+    std::this_thread::sleep_for(kPoll);
   }
   if (!control.wait_for_readers(1, std::chrono::duration_cast<std::chrono::milliseconds>(
                                        std::max(deadline - Clock::now(), Clock::duration(0)))))
@@ -70,7 +71,7 @@ SwapAnswer request(const dds::DdsOptions& o, cdlab_msg_ControlCommand verb, cons
       control.write(c);  // the first may have gone before the orchestrator's reader matched
       sent = Clock::now();
     }
-    dds_sleepfor(DDS_MSECS(kPoll.count()));
+    std::this_thread::sleep_for(kPoll);
   }
   throw std::runtime_error("the orchestrator of run " + run_id + " did not answer the " + what +
                            " request");
@@ -112,7 +113,7 @@ BusSnapshot listen(const dds::DdsOptions& o, core::Timeout duration) {
   while (Clock::now() < match_deadline &&
          (profiles.reader().matched_writers() == 0 || applied.reader().matched_writers() == 0)) {
     drain_status();
-    dds_sleepfor(DDS_MSECS(kPoll.count()));
+    std::this_thread::sleep_for(kPoll);
   }
   const auto end = Clock::now() + duration;
   for (;;) {
@@ -120,7 +121,7 @@ BusSnapshot listen(const dds::DdsOptions& o, core::Timeout duration) {
     while (profiles.take()) ++snap.profiles;
     while (applied.take()) ++snap.applied;
     if (Clock::now() >= end) break;
-    dds_sleepfor(DDS_MSECS(kPoll.count()));
+    std::this_thread::sleep_for(kPoll);
   }
   for (auto& [id, s] : seen) snap.components.push_back(std::move(s));
   return snap;

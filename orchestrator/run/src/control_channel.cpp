@@ -1,12 +1,11 @@
 #include "control_channel.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <cstring>
 
 #include "cdlab/dds/component.hpp"
-#include "cdlab/dds/error.hpp"
+#include "cdlab/dds/discovery.hpp"
 
 namespace cdlab::orchestrator {
 
@@ -70,34 +69,13 @@ bool ControlChannel::reaches(const std::vector<std::string>& components) const {
   // Participants (GUIDs) with a reader matched to the Control writer; at most this many are
   // looked at (anyone may add readers; a component beyond them just waits for the next look).
   constexpr std::size_t kMaxMatched = 256;
-  using Guid = std::array<std::uint8_t, 16>;
-  const auto guid = [](const dds_guid_t& g) {
-    Guid out{};
-    std::copy(std::begin(g.v), std::end(g.v), out.begin());
-    return out;
-  };
-  std::array<dds_instance_handle_t, kMaxMatched> handles{};
-  const dds_return_t n =
-      dds_get_matched_subscriptions(control_writer_.get(), handles.data(), handles.size());
-  if (n < 0) throw dds::DdsError("dds_get_matched_subscriptions", n);
-  std::set<Guid> readers;
-  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(n), kMaxMatched);
-       ++i) {
-    dds_builtintopic_endpoint_t* e =
-        dds_get_matched_subscription_data(control_writer_.get(), handles[i]);
-    if (e == nullptr) continue;  // unmatched since
-    readers.insert(guid(e->participant_key));
-    dds_builtintopic_free_endpoint(e);
-  }
+  const std::set<Guid> readers =
+      dds::matched_reader_participants(control_writer_.get(), kMaxMatched);
   for (const auto& c : components) {
     const Peer* p = peer(c);
     if (p == nullptr || p->writer == 0) return false;
-    dds_builtintopic_endpoint_t* e =
-        dds_get_matched_publication_data(statuses_.reader().get(), p->writer);
-    if (e == nullptr) return false;
-    const bool reached = readers.count(guid(e->participant_key)) > 0;
-    dds_builtintopic_free_endpoint(e);
-    if (!reached) return false;
+    const auto participant = dds::matched_writer_participant(statuses_.reader().get(), p->writer);
+    if (!participant || readers.count(*participant) == 0) return false;
   }
   return true;
 }
@@ -152,12 +130,8 @@ void ControlChannel::drain(const EventSink& events) {
     if (p.writer != info.publication_handle) {
       if (p.writer != 0) liveliness_.forget(p.writer);
       p.writer = info.publication_handle;
-      p.participant = {};
-      if (dds_builtintopic_endpoint_t* ep =
-              dds_get_matched_publication_data(statuses_.reader().get(), p.writer)) {
-        p.participant = guid_of(ep->participant_key);
-        dds_builtintopic_free_endpoint(ep);  // also frees ep
-      }
+      p.participant =
+          dds::matched_writer_participant(statuses_.reader().get(), p.writer).value_or(Guid{});
     }
     p.state = std::string(dds::text(st.state));
     p.run_id = std::string(dds::text(st.run_id));

@@ -1,7 +1,7 @@
 #pragma once
 // Who else reads the run: the readers of a topic on the run's partition that belong to no
-// participant of the run (`cdlab run --wait-readers`, docs/PROTOCOL.md "Observers"). It reads
-// Cyclone's built-in DCPSSubscription topic, which lists every reader this participant has
+// participant of the run (`cdlab run --wait-readers`, docs/INTEROP.md "An observer joins a run").
+// It reads Cyclone's built-in DCPSSubscription topic, which lists every reader this participant has
 // discovered, from any DDS implementation.
 //
 // A reader is the run's own when its participant is the orchestrator's or one that wrote the
@@ -11,30 +11,21 @@
 // a dashboard. Anyone may publish readers, so the count only opens a start gate; it is not
 // trusted with anything else.
 
-#include <dds/dds.h>
-
-#include <array>
 #include <cstdint>
 #include <set>
+#include <span>
 #include <string>
 
-#include "cdlab/dds/entity.hpp"
+#include "cdlab/dds/discovery.hpp"
 #include "cdlab/dds/participant.hpp"
 
 namespace cdlab::orchestrator {
 
-using Guid = std::array<std::uint8_t, 16>;
-
-inline Guid guid_of(const dds_guid_t& g) {
-  Guid out{};
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = g.v[i];
-  return out;
-}
+using dds::Guid;
 
 /// Whether a reader with these partitions matches a writer in `partition` (an empty list is
 /// the default partition ""; the reader's names may be fnmatch patterns).
-bool partitions_match(const char* const* reader_partitions, std::uint32_t count,
-                      const std::string& partition);
+bool partitions_match(std::span<const char* const> reader_partitions, const std::string& partition);
 
 class ReaderCensus {
  public:
@@ -57,7 +48,7 @@ class ReaderCensus {
 
   std::string partition_;
   Guid self_{};
-  dds::Entity reader_;
+  dds::DiscoveredReaders readers_;
 };
 
 }  // namespace cdlab::orchestrator

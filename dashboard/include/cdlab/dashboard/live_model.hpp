@@ -1,6 +1,6 @@
 #pragma once
-// The live state of one run as the dashboard shows it (issue 17; docs/DESIGN.md "Dashboard").
-// Pure: no DDS. The node (orchestrator/src/dashboard_feed.cpp) turns topic samples into the
+// The live state of one run as the dashboard shows it (docs/DESIGN.md "Dashboard").
+// Pure: no DDS. The node (dashboard/server/src/dashboard_feed.cpp) turns topic samples into the
 // *In views below; every one is untrusted (any participant on the partition can write), so
 // the model bounds every length and text and ignores samples of other runs.
 //

@@ -125,6 +125,11 @@ class Reader {
   Reader(const Participant& participant, const Topic<T>& topic, const Qos& qos) {
     create(participant, topic, qos);
   }
+  /// A reader with QoS of its own on its own handle of the topic `topic_name`.
+  Reader(const Participant& participant, const char* topic_name, const Qos& qos)
+      : own_topic_(std::in_place, participant, topic_name) {
+    create(participant, *own_topic_, qos);
+  }
   /// Takes one sample into `out` (its buffers are reused, no allocation when the shape
   /// fits). Returns true with valid data; false when nothing was there. Samples without
   /// valid data (instance state changes) are taken and reported through `info` with
@@ -180,6 +185,10 @@ class Subscription {
   /// On `topic` (which must outlive it) with QoS of its own (the display topics).
   Subscription(const Participant& participant, const Topic<T>& topic, const Qos& qos)
       : reader_(participant, topic, qos) {}
+  /// On its own handle of the topic `topic_name`, with QoS of its own (the display topics, a
+  /// test's keep-all tap).
+  Subscription(const Participant& participant, const char* topic_name, const Qos& qos)
+      : reader_(participant, topic_name, qos) {}
   /// Takes the next sample with valid data into sample(); false when none is left.
   bool take() { return reader_.take_valid(sample_); }
   /// Takes the next sample, valid or an instance-state change (info tells which); false when

@@ -14,6 +14,8 @@ class DdsError : public std::runtime_error {
   DdsError(std::string call, dds_return_t code);
   const std::string& call() const { return call_; }
   dds_return_t code() const { return code_; }
+  /// The code's name (dds_strretcode: "DDS_RETCODE_NOT_ALLOWED_BY_SECURITY", ...).
+  const char* code_name() const { return dds_strretcode(code_); }
 
  private:
   std::string call_;

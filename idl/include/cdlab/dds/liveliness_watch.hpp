@@ -52,6 +52,9 @@ class LivelinessWatch {
 
   /// The reader (its samples are the Status samples; take them or let keep_last bound them).
   dds_entity_t reader() const { return reader_.get(); }
+  /// Takes one of its Status samples into `out` (valid or an instance state change, as
+  /// `info` tells); false when none is there.
+  bool take(Sample<cdlab_msg_Status>& out, dds_sample_info_t& info);
 
  private:
   static void on_change(dds_entity_t reader, dds_liveliness_changed_status_t st, void* self);

@@ -57,6 +57,9 @@ Qos topic_qos(TopicKind kind);
 /// Writer QoS; `ownership_strength` matters for ActuatorCommand only.
 Qos writer_qos(TopicKind kind, std::int32_t ownership_strength = 0);
 Qos reader_qos(TopicKind kind);
+/// reader_qos(kind) with keep-all history: a tap that must see every sample however late it
+/// takes them (the tests' command tap; the kind's readers keep only the last few).
+Qos keep_all_reader_qos(TopicKind kind);
 
 /// The display topics (topics.hpp, docs/PROTOCOL.md "Display topics"). Data (Profile and
 /// AppliedInput, decimated by the orchestrator): best-effort and keep-last on both sides, so a

@@ -1,5 +1,5 @@
 #pragma once
-// `cdlab dashboard` (issue 17): a live page of a running run, served over HTTP by
+// `cdlab dashboard`: a live page of a running run, served over HTTP by
 // cpp-httplib, fed by one more DDS participant on the run's domain and partition.
 //
 //   GET  /              the page (index.html), /dashboard.js, /dashboard.css, /chart.js: a
@@ -9,7 +9,7 @@
 //                       controllers) at most every `slow_period_ms` when it changed
 //   GET  /state         {"fast": ..., "slow": ...} once (scripts, tests)
 //   POST /swap          {"controller", "at_sample", "arm"}: Control SWAP to the orchestrator,
-//                       exactly as `cdlab swap` (request_swap, remote.hpp); its answer
+//                       exactly as `cdlab swap` (request_swap, cdlab/remote/remote.hpp); its answer
 //   POST /pause, /resume   {"at_sample"} / {}: Control PAUSE / RESUME to the orchestrator, as
 //                       `cdlab pause` / `cdlab resume` (request_pause, request_resume)
 // Errors are JSON {"error": why} with a 4xx/5xx status. Loopback listeners check the Host
