@@ -14,7 +14,6 @@
 
 #include "cdlab/core/text_format.hpp"
 #include "cdlab/record/json_codecs.hpp"
-#include "cdlab/report/diagnosis_report.hpp"
 #include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
 
@@ -85,7 +84,7 @@ json summary_with(const config::Scenario& s, const experiment::ExperimentResult&
       if (sp.arm == a.name) arm["spectrum"] = report_detail::spectrum_json(sp);
     arms.push_back(std::move(arm));
   }
-  add_diagnosis(arms, s, r);  // per-direction closed-loop diagnosis (report_diagnosis.hpp)
+  report_detail::add_diagnosis(arms, s, r);  // per-direction closed-loop diagnosis
   j["arms"] = arms;
   return j;
 }
@@ -365,7 +364,7 @@ bool write_run_folder(const std::string& dir_name, const config::Scenario& s,
     }
     md << report_detail::spectrum_markdown(spectra);
     md << report_detail::maps_markdown(r);
-    md << diagnosis_section(figs, s, r);  // report_diagnosis.hpp
+    md << report_detail::diagnosis_section(figs, s, r);
     write_file(dir / "report.md", md.str());
   }
 

@@ -1,4 +1,4 @@
-#include "cdlab/report/diagnosis_report.hpp"
+// The per-direction diagnosis of the run folder (report_parts.hpp declares it).
 
 #include <array>
 #include <cmath>
@@ -8,8 +8,9 @@
 
 #include "cdlab/core/text_format.hpp"
 #include "cdlab/report/gnuplot.hpp"
+#include "report_parts.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::orchestrator::report_detail {
 using core::fixed;
 using core::general;
 namespace fs = std::filesystem;
@@ -197,4 +198,4 @@ std::string diagnosis_section(const fs::path& figs, const config::Scenario& s,
   return md.str();
 }
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::orchestrator::report_detail
