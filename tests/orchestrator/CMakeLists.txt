@@ -20,3 +20,12 @@ target_include_directories(cdlab_display_relay_tests PRIVATE ${CMAKE_SOURCE_DIR}
 target_compile_definitions(cdlab_display_relay_tests PRIVATE CDLAB_TEST_DOMAIN=222)
 gtest_discover_tests(cdlab_display_relay_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS unit)
+
+# Who else reads the run, over loopback DDS (domain 221): the partition rule, foreign and own
+# readers, and the DDS layer's discovery calls beneath.
+add_executable(cdlab_reader_census_tests test_reader_census.cpp)
+target_link_libraries(cdlab_reader_census_tests PRIVATE cdlab_run GTest::gtest_main cdlab_options)
+target_include_directories(cdlab_reader_census_tests PRIVATE ${CMAKE_SOURCE_DIR}/orchestrator/run/src)
+target_compile_definitions(cdlab_reader_census_tests PRIVATE CDLAB_TEST_DOMAIN=221)
+gtest_discover_tests(cdlab_reader_census_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS unit)
