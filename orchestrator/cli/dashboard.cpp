@@ -59,11 +59,11 @@ class DashboardCommand : public Subcommand {
       return 2;
     }
     dds::exit_with_parent(static_cast<pid_t>(parent_));
-    return orchestrator::run_dashboard(o_);
+    return dashboard::run_dashboard(o_);
   }
 
  private:
-  orchestrator::DashboardOptions o_;
+  dashboard::DashboardOptions o_;
   int parent_ = 0;
 };
 

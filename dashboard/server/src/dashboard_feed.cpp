@@ -7,7 +7,7 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::dashboard {
 
 namespace {
 
@@ -196,4 +196,4 @@ void DashboardFeed::loop() {
   }
 }
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::dashboard

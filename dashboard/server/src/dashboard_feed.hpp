@@ -35,7 +35,7 @@
 #include "cdlab/dashboard/live_model.hpp"
 #include "cdlab/dds/cli_options.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::dashboard {
 
 /// What the model knows of a scenario: instances, arms, constraint sets, Ts.
 dashboard::RunFacts run_facts(const config::Scenario& s);
@@ -74,4 +74,4 @@ class DashboardFeed {
   std::thread thread_;
 };
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::dashboard

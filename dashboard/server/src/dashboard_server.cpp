@@ -25,7 +25,7 @@
 // (included above through the config) use for variables.
 #include <httplib.h>
 
-namespace cdlab::orchestrator {
+namespace cdlab::dashboard {
 
 namespace {
 
@@ -79,8 +79,9 @@ class Server {
  public:
   Server(const DashboardOptions& o, DashboardFeed& feed)
       : o_(o), feed_(feed), listen_(dashboard::parse_listen(o.listen)) {
-    const std::string dir =
-        o.web_dir.empty() ? executable_dir() + "/../share/cdlab/dashboard" : o.web_dir;
+    const std::string dir = o.web_dir.empty()
+                                ? orchestrator::executable_dir() + "/../share/cdlab/dashboard"
+                                : o.web_dir;
     files_["/"] = {read_file(dir + "/index.html"), "text/html; charset=utf-8"};
     files_["/dashboard.js"] = {read_file(dir + "/dashboard.js"), "text/javascript; charset=utf-8"};
     files_["/dashboard.css"] = {read_file(dir + "/dashboard.css"), "text/css; charset=utf-8"};
@@ -316,7 +317,7 @@ class Server {
   void relay(httplib::Response& res, const std::string& asked, Ask&& ask) {
     std::unique_lock busy(request_mutex_, std::try_to_lock);
     if (!busy.owns_lock()) return error(res, 429, "another request is being answered; try again");
-    SwapAnswer a;
+    orchestrator::SwapAnswer a;
     try {
       a = ask();
     } catch (const std::exception& e) {
@@ -345,7 +346,8 @@ class Server {
         (body.at_sample > 0 ? " at sample " + std::to_string(body.at_sample) : "") +
         (body.arm.empty() ? "" : " of arm " + body.arm);
     relay(res, asked, [&] {
-      return request_swap(o_.dds, body.controller, body.arm, body.at_sample, o_.swap_timeout);
+      return orchestrator::request_swap(o_.dds, body.controller, body.arm, body.at_sample,
+                                        o_.swap_timeout);
     });
   }
 
@@ -359,7 +361,7 @@ class Server {
     if (run_id.empty()) return error(res, 503, "no run found on this domain and partition yet");
     const auto at = std::get<dashboard::PauseBody>(parsed).at_sample;
     relay(res, "pause" + (at > 0 ? " before sample " + std::to_string(at) : std::string()),
-          [&] { return request_pause(o_.dds, at, o_.swap_timeout); });
+          [&] { return orchestrator::request_pause(o_.dds, at, o_.swap_timeout); });
   }
 
   void resume(const httplib::Request& req, httplib::Response& res) {
@@ -368,7 +370,7 @@ class Server {
     dashboard::RunView view;
     if (run_view(view).empty())
       return error(res, 503, "no run found on this domain and partition yet");
-    relay(res, "resume", [&] { return request_resume(o_.dds, o_.swap_timeout); });
+    relay(res, "resume", [&] { return orchestrator::request_resume(o_.dds, o_.swap_timeout); });
   }
 
   const DashboardOptions& o_;
@@ -414,4 +416,4 @@ int run_dashboard(const DashboardOptions& o) {
   return server.run();
 }
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::dashboard

@@ -22,7 +22,7 @@
 #include "cdlab/dashboard/live_model.hpp"
 #include "cdlab/dds/cli_options.hpp"
 
-namespace cdlab::orchestrator {
+namespace cdlab::dashboard {
 
 struct DashboardOptions {
   dds::DdsOptions dds;
@@ -47,4 +47,4 @@ struct DashboardOptions {
 /// stdout once listening. Returns the exit code (0; 1 when it cannot listen or read its files).
 int run_dashboard(const DashboardOptions& o);
 
-}  // namespace cdlab::orchestrator
+}  // namespace cdlab::dashboard
