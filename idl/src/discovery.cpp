@@ -89,7 +89,8 @@ void DiscoveredReaders::visit(std::uint32_t max_readers,
                           DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE),
             "dds_read(DCPSSubscription)");
   if (n <= 0) return;
-  // The loan goes back however the visit ends.
+  // The loan goes back however the visit ends. A failing return in a destructor cannot be
+  // reported by throwing; the samples go with the reader either way.
   struct Loan {
     dds_entity_t reader;
     std::vector<void*>& samples;
