@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

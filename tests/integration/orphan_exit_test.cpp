@@ -17,7 +17,7 @@
 #include <thread>
 #include <vector>
 
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;

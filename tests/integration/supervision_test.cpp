@@ -24,7 +24,7 @@
 
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
-#include "cdlab/orchestrator/child_process.hpp"
+#include "cdlab/process/child_process.hpp"
 #include "run_harness.hpp"
 
 namespace fs = std::filesystem;
@@ -265,8 +265,7 @@ TEST(Supervision, AttachedComponentStalledPastItsLeaseIsForgivenButNotForever) {
   const auto found_by = Clock::now() + 10s;
   while (writer == 0 && Clock::now() < found_by) {
     dds_sample_info_t info;
-    void* buffer = st.get();
-    if (dds_take(watch.reader(), &buffer, &info, 1, 1) > 0) {
+    if (watch.take(st, info)) {
       if (info.valid_data && st->component_id != nullptr && std::string(st->component_id) == "svd")
         writer = info.publication_handle;
     } else {

@@ -18,9 +18,9 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
-#include "cdlab/orchestrator/report.hpp"
-#include "cdlab/orchestrator/run_record.hpp"
-#include "cdlab/orchestrator/run_record_reader.hpp"
+#include "cdlab/report/run_folder.hpp"
+#include "cdlab/record/run_record.hpp"
+#include "cdlab/record/run_record_reader.hpp"
 
 namespace fs = std::filesystem;
 

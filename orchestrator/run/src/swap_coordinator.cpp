@@ -1,0 +1,330 @@
+#include "swap_coordinator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "cdlab/core/text_format.hpp"
+
+namespace cdlab::orchestrator {
+using core::join;
+
+SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop) : s_(s), loop_(loop) {}
+
+const config::ArmSpec& SwapCoordinator::arm() const {
+  return s_.run.arms.at(static_cast<std::size_t>(current_));
+}
+
+std::vector<std::string> SwapCoordinator::instances() const {
+  std::vector<std::string> names;
+  for (const auto& [name, spec] : s_.controllers) names.push_back(name);
+  return names;
+}
+
+std::vector<std::string> SwapCoordinator::arm_names() const {
+  std::vector<std::string> names;
+  for (const auto& a : s_.run.arms) names.push_back(a.name);
+  return names;
+}
+
+long long SwapCoordinator::arm_samples() const { return config::arm_samples(s_); }
+
+void SwapCoordinator::begin_arm(std::size_t index) {
+  current_ = static_cast<int>(index);
+  running_ = false;
+  paused_ = false;
+  timeline_.clear();
+  timeline_[0] = arm().controller;
+}
+
+void SwapCoordinator::end_arm() {
+  running_ = false;
+  paused_ = false;
+  finished_ = current_ + 1;
+}
+
+std::string SwapCoordinator::in_charge(long long k) const {
+  auto it = timeline_.upper_bound(k);
+  if (it == timeline_.begin()) return {};
+  return std::prev(it)->second;
+}
+
+Reply SwapCoordinator::activate(long long k, const std::string& to) {
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_ACTIVATE,
+                               .target = to,
+                               .at_sample = static_cast<unsigned long long>(k)});
+  return loop_.await_reply(seq, to, "ACTIVATE at sample " + std::to_string(k));
+}
+
+std::string SwapCoordinator::hand_over(long long k, const std::string& to) {
+  const std::string outgoing = in_charge(k - 1);
+  const auto off = loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE,
+                               .target = outgoing,
+                               .at_sample = static_cast<unsigned long long>(k)});
+  // A switch after K (scheduled before this swap came) hands the loop on from `to`.
+  const auto next = timeline_.upper_bound(k);
+  if (next != timeline_.end() && next->second != to) {
+    const auto later = loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE,
+                                   .target = to,
+                                   .at_sample = static_cast<unsigned long long>(next->first)});
+    loop_.await(later, {to}, "DEACTIVATE at sample " + std::to_string(next->first));
+  }
+  loop_.await(off, {outgoing}, "DEACTIVATE at sample " + std::to_string(k));
+  timeline_[k] = to;
+  loop_.samples().expect_swap(k, to);
+  return outgoing;
+}
+
+void SwapCoordinator::schedule() {
+  const config::ArmSpec& a = arm();
+  std::map<long long, std::string> planned;  // K -> incoming
+  // The scenario's swaps were checked to land on samples 1..samples - 1 (config).
+  for (const auto& sw : a.swaps) planned[config::swap_sample(s_, sw)] = sw.to;
+  // A request for this arm at the sample of a scenario swap replaces it.
+  if (const auto p = pending_.find(a.name); p != pending_.end()) {
+    for (const auto& [k, to] : p->second) planned[k] = to;
+    pending_.erase(p);
+  }
+  for (const auto& [k, to] : planned) {
+    const std::string outgoing = in_charge(k - 1);
+    if (outgoing == to) {
+      timeline_[k] = to;
+      loop_.record_event(
+          a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
+          "to " + to + " at k = " + std::to_string(k) + ": in charge already, nothing to do");
+      continue;
+    }
+    const Reply r = activate(k, to);
+    if (!r.ready)
+      throw std::runtime_error("component " + to + " refused the scheduled swap at sample " +
+                               std::to_string(k) + " of arm " + a.name + ": " + r.detail);
+    hand_over(k, to);
+    // Recorded at the sample the swap takes effect, like the swap-applied event.
+    loop_.record_event(a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
+                       "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + ")");
+  }
+}
+
+void SwapCoordinator::resume() {
+  loop_.call({.verb = cdlab_msg_CONTROL_RESUME, .target = "plant"}, {"plant"},
+             "RESUME after a swap");
+  loop_.samples().note_progress();
+}
+
+long long SwapCoordinator::candidate(unsigned long long at, int attempt) const {
+  if (at > 0) return static_cast<long long>(at);
+  return std::max(loop_.samples().last_k(), 0LL) +
+         (static_cast<long long>(loop_.options().swap_lead) << attempt);
+}
+
+Reply SwapCoordinator::pause_plant(long long k) {
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_PAUSE,
+                               .target = "plant",
+                               .at_sample = static_cast<unsigned long long>(k)});
+  return loop_.await_reply(seq, "plant", "PAUSE at sample " + std::to_string(k));
+}
+
+void SwapCoordinator::process_requests() {
+  while (auto r = loop_.control().next_request()) {
+    Outcome o;
+    try {
+      o = handle(*r);
+    } catch (const std::exception& e) {
+      loop_.control().answer_request(*r, Reply{false, e.what()}, 0);
+      throw;
+    }
+    loop_.control().answer_request(*r, o.reply, o.k);
+    const char* what = r->verb == cdlab_msg_CONTROL_PAUSE    ? "pause"
+                       : r->verb == cdlab_msg_CONTROL_RESUME ? "resume"
+                                                             : "swap";
+    if (!o.reply.ready)
+      loop_.event(
+          std::string(what) + "-refused",
+          (r->verb == cdlab_msg_CONTROL_SWAP ? "to " + r->controller + ": " : "") + o.reply.detail);
+    std::fprintf(stderr, "cdlab: %s request %s: %s\n", what, o.reply.ready ? "accepted" : "refused",
+                 o.reply.detail.c_str());
+  }
+}
+
+std::string SwapCoordinator::not_live() const {
+  if (current_ < 0 || current_ < finished_ || !running_)
+    return "no arm is running now (arms of " + s_.name + ": " + join(arm_names()) + ")";
+  if (loop_.samples().complete())
+    return "arm " + arm().name + " is over (it ended after sample " +
+           std::to_string(loop_.samples().joined() - 1) + ")";
+  return {};
+}
+
+SwapCoordinator::Outcome SwapCoordinator::pause(const OperatorRequest& r) {
+  if (auto why = not_live(); !why.empty()) return refuse(why);
+  const std::string& name = arm().name;
+  if (!r.arm.empty() && r.arm != name)
+    return refuse("a pause applies to the running arm, " + name + ", not " + r.arm);
+  if (paused_)
+    return refuse("arm " + name + " is paused already (before sample " + std::to_string(pause_k_) +
+                  ")");
+  const long long samples = arm_samples();
+  SampleJoiner& joiner = loop_.samples();
+  const unsigned long long at = r.at_sample;
+  if (at >= static_cast<unsigned long long>(samples))
+    return refuse("sample " + std::to_string(at) + " is outside arm " + name + " (samples 0.." +
+                  std::to_string(samples - 1) + ")");
+  if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
+    return refuse("sample " + std::to_string(at) + " of arm " + name +
+                  " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
+  std::string last_refusal;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const long long k = candidate(at, attempt);
+    if (k >= samples)
+      return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    const Reply p = pause_plant(k);
+    if (!p.ready) {
+      if (at > 0)
+        return refuse("the plant cannot pause before sample " + std::to_string(k) + ": " +
+                      p.detail);
+      last_refusal = p.detail;
+      continue;  // the plant was faster (or refuses any: a real-time plant): further ahead
+    }
+    paused_ = true;
+    pause_k_ = k;
+    loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "paused",
+                       "an operator paused arm " + name + " before sample " + std::to_string(k));
+    return {Reply{true, "arm " + name + " pauses before sample " + std::to_string(k)},
+            static_cast<unsigned long long>(k)};
+  }
+  return refuse("the plant refused PAUSE at 5 samples of arm " + name +
+                ", the last: " + last_refusal);
+}
+
+SwapCoordinator::Outcome SwapCoordinator::resume_request() {
+  if (auto why = not_live(); !why.empty()) return refuse(why);
+  const std::string& name = arm().name;
+  if (!paused_) return refuse("arm " + name + " is not paused");
+  const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_RESUME, .target = "plant"});
+  const Reply p = loop_.await_reply(seq, "plant", "RESUME");
+  if (!p.ready) return refuse("the plant refused RESUME: " + p.detail);
+  paused_ = false;
+  loop_.samples().note_progress();
+  // Where the loop goes on: the paused sample, or (a pause not reached yet) the next one.
+  const long long k = std::min(pause_k_, loop_.samples().last_k() + 1);
+  loop_.record_event(name, k, static_cast<double>(k) * s_.plant.sample_time, "resumed",
+                     "an operator resumed arm " + name + " (plant: " + p.detail + ")");
+  return {Reply{true, "arm " + name + " resumed at sample " + std::to_string(k)},
+          static_cast<unsigned long long>(k)};
+}
+
+SwapCoordinator::Outcome SwapCoordinator::handle(const OperatorRequest& r) {
+  if (r.verb == cdlab_msg_CONTROL_PAUSE) return pause(r);
+  if (r.verb == cdlab_msg_CONTROL_RESUME) return resume_request();
+  if (s_.controllers.count(r.controller) == 0)
+    return refuse("no controller instance \"" + r.controller + "\" in scenario " + s_.name +
+                  " (instances: " + join(instances()) + ")");
+  const std::string arms = join(arm_names());
+  std::string where = r.arm;
+  if (where.empty()) {
+    if (current_ < 0 || current_ < finished_)
+      return refuse("no arm is running now; name one (arms of " + s_.name + ": " + arms + ")");
+    where = arm().name;
+  }
+  const auto found = std::find_if(s_.run.arms.begin(), s_.run.arms.end(),
+                                  [&](const config::ArmSpec& a) { return a.name == where; });
+  if (found == s_.run.arms.end())
+    return refuse("no arm \"" + where + "\" in scenario " + s_.name + " (arms: " + arms + ")");
+  const int index = static_cast<int>(found - s_.run.arms.begin());
+  if (!found->standby.empty())
+    return refuse("arm " + where + " runs with the hot standby " + found->standby +
+                  " of its controller; it takes no swaps");
+  if (index < finished_)
+    return refuse("arm " + where + " is over" +
+                  (current_ >= finished_ ? " (running: " + arm().name + ")" : std::string()));
+  // Compared unsigned: at_sample comes off the wire, and a cast to signed would let a value
+  // above 2^63 through as a negative sample (reported as scheduled, never executed).
+  const long long samples = arm_samples();
+  if (r.at_sample >= static_cast<unsigned long long>(samples))
+    return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where +
+                  " (samples 0.." + std::to_string(samples - 1) + "; the arm ends there)");
+  const bool live = index == current_ && running_;
+  // The arm is over for the metrics (settled, or at its maximum) while the plant is stopped.
+  if (live && loop_.samples().complete())
+    return refuse("arm " + where + " is over (it ended after sample " +
+                  std::to_string(loop_.samples().joined() - 1) + ")");
+  if (!live) {
+    // A later arm, or this one before its plant starts: sent with the arm's scheduled swaps.
+    const long long k =
+        r.at_sample > 0 ? static_cast<long long>(r.at_sample) : loop_.options().swap_lead;
+    if (k >= samples)
+      return refuse("sample " + std::to_string(k) + " is outside arm " + where + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    pending_[where][k] = r.controller;
+    loop_.record_event(where, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+                       "to " + r.controller + " (pending until the arm starts)");
+    return {Reply{true, "swap to " + r.controller + " at sample " + std::to_string(k) + " of arm " +
+                            where},
+            static_cast<unsigned long long>(k)};
+  }
+  return live_swap(r.controller, r.at_sample);
+}
+
+SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsigned long long at) {
+  const std::string& name = arm().name;
+  const long long samples = arm_samples();
+  SampleJoiner& joiner = loop_.samples();
+  const auto accepted = [&](long long k, const std::string& note) {
+    return Outcome{
+        Reply{true, "swap to " + to + " at sample " + std::to_string(k) + " of arm " + name + note},
+        static_cast<unsigned long long>(k)};
+  };
+  if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
+    return refuse("sample " + std::to_string(at) + " of arm " + name +
+                  " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
+  // While an operator's pause holds the plant before pause_k_ it cannot pass K >= pause_k_
+  // before the RESUME, which waits its turn behind this request: no PAUSE of its own then.
+  const bool held = paused_;
+  if (held && at > 0 && static_cast<long long>(at) < pause_k_)
+    return refuse("arm " + name + " is paused before sample " + std::to_string(pause_k_) +
+                  "; while paused a swap lands there or later (resume first for an earlier one)");
+  std::string last_refusal;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const long long k = held && at == 0 ? pause_k_ : candidate(at, attempt);
+    if (k >= samples)
+      return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
+                    std::to_string(samples - 1) + ")");
+    if (const auto it = timeline_.find(k); it != timeline_.end()) {
+      if (it->second != to)
+        return refuse("a swap to " + it->second + " is scheduled at sample " + std::to_string(k) +
+                      " of arm " + name + " already; choose another sample");
+      return accepted(k, " (scheduled already)");
+    }
+    if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
+    // Lockstep hand-over: the plant holds Profile K back until both controllers have
+    // acknowledged their part, whatever the timing.
+    if (!held) {
+      const Reply paused = pause_plant(k);
+      if (!paused.ready) {
+        if (at > 0)
+          return refuse("the plant cannot pause before sample " + std::to_string(k) + " of arm " +
+                        name + ": " + paused.detail);
+        last_refusal = paused.detail;
+        continue;  // the plant was faster: choose a later sample, twice as far ahead
+      }
+    }
+    const Reply on = activate(k, to);
+    if (!on.ready) {
+      if (!held) resume();
+      return refuse(to + " refused ACTIVATE at sample " + std::to_string(k) + ": " + on.detail);
+    }
+    const std::string outgoing = hand_over(k, to);
+    if (!held) resume();
+    const std::string note = held ? ", while paused" : "";
+    loop_.record_event(
+        name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
+        "to " + to + " at k = " + std::to_string(k) + " (from " + outgoing + note + ")");
+    return accepted(k, held ? " (while paused)" : "");
+  }
+  return refuse("the plant kept passing the chosen sample of arm " + name + " (" + last_refusal +
+                ")");
+}
+
+}  // namespace cdlab::orchestrator
