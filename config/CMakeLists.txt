@@ -1,6 +1,7 @@
 # Scenario files: TOML -> validated plain structs (docs/DESIGN.md §7). Depends on core only.
-add_library(cdlab_config STATIC src/scenario.cpp src/controllers.cpp src/true_model.cpp)
+add_library(cdlab_config STATIC src/scenario.cpp src/scenario_keys.cpp src/scenario_reference.cpp
+            src/controllers.cpp src/true_model.cpp)
 target_include_directories(cdlab_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cdlab_config PUBLIC cdlab_core PRIVATE tomlplusplus::tomlplusplus cdlab_options)
+target_link_libraries(cdlab_config PUBLIC cdlab_core nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus cdlab_options)
 target_compile_definitions(cdlab_config PRIVATE
   CDLAB_SOURCE_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <utility>
 
+#include "cdlab/config/scenario_keys.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
 
 namespace cdlab::config {
@@ -119,6 +120,132 @@ void require(bool ok, const std::string& key, const std::string& problem) {
   if (!ok) throw ScenarioError(key, problem);
 }
 
+// ---- Reading a key through its declaration (scenario_keys.hpp): its type, bounds and
+// choices are checked here and the message says which bound or choice was missed.
+
+std::string key_at(const std::string& where, const KeyDecl& k) {
+  return join(where, std::string(k.leaf()));
+}
+
+std::string with_note(std::string_view note) {
+  std::string out;
+  if (note.empty()) return out;
+  out += " (";
+  out += note;
+  out += ')';
+  return out;
+}
+
+std::string interval_of(const KeyDecl& k) {
+  std::string out = k.lo_open ? "(" : "[";
+  out += format_bound(k.lo);
+  out += ", ";
+  out += format_bound(k.hi);
+  out += k.hi_open ? ")" : "]";
+  return out;
+}
+
+// Empty when v meets the declaration's bounds, else the problem ("must be > 0, got -1").
+std::string bound_problem(const KeyDecl& k, double v) {
+  const bool low = k.lo_open ? !(v > k.lo) : !(v >= k.lo);
+  const bool high = k.hi_open ? !(v < k.hi) : !(v <= k.hi);
+  if (!low && !high) return {};
+  std::string out = "must be ";
+  if (k.interval_message) {
+    out += "in ";
+    out += interval_of(k);
+  } else if (low) {
+    out += k.lo_open ? "> " : ">= ";
+    out += format_bound(k.lo);
+  } else {
+    out += k.hi_open ? "< " : "<= ";
+    out += format_bound(k.hi);
+  }
+  out += with_note(low ? k.lo_note : k.hi_note);
+  out += ", got ";
+  out += format_bound(v);
+  return out;
+}
+
+void check_bounds(const KeyDecl& k, double v, const std::string& key) {
+  const std::string problem = bound_problem(k, v);
+  if (!problem.empty()) throw ScenarioError(key, problem);
+}
+
+double read_number(const toml::table& t, const KeyDecl& k, const std::string& where,
+                   double fallback) {
+  const double v = get_double(t, std::string(k.leaf()), where, fallback, k.required);
+  check_bounds(k, v, key_at(where, k));
+  return v;
+}
+double read_number(const toml::table& t, const KeyDecl& k, const std::string& where) {
+  return read_number(t, k, where, k.default_number);
+}
+
+long long integer_bound(double b) {
+  if (b <= -9.2e18) return LLONG_MIN;
+  if (b >= 9.2e18) return LLONG_MAX;
+  return static_cast<long long>(b);
+}
+
+long long read_integer(const toml::table& t, const KeyDecl& k, const std::string& where) {
+  const long long lo = integer_bound(k.lo), hi = integer_bound(k.hi);
+  const std::string key = key_at(where, k);
+  const long long v = get_int(t, std::string(k.leaf()), where,
+                              static_cast<long long>(k.default_number), LLONG_MIN, LLONG_MAX,
+                              k.required);
+  if (v < lo || v > hi)
+    throw ScenarioError(key, "must be an integer in " + std::to_string(lo) + ".." +
+                                 std::to_string(hi) + with_note(v < lo ? k.lo_note : k.hi_note) +
+                                 ", got " + std::to_string(v));
+  return v;
+}
+
+bool read_bool(const toml::table& t, const KeyDecl& k, const std::string& where, bool fallback) {
+  return get_bool(t, std::string(k.leaf()), where, fallback);
+}
+bool read_bool(const toml::table& t, const KeyDecl& k, const std::string& where) {
+  return read_bool(t, k, where, k.default_number != 0);
+}
+
+// Quoted only when short and printable, so a message stays one readable line.
+std::string quoted_or_size(const std::string& v) {
+  bool printable = v.size() <= 64;
+  for (const char c : v) printable = printable && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+  return printable ? "\"" + v + "\"" : "a string of " + std::to_string(v.size()) + " bytes";
+}
+
+std::string read_string(const toml::table& t, const KeyDecl& k, const std::string& where,
+                        const std::string& fallback) {
+  std::string v = get_string(t, std::string(k.leaf()), where, fallback, k.required);
+  if (k.choices.empty() || std::find(k.choices.begin(), k.choices.end(), v) != k.choices.end())
+    return v;
+  std::string list;
+  for (std::size_t i = 0; i < k.choices.size(); ++i) {
+    if (i > 0) list += i + 1 == k.choices.size() ? " or " : ", ";
+    list += '"';
+    list += k.choices[i];
+    list += '"';
+  }
+  throw ScenarioError(key_at(where, k), "must be " + list + ", got " + quoted_or_size(v));
+}
+std::string read_string(const toml::table& t, const KeyDecl& k, const std::string& where) {
+  return read_string(t, k, where, std::string());
+}
+
+Eigen::VectorXd read_numbers(const toml::table& t, const KeyDecl& k, const std::string& where,
+                             bool required) {
+  Eigen::VectorXd v = get_vector(t, std::string(k.leaf()), where, required);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    std::string key = key_at(where, k);
+    key += '[';
+    key += std::to_string(i);
+    key += ']';
+    check_bounds(k, v(i), key);
+  }
+  return v;
+}
+
 // Component ids travel in DDS samples and name log files: a short lower-case word.
 void require_component_name(const std::string& name, const std::string& key) {
   static const std::set<std::string> reserved = {"plant", "identifier", "orchestrator"};
@@ -176,7 +303,7 @@ core::SettingsTable::Value setting_value(const toml::node& v, const std::string&
 
 std::string fmt(double x) {
   std::ostringstream s;
-  s << x;
+  s << (x == 0 ? 0.0 : x);  // never "-0"
   return s.str();
 }
 
@@ -357,7 +484,7 @@ void check_standbys(Scenario& s) {
 }  // namespace
 
 long long arm_samples(const Scenario& s) {
-  return std::llround(s.run.duration / s.plant.sample_time);
+  return std::llround(s.run.max_duration / s.plant.sample_time);
 }
 
 long long min_arm_samples(const Scenario& s) {
@@ -375,56 +502,75 @@ long long swap_sample(const Scenario& s, const SwapSpec& swap) {
                                                          : static_cast<long long>(k);
 }
 
-Scenario parse_scenario(const std::string& text, const std::string& origin, FileAccess files) {
-  if (text.size() > limits::kMaxTextBytes)
-    throw ScenarioError(origin, "scenario text has " + std::to_string(text.size()) +
-                                    " bytes, more than the limit of " +
-                                    std::to_string(limits::kMaxTextBytes));
-  toml::table root;
-  try {
-    root = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream msg;
-    msg << "TOML syntax error at line " << e.source().begin.line << ", column "
-        << e.source().begin.column << ": " << e.description();
-    throw ScenarioError(origin, msg.str());
+namespace {
+
+using namespace keys;
+
+// ---- The per-key pass, one function per table. Each key is read through its declaration;
+// what a key's bounds cannot say (its relation to other keys) follows it in the same table
+// when it needs only that table, else in the cross-key checks further down.
+
+void check_top_level(const toml::table& root) {
+  std::string names;
+  std::set<std::string> top;
+  for (const TableDecl& t : scenario_tables()) {
+    const std::string_view path = t.path;
+    const std::string first(path.substr(0, path.find_first_of(".[")));
+    if (top.insert(first).second) names += (names.empty() ? "" : ", ") + first;
   }
-  Scenario s;
-  s.source = text;
-  s.origin = origin;
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    static const std::set<std::string> top = {"scenario",    "plant",          "constraint_sets",
-                                              "disturbance", "identification", "controllers",
-                                              "run",         "arms",           "paper"};
     if (top.count(key)) continue;
     if (v.is_table())
       throw ScenarioError(key, "unknown table; a controller's settings go in [controllers." + key +
-                                   "] (tables: scenario, plant, constraint_sets, disturbance, "
-                                   "identification, controllers, run, arms, paper)");
+                                   "] (tables: " + names + ")");
     throw ScenarioError(key, "unknown key at the top level");
   }
+}
 
-  const auto& sc = *table_at(root, "scenario", "", true);
-  only_keys(sc, "scenario", {"name", "description"});
-  s.name = get_string(sc, "name", "scenario", "", true);
-  require_safe_name(s.name, "scenario.name");
-  s.description = get_string(sc, "description", "scenario", "");
-
-  // ---- plant
-  const auto& pt = *table_at(root, "plant", "", true);
-  only_keys(pt, "plant",
-            {"n", "structure", "parameters", "matrix", "matrix_file", "tau", "theta", "sample_time",
-             "noise_variance", "integration"});
-  auto& p = s.plant;
-  p.n = static_cast<int>(get_int(pt, "n", "plant", 0, 2, limits::kMaxLanes, true));
-  const std::string kind = get_string(pt, "structure", "plant", "circulant");
-  try {
-    p.structure = core::structure_kind_from_string(kind);
-  } catch (const std::exception&) {
-    throw ScenarioError("plant.structure",
-                        "must be circulant, toeplitz or general, got \"" + kind + "\"");
+// The keys a table declares and the tables inside it ("arms[]": ..., "swaps"), for the
+// unknown-key refusal.
+std::set<std::string> declared_keys(std::string_view table_path) {
+  std::set<std::string> out;
+  bool found = false;
+  for (const TableDecl& t : scenario_tables()) {
+    if (t.path == table_path) {
+      found = true;
+      for (const KeyDecl* k : t.keys) out.emplace(k->leaf());
+    } else if (t.path.size() > table_path.size() + 1 && t.path.starts_with(table_path) &&
+               t.path[table_path.size()] == '.') {
+      const std::string_view rest = t.path.substr(table_path.size() + 1);
+      out.emplace(rest.substr(0, rest.find_first_of(".[")));
+    }
   }
+  if (!found) throw std::logic_error("no table " + std::string(table_path) + " declared");
+  return out;
+}
+
+const toml::table& required_table(const toml::table& root, const std::string& name,
+                                  const std::string& origin) {
+  if (root.empty())
+    throw ScenarioError(origin, "the scenario is empty; it needs at least the tables [scenario], "
+                                "[plant] and one [[arms]]");
+  return *table_at(root, name, "", true);
+}
+
+void parse_scenario_table(const toml::table& root, Scenario& s, const std::string& origin) {
+  const auto& sc = required_table(root, "scenario", origin);
+  only_keys(sc, "scenario", declared_keys("scenario"));
+  s.name = read_string(sc, scenario_name, "scenario");
+  require_safe_name(s.name, "scenario.name");
+  s.description = read_string(sc, scenario_description, "scenario");
+}
+
+void parse_plant(const toml::table& root, Scenario& s, const std::string& origin,
+                 FileAccess files) {
+  const auto& pt = required_table(root, "plant", origin);
+  only_keys(pt, "plant", declared_keys("plant"));
+  auto& p = s.plant;
+  p.n = static_cast<int>(read_integer(pt, plant_n, "plant"));
+  const std::string kind = read_string(pt, plant_structure, "plant", std::string(default_string(plant_structure)));
+  p.structure = core::structure_kind_from_string(kind);
   if (p.structure == core::StructureKind::general) {
     require(!pt.contains("parameters"), "plant.parameters",
             "not used by the general structure (it takes matrix or matrix_file)");
@@ -434,7 +580,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
     if (pt.contains("matrix")) {
       p.matrix = get_matrix(pt, "matrix", "plant", p.n);
     } else {
-      p.matrix_file = get_string(pt, "matrix_file", "plant", "", true);
+      p.matrix_file = read_string(pt, plant_matrix_file, "plant");
       // A scenario that came over DDS names a file on someone else's host: the orchestrator
       // read the scenario from disk and sends the matrix inline.
       require(files == FileAccess::resolve, "plant.matrix_file",
@@ -454,23 +600,44 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
               "matrix is " + std::to_string(p.matrix.rows()) + " x " +
                   std::to_string(p.matrix.cols()) + " but plant.n = " + std::to_string(p.n));
     }
+    // The entries of G, inline or from the file, within the declared magnitudes.
+    for (Eigen::Index i = 0; i < p.matrix.rows(); ++i)
+      for (Eigen::Index j = 0; j < p.matrix.cols(); ++j) {
+        const std::string problem = bound_problem(plant_matrix, p.matrix(i, j));
+        if (problem.empty()) continue;
+        std::string key = p.matrix_file.empty() ? "plant.matrix" : "plant.matrix_file";
+        key += '[';
+        key += std::to_string(i);
+        key += "][";
+        key += std::to_string(j);
+        key += ']';
+        throw ScenarioError(key, problem);
+      }
   } else {
     for (const char* key : {"matrix", "matrix_file"})
       require(!pt.contains(key), std::string("plant.") + key,
               "only for structure = \"general\" (this plant is " + kind + ")");
-    p.parameters = get_vector(pt, "parameters", "plant", true);
+    p.parameters = read_numbers(pt, plant_parameters, "plant", true);
     const int m = static_cast<int>(p.parameters.size());
     const int max_m = p.structure == core::StructureKind::circulant ? p.n / 2 + 1 : p.n;
     require(m >= 1 && m <= max_m, "plant.parameters",
             "needs 1.." + std::to_string(max_m) + " entries for n = " + std::to_string(p.n) +
                 ", got " + std::to_string(m));
   }
-  p.tau = get_double(pt, "tau", "plant", 1.0);
-  require(p.tau > 0, "plant.tau", "must be > 0, got " + fmt(p.tau));
-  p.theta = get_double(pt, "theta", "plant", 1.0);
-  require(p.theta >= 0, "plant.theta", "must be >= 0, got " + fmt(p.theta));
-  p.sample_time = get_double(pt, "sample_time", "plant", 0.1);
-  require(p.sample_time > 0, "plant.sample_time", "must be > 0, got " + fmt(p.sample_time));
+  p.tau = read_number(pt, plant_tau, "plant");
+  p.theta = read_number(pt, plant_theta, "plant");
+  p.sample_time = read_number(pt, plant_sample_time, "plant");
+  // The plant integrates every sample with a bounded number of CVODE steps, and every model a
+  // controller designs on keeps tau / Ts bounded (bounds::kMaxSamplesPerLag, kMaxLagSamples).
+  require(p.sample_time <= bounds::kMaxSamplesPerLag * p.tau, "plant.sample_time",
+          "must be at most " + format_bound(bounds::kMaxSamplesPerLag) +
+              " plant.tau = " + fmt(bounds::kMaxSamplesPerLag * p.tau) +
+              " (the plant's CVODE integration fails from about 1e4 samples per time "
+              "constant), got " + fmt(p.sample_time));
+  require(p.tau <= bounds::kMaxLagSamples * p.sample_time, "plant.tau",
+          "must be at most " + format_bound(bounds::kMaxLagSamples) +
+              " plant.sample_time = " + fmt(bounds::kMaxLagSamples * p.sample_time) +
+              " (a model's tau / Ts limit), got " + fmt(p.tau));
   // The plant keeps ceil(theta / Ts) + 2 inputs of n actuators (docs/DESIGN.md §3).
   const double delay_samples = std::ceil(p.theta / p.sample_time);
   require(delay_samples <= static_cast<double>(limits::kMaxDelaySamples), "plant.theta",
@@ -482,40 +649,33 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
           "the delay line would hold " + fmt((delay_samples + 2) * p.n) +
               " values (n x theta / sample_time), more than the limit of " +
               fmt(limits::kMaxBufferedValues));
-  p.noise_variance = get_double(pt, "noise_variance", "plant", 0.04);
-  require(p.noise_variance >= 0, "plant.noise_variance",
-          "must be >= 0, got " + fmt(p.noise_variance));
-  p.integration = get_string(pt, "integration", "plant", "full_state");
-  require(p.integration == "full_state" || p.integration == "modal", "plant.integration",
-          "must be \"full_state\" or \"modal\", got \"" + p.integration + "\"");
+  p.noise_variance = read_number(pt, plant_noise_variance, "plant");
+  p.integration = read_string(pt, plant_integration, "plant", std::string(default_string(plant_integration)));
+}
 
-  // ---- constraint sets
-  const bool periodic = p.structure == core::StructureKind::circulant;
+void parse_constraint_sets(const toml::table& root, Scenario& s) {
+  const bool periodic = s.plant.structure == core::StructureKind::circulant;
   if (const auto* cst = table_at(root, "constraint_sets", "", false)) {
     require(cst->size() <= limits::kMaxConstraintSets, "constraint_sets",
             "at most " + std::to_string(limits::kMaxConstraintSets) + " sets, got " +
                 std::to_string(cst->size()));
+    const auto allowed = declared_keys("constraint_sets.<name>");
     for (const auto& [k, v] : *cst) {
       const std::string csname(k.str());
       require_safe_name(csname, "constraint_sets");
       const std::string where = "constraint_sets." + csname;
       if (!v.is_table()) throw ScenarioError(where, "must be a table");
       const auto& t = *v.as_table();
-      only_keys(t, where, {"u_min", "u_max", "bend_limit", "periodic"});
+      only_keys(t, where, allowed);
       core::ConstraintSet c;
       c.name = csname;
-      c.u_min = get_double(t, "u_min", where, 0, true);
-      c.u_max = get_double(t, "u_max", where, 0, true);
-      c.bend_limit = get_double(t, "bend_limit", where, 0, true);
-      c.periodic = get_bool(t, "periodic", where, periodic);
+      c.u_min = read_number(t, cs_u_min, where);
+      c.u_max = read_number(t, cs_u_max, where);
+      c.bend_limit = read_number(t, cs_bend_limit, where);
+      c.periodic = read_bool(t, cs_periodic, where, periodic);
       require(c.u_min < c.u_max, where,
               "u_min (" + fmt(c.u_min) + ") must be below u_max (" + fmt(c.u_max) + ")");
       require(c.u_min <= 0 && c.u_max >= 0, where, "the operating point u = 0 must be allowed");
-      require(c.bend_limit > 0, where + ".bend_limit", "must be > 0, got " + fmt(c.bend_limit));
-      for (const auto& [field, value] : {std::pair{"u_min", c.u_min}, std::pair{"u_max", c.u_max},
-                                         std::pair{"bend_limit", c.bend_limit}})
-        require(std::abs(value) <= core::ConstraintSet::kMaxLimit, where + "." + field,
-                "must be within +-1e100 (the plant's limiter refuses more), got " + fmt(value));
       s.constraint_sets[csname] = c;
     }
   }
@@ -523,157 +683,138 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
     s.constraint_sets["CS-1"] = core::ConstraintSet::cs1(periodic);
     s.constraint_sets["CS-2"] = core::ConstraintSet::cs2(periodic);
   }
+}
 
-  // ---- disturbance
-  if (const auto* dt = table_at(root, "disturbance", "", false)) {
-    only_keys(*dt, "disturbance", {"kind", "rho", "sigma"});
-    auto& d = s.disturbance;
-    d.kind = get_string(*dt, "kind", "disturbance", periodic ? "periodic-ar1" : "flat-ar1");
-    require(d.kind == "periodic-ar1" || d.kind == "flat-ar1" || d.kind == "none",
-            "disturbance.kind", "must be periodic-ar1, flat-ar1 or none, got \"" + d.kind + "\"");
-    d.rho = get_double(*dt, "rho", "disturbance", 0.8);
-    require(d.rho > -1 && d.rho < 1, "disturbance.rho", "must be in (-1, 1), got " + fmt(d.rho));
-    d.sigma = get_double(*dt, "sigma", "disturbance", 0.12);
-    // A zero disturbance makes sigma_initial 0, and every arm's sigma_final is compared with
-    // it: the way to run without one is kind = "none".
-    if (d.kind != "none")
-      require(d.sigma > 0, "disturbance.sigma",
-              "must be > 0 (kind = \"none\" for no disturbance), got " + fmt(d.sigma));
-    else
-      require(d.sigma >= 0, "disturbance.sigma", "must be >= 0, got " + fmt(d.sigma));
-  }
+void parse_disturbance(const toml::table& root, Scenario& s) {
+  const bool periodic = s.plant.structure == core::StructureKind::circulant;
+  const auto* dt = table_at(root, "disturbance", "", false);
+  if (!dt) return;
+  only_keys(*dt, "disturbance", declared_keys("disturbance"));
+  auto& d = s.disturbance;
+  d.kind = read_string(*dt, disturbance_kind, "disturbance",
+                       std::string(periodic ? choices::disturbance[0] : choices::disturbance[1]));
+  d.rho = read_number(*dt, disturbance_rho, "disturbance");
+  d.sigma = read_number(*dt, disturbance_sigma, "disturbance");
+  // A zero disturbance makes sigma_initial 0, and every arm's sigma_final is compared with
+  // it: the way to run without one is kind = "none".
+  if (d.kind != "none")
+    require(d.sigma > 0, "disturbance.sigma",
+            "must be > 0 (kind = \"none\" for no disturbance), got " + fmt(d.sigma));
+}
 
-  // ---- identification
-  if (const auto* it = table_at(root, "identification", "", false)) {
-    only_keys(
-        *it, "identification",
-        {"mode", "tests", "actuators", "actuators_per_test", "alpha", "wait", "scans_per_test",
-         "estimate_variance", "fit_dynamics", "constraint_set", "parameters", "gain_radius"});
-    auto& id = s.identification;
-    const std::string w = "identification";
-    id.mode = get_string(*it, "mode", w, "bump");
-    require(id.mode == "bump" || id.mode == "given", "identification.mode",
-            "must be bump or given, got \"" + id.mode + "\"");
-    id.tests = static_cast<int>(get_int(*it, "tests", w, 5, 1, limits::kMaxBumpTests));
-    if (const auto* an = it->get("actuators"))
-      id.actuators = actuator_list(*an, "identification.actuators", p.n);
-    if (const auto* apn = it->get("actuators_per_test")) {
-      const std::string key = "identification.actuators_per_test";
-      const auto* arr = apn->as_array();
-      if (!arr) throw ScenarioError(key, "must be an array of arrays of actuator indices");
-      require(!it->contains("actuators"), key,
-              "replaces identification.actuators; give only one of them");
-      require(static_cast<long long>(arr->size()) == id.tests, key,
-              "needs one array per test (identification.tests = " + std::to_string(id.tests) +
-                  "), got " + std::to_string(arr->size()));
-      for (std::size_t i = 0; i < arr->size(); ++i) {
-        const std::string wi = key + "[" + std::to_string(i) + "]";
-        id.actuators_per_test.push_back(actuator_list((*arr)[i], wi, p.n));
-        require(!id.actuators_per_test.back().empty(), wi, "must name at least one actuator");
-      }
-    }
+void parse_identification(const toml::table& root, Scenario& s) {
+  const auto& p = s.plant;
+  auto& id = s.identification;
+  const auto* it = table_at(root, "identification", "", false);
+  if (!it) {
     if (id.actuators.empty()) id.actuators.push_back(p.n / 2);
-    id.alpha = get_double(*it, "alpha", w, 1.0);
-    require(id.alpha >= 0, "identification.alpha",
-            "must be >= 0 (0: largest allowed), got " + fmt(id.alpha));
-    id.wait = get_double(*it, "wait", w, 0.0);
-    require(id.wait >= 0, "identification.wait", "must be >= 0, got " + fmt(id.wait));
-    if (id.wait > 0)
-      require(id.wait > p.theta + 5 * p.tau, "identification.wait",
-              "must exceed theta + 5 tau = " + fmt(p.theta + 5 * p.tau) +
-                  " for steady state, got " + fmt(id.wait));
-    id.scans_per_test =
-        static_cast<int>(get_int(*it, "scans_per_test", w, 1, 1, limits::kMaxScansPerTest));
-    id.estimate_variance = get_bool(*it, "estimate_variance", w, false);
-    id.fit_dynamics = get_bool(*it, "fit_dynamics", w, true);
-    id.constraint_set = get_string(*it, "constraint_set", w, "CS-1");
-    require(s.constraint_sets.count(id.constraint_set) > 0, "identification.constraint_set",
-            "no constraint set named \"" + id.constraint_set + "\"");
-    id.parameters = get_vector(*it, "parameters", w, id.mode == "given");
-    id.gain_radius = get_vector(*it, "gain_radius", w, id.mode == "given");
-    if (id.mode == "given") {
-      require(p.structure == core::StructureKind::circulant, "identification.mode",
-              "\"given\" needs a circulant plant");
-      require(id.parameters.size() >= 1 && id.parameters.size() <= p.n / 2 + 1,
-              "identification.parameters", "needs 1.." + std::to_string(p.n / 2 + 1) + " entries");
-      const int distinct = core::distinct_gain_count(p.n);
-      require(id.gain_radius.size() == distinct, "identification.gain_radius",
-              "needs one radius per distinct gain (" + std::to_string(distinct) + "), got " +
-                  std::to_string(id.gain_radius.size()));
-      for (Eigen::Index i = 0; i < id.gain_radius.size(); ++i)
-        require(id.gain_radius(i) >= 0, "identification.gain_radius[" + std::to_string(i) + "]",
-                "must be >= 0");
+    return;
+  }
+  only_keys(*it, "identification", declared_keys("identification"));
+  const std::string w = "identification";
+  id.mode = read_string(*it, id_mode, w, std::string(default_string(id_mode)));
+  id.tests = static_cast<int>(read_integer(*it, id_tests, w));
+  if (const auto* an = it->get("actuators"))
+    id.actuators = actuator_list(*an, "identification.actuators", p.n);
+  if (const auto* apn = it->get("actuators_per_test")) {
+    const std::string key = "identification.actuators_per_test";
+    const auto* arr = apn->as_array();
+    if (!arr) throw ScenarioError(key, "must be an array of arrays of actuator indices");
+    require(!it->contains("actuators"), key,
+            "replaces identification.actuators; give only one of them");
+    require(static_cast<long long>(arr->size()) == id.tests, key,
+            "needs one array per test (identification.tests = " + std::to_string(id.tests) +
+                "), got " + std::to_string(arr->size()));
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const std::string wi = key + "[" + std::to_string(i) + "]";
+      id.actuators_per_test.push_back(actuator_list((*arr)[i], wi, p.n));
+      require(!id.actuators_per_test.back().empty(), wi, "must name at least one actuator");
     }
-  } else if (s.identification.actuators.empty()) {
-    s.identification.actuators.push_back(p.n / 2);
   }
-  if (s.identification.mode == "bump") {
-    // The gains' 95% intervals scale with the noise: without noise they are empty, every
-    // sign looks certain, and an estimated variance is 0 / dof.
-    require(p.noise_variance > 0, "plant.noise_variance",
-            "must be > 0 for bump identification (the 95% intervals scale with it), got " +
-                fmt(p.noise_variance));
-    check_identification_size(s);
+  if (id.actuators.empty()) id.actuators.push_back(p.n / 2);
+  id.alpha = read_number(*it, id_alpha, w);
+  id.wait = read_number(*it, id_wait, w);
+  if (id.wait > 0)
+    require(id.wait > p.theta + 5 * p.tau, "identification.wait",
+            "must exceed theta + 5 tau = " + fmt(p.theta + 5 * p.tau) + " for steady state, got " +
+                fmt(id.wait));
+  id.scans_per_test = static_cast<int>(read_integer(*it, id_scans_per_test, w));
+  id.estimate_variance = read_bool(*it, id_estimate_variance, w);
+  id.fit_dynamics = read_bool(*it, id_fit_dynamics, w);
+  id.constraint_set = read_string(*it, id_constraint_set, w, std::string(default_string(id_constraint_set)));
+  require(s.constraint_sets.count(id.constraint_set) > 0, "identification.constraint_set",
+          "no constraint set named \"" + id.constraint_set + "\"");
+  id.parameters = read_numbers(*it, id_parameters, w, id.mode == "given");
+  id.gain_radius = read_numbers(*it, id_gain_radius, w, id.mode == "given");
+  if (id.mode == "given") {
+    require(p.structure == core::StructureKind::circulant, "identification.mode",
+            "\"given\" needs a circulant plant");
+    require(id.parameters.size() >= 1 && id.parameters.size() <= p.n / 2 + 1,
+            "identification.parameters", "needs 1.." + std::to_string(p.n / 2 + 1) + " entries");
+    const int distinct = core::distinct_gain_count(p.n);
+    require(id.gain_radius.size() == distinct, "identification.gain_radius",
+            "needs one radius per distinct gain (" + std::to_string(distinct) + "), got " +
+                std::to_string(id.gain_radius.size()));
   }
+}
 
-  // ---- controllers: [controllers.NAME]; the keys kind, command, args and strength are the
-  // run's, every other key is the controller's own setting (validated by the controller).
-  if (const auto* ct = table_at(root, "controllers", "", false)) {
-    require(ct->size() <= limits::kMaxControllers, "controllers",
-            "at most " + std::to_string(limits::kMaxControllers) + " instances, got " +
-                std::to_string(ct->size()));
-    for (const auto& [k, v] : *ct) {
-      const std::string name(k.str());
-      const std::string where = "controllers." + name;
-      require_component_name(name, where);
-      if (!v.is_table()) throw ScenarioError(where, "must be a table");
-      ControllerSpec spec;
-      spec.name = name;
-      spec.kind = name;
-      for (const auto& [kk, vv] : *v.as_table()) {
-        const std::string key(kk.str());
-        const std::string w = where + "." + key;
-        if (key == "kind") {
-          spec.kind = get_string(*v.as_table(), "kind", where, name);
-          require_component_name(spec.kind, w);
-        } else if (key == "command") {
-          spec.command = get_string(*v.as_table(), "command", where, "");
-          require(!spec.command.empty() && spec.command.find('\0') == std::string::npos, w,
-                  "must be a program name or path");
-        } else if (key == "args") {
-          const auto* arr = vv.as_array();
-          if (!arr) throw ScenarioError(w, "must be an array of strings");
-          for (std::size_t i = 0; i < arr->size(); ++i) {
-            const auto* str = (*arr)[i].as_string();
-            if (!str) throw ScenarioError(w + "[" + std::to_string(i) + "]", "must be a string");
-            spec.args.emplace_back(str->get());
-          }
-        } else if (key == "strength") {
-          const long long st = get_int(*v.as_table(), "strength", where, 10, LLONG_MIN, LLONG_MAX);
-          require(st >= 1 && st <= 29, w,
-                  "must be in 1..29 (the identifier writes with 30), got " + std::to_string(st));
-          spec.strength = static_cast<int>(st);
-        } else {
-          spec.settings.set(key, setting_value(vv, w));
+void parse_controllers(const toml::table& root, Scenario& s, const std::string& origin) {
+  const auto* ct = table_at(root, "controllers", "", false);
+  if (!ct) return;
+  require(ct->size() <= limits::kMaxControllers, "controllers",
+          "at most " + std::to_string(limits::kMaxControllers) + " instances, got " +
+              std::to_string(ct->size()));
+  for (const auto& [k, v] : *ct) {
+    const std::string name(k.str());
+    const std::string where = "controllers." + name;
+    require_component_name(name, where);
+    if (!v.is_table()) throw ScenarioError(where, "must be a table");
+    const auto& t = *v.as_table();
+    ControllerSpec spec;
+    spec.name = name;
+    spec.kind = name;
+    // The run's keys are declared; every other key is the controller's own setting, validated
+    // by the controller (config::validate_controllers).
+    for (const auto& [kk, vv] : t) {
+      const std::string key(kk.str());
+      const std::string w = where + "." + key;
+      if (key == ctl_kind.leaf()) {
+        spec.kind = read_string(t, ctl_kind, where, name);
+        require_component_name(spec.kind, w);
+      } else if (key == ctl_command.leaf()) {
+        spec.command = read_string(t, ctl_command, where);
+        require(!spec.command.empty() && spec.command.find('\0') == std::string::npos, w,
+                "must be a program name or path");
+      } else if (key == ctl_args.leaf()) {
+        const auto* arr = vv.as_array();
+        if (!arr) throw ScenarioError(w, "must be an array of strings");
+        for (std::size_t i = 0; i < arr->size(); ++i) {
+          const auto* str = (*arr)[i].as_string();
+          if (!str) throw ScenarioError(w + "[" + std::to_string(i) + "]", "must be a string");
+          spec.args.emplace_back(str->get());
         }
+      } else if (key == ctl_strength.leaf()) {
+        spec.strength = static_cast<int>(read_integer(t, ctl_strength, where));
+      } else {
+        spec.settings.set(key, setting_value(vv, w));
       }
-      if (!spec.command.empty()) {
-        fs::path cmd(spec.command);
-        if (cmd.is_relative() && spec.command.find('/') != std::string::npos &&
-            origin.find('/') != std::string::npos)
-          spec.command = (fs::path(origin).parent_path() / cmd).lexically_normal().string();
-      }
-      s.controllers[name] = std::move(spec);
     }
+    if (!spec.command.empty()) {
+      fs::path cmd(spec.command);
+      if (cmd.is_relative() && spec.command.find('/') != std::string::npos &&
+          origin.find('/') != std::string::npos)
+        spec.command = (fs::path(origin).parent_path() / cmd).lexically_normal().string();
+    }
+    s.controllers[name] = std::move(spec);
   }
+}
 
-  // ---- run
+void parse_run(const toml::table& root, Scenario& s) {
+  const auto& p = s.plant;
   // The keys the horizons came from, for the messages below.
   std::string min_key = "run.duration", max_key = "run.duration";
   if (const auto* rt = table_at(root, "run", "", false)) {
-    only_keys(*rt, "run",
-              {"duration", "min_duration", "max_duration", "settle_window", "settle_tolerance",
-               "closed_loop_noise", "seed", "wait_readers", "wait_readers_timeout"});
+    only_keys(*rt, "run", declared_keys("run"));
     const bool fixed = rt->get("duration") != nullptr;
     const bool has_min = rt->get("min_duration") != nullptr;
     const bool has_max = rt->get("max_duration") != nullptr;
@@ -684,62 +825,115 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
                 (has_min ? "run.min_duration" : "run.max_duration") +
                 "; give either duration or min_duration/max_duration");
     if (fixed) {
-      s.run.duration = get_double(*rt, "duration", "run", 60.0);
-      require(s.run.duration > 0, "run.duration", "must be > 0, got " + fmt(s.run.duration));
-      s.run.min_duration = s.run.duration;
+      s.run.max_duration = read_number(*rt, run_duration, "run");
+      s.run.min_duration = s.run.max_duration;
     } else {
       min_key = "run.min_duration";
       max_key = has_max ? "run.max_duration" : "run.min_duration";
-      s.run.min_duration = get_double(*rt, "min_duration", "run", 60.0);
-      require(s.run.min_duration > 0, "run.min_duration",
-              "must be > 0, got " + fmt(s.run.min_duration));
+      s.run.min_duration = read_number(*rt, run_min_duration, "run");
       // Without a maximum the arm runs exactly its minimum (a fixed clock).
-      s.run.duration = get_double(*rt, "max_duration", "run", s.run.min_duration);
-      require(s.run.duration > 0, "run.max_duration", "must be > 0, got " + fmt(s.run.duration));
-      require(s.run.min_duration <= s.run.duration, "run.min_duration",
-              "must be <= run.max_duration (" + fmt(s.run.duration) + "), got " +
+      s.run.max_duration = read_number(*rt, run_max_duration, "run", s.run.min_duration);
+      require(s.run.min_duration <= s.run.max_duration, "run.min_duration",
+              "must be <= run.max_duration (" + fmt(s.run.max_duration) + "), got " +
                   fmt(s.run.min_duration) + (has_min ? "" : " (the default)"));
     }
-    s.run.settle_window = get_double(*rt, "settle_window", "run", 10.0);
-    require(s.run.settle_window > 0 && s.run.settle_window <= s.run.min_duration,
-            "run.settle_window",
+    s.run.settle_window = read_number(*rt, run_settle_window, "run");
+    require(s.run.settle_window <= s.run.min_duration, "run.settle_window",
             "must be in (0, run.min_duration = " + fmt(s.run.min_duration) + "], got " +
                 fmt(s.run.settle_window));
-    // 0 is allowed: settled only when the two windows' sigmas are exactly equal.
-    s.run.settle_tolerance = get_double(*rt, "settle_tolerance", "run", 0.02);
-    require(s.run.settle_tolerance >= 0, "run.settle_tolerance",
-            "must be >= 0 (a relative change of sigma), got " + fmt(s.run.settle_tolerance));
-    s.run.closed_loop_noise = get_bool(*rt, "closed_loop_noise", "run", false);
-    s.run.seed = static_cast<std::uint64_t>(get_int(*rt, "seed", "run", 1, 0, LLONG_MAX));
-    s.run.wait_readers =
-        static_cast<int>(get_int(*rt, "wait_readers", "run", 0, 0, limits::kMaxWaitReaders));
-    s.run.wait_readers_timeout = get_double(*rt, "wait_readers_timeout", "run", 30.0);
-    require(s.run.wait_readers_timeout > 0 && s.run.wait_readers_timeout <= 1e6,
-            "run.wait_readers_timeout",
-            "must be in (0, 1e6] seconds, got " + fmt(s.run.wait_readers_timeout));
+    s.run.settle_tolerance = read_number(*rt, run_settle_tolerance, "run");
+    s.run.closed_loop_noise = read_bool(*rt, run_closed_loop_noise, "run");
+    s.run.seed = static_cast<std::uint64_t>(read_integer(*rt, run_seed, "run"));
+    s.run.wait_readers = static_cast<int>(read_integer(*rt, run_wait_readers, "run"));
+    s.run.wait_readers_timeout = read_number(*rt, run_wait_readers_timeout, "run");
   }
-  {
-    // Samples per arm, computed in double first: duration / Ts can be anything before the
-    // bound, and a cast of an out-of-range double is undefined. The maximum bounds memory and
-    // time; the minimum must still be a sample.
-    const double samples = std::round(s.run.duration / p.sample_time);
-    require(samples >= 1, max_key,
-            "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
-                fmt(s.run.duration));
-    require(samples <= static_cast<double>(limits::kMaxArmSamples), max_key,
-            "duration / sample_time = " + fmt(samples) +
-                " samples per arm, more than the limit "
-                "of " +
-                std::to_string(limits::kMaxArmSamples));
-    require(std::round(s.run.min_duration / p.sample_time) >= 1, min_key,
-            "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
-                fmt(s.run.min_duration));
-    require(std::round(s.run.settle_window / p.sample_time) >= 1, "run.settle_window",
-            "must span at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
-                fmt(s.run.settle_window));
-  }
-  const long long samples = arm_samples(s);
+  // Samples per arm, computed in double first: duration / Ts can be anything before the
+  // bound, and a cast of an out-of-range double is undefined. The maximum bounds memory and
+  // time; the minimum must still be a sample.
+  const double samples = std::round(s.run.max_duration / p.sample_time);
+  require(samples >= 1, max_key,
+          "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+              fmt(s.run.max_duration));
+  require(samples <= static_cast<double>(limits::kMaxArmSamples), max_key,
+          "duration / sample_time = " + fmt(samples) +
+              " samples per arm, more than the limit "
+              "of " +
+              std::to_string(limits::kMaxArmSamples));
+  require(std::round(s.run.min_duration / p.sample_time) >= 1, min_key,
+          "must last at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+              fmt(s.run.min_duration));
+  require(std::round(s.run.settle_window / p.sample_time) >= 1, "run.settle_window",
+          "must span at least one sample (sample_time " + fmt(p.sample_time) + "), got " +
+              fmt(s.run.settle_window));
+}
+
+ArmSpec parse_arm(const toml::table& t, const std::string& w, const Scenario& s) {
+  const auto& p = s.plant;
   const long long min_samples = min_arm_samples(s);
+  only_keys(t, w, declared_keys("arms[]"));
+  ArmSpec a;
+  a.controller = read_string(t, arm_controller, w);
+  require_component_name(a.controller, w + ".controller");
+  a.constraint_set = read_string(t, arm_constraint_set, w, std::string(default_string(arm_constraint_set)));
+  require(s.constraint_sets.count(a.constraint_set) > 0, w + ".constraint_set",
+          "no constraint set named \"" + a.constraint_set + "\"");
+  a.name = read_string(t, arm_name, w, a.controller + "-" + a.constraint_set);
+  require_safe_name(a.name, w + ".name");
+  // The identification phase records and seeds its noise under this name.
+  require(a.name != "identification", w + ".name",
+          "\"identification\" is the name of the identification phase");
+  if (const auto* sn = t.get("swaps")) {
+    const auto* sa = sn->as_array();
+    if (!sa) throw ScenarioError(w + ".swaps", "must be an array of {at, to} tables");
+    require(sa->size() <= limits::kMaxSwapsPerArm, w + ".swaps",
+            "at most " + std::to_string(limits::kMaxSwapsPerArm) + " swaps, got " +
+                std::to_string(sa->size()));
+    const auto allowed = declared_keys("arms[].swaps[]");
+    double last = 0;
+    long long last_k = 0;
+    for (std::size_t j = 0; j < sa->size(); ++j) {
+      const std::string ws = w + ".swaps[" + std::to_string(j) + "]";
+      const auto* st = (*sa)[j].as_table();
+      if (!st) throw ScenarioError(ws, "must be a table {at = ..., to = ...}");
+      only_keys(*st, ws, allowed);
+      SwapSpec sw;
+      sw.at = read_number(*st, swap_at, ws);
+      sw.to = read_string(*st, swap_to, ws);
+      require_component_name(sw.to, ws + ".to");
+      // Inside the minimum: an arm may end (settled) at any check from min_duration on,
+      // and a swap must happen in every run of the scenario.
+      require(sw.at > last && sw.at < s.run.min_duration, ws + ".at",
+              "must increase and lie inside (0, run.min_duration = " + fmt(s.run.min_duration) +
+                  "), got " + fmt(sw.at));
+      // The hand-over happens at a sample: it must be one of the arm's, after sample 0
+      // (where the arm's controller starts) and after the previous swap's.
+      const long long k = swap_sample(s, sw);
+      require(k >= 1 && k < min_samples, ws + ".at",
+              "lands on sample " + std::to_string(k) + ", outside the arm's guaranteed samples 1.." +
+                  std::to_string(min_samples - 1) + " (sample_time " + fmt(p.sample_time) + ")");
+      require(k > last_k, ws + ".at",
+              "lands on sample " + std::to_string(k) + " like the swap before it");
+      last = sw.at;
+      last_k = k;
+      a.swaps.push_back(sw);
+    }
+  }
+  a.model = read_string(t, arm_model, w, std::string(default_string(arm_model)));
+  a.standby = read_string(t, arm_standby, w);
+  if (!a.standby.empty()) {
+    require_component_name(a.standby, w + ".standby");
+    require(a.standby != a.controller, w + ".standby",
+            "must name another instance than the arm's controller \"" + a.controller + "\"");
+    // The standby shadows the arm's one controller; swaps would leave it shadowing the
+    // wrong one.
+    require(a.swaps.empty(), w + ".standby",
+            "an arm with a hot standby cannot have swaps (" + std::to_string(a.swaps.size()) +
+                " given)");
+  }
+  return a;
+}
+
+void parse_arms(const toml::table& root, Scenario& s) {
   if (const auto* an = root.get("arms")) {
     const auto* arr = an->as_array();
     if (!arr) throw ScenarioError("arms", "must be an array of tables ([[arms]])");
@@ -750,118 +944,132 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
       const std::string w = "arms[" + std::to_string(i) + "]";
       const auto* t = (*arr)[i].as_table();
       if (!t) throw ScenarioError(w, "must be a table");
-      only_keys(*t, w, {"name", "controller", "constraint_set", "swaps", "standby", "model"});
-      ArmSpec a;
-      a.controller = get_string(*t, "controller", w, "", true);
-      require_component_name(a.controller, w + ".controller");
-      a.constraint_set = get_string(*t, "constraint_set", w, "CS-1");
-      require(s.constraint_sets.count(a.constraint_set) > 0, w + ".constraint_set",
-              "no constraint set named \"" + a.constraint_set + "\"");
-      a.name = get_string(*t, "name", w, a.controller + "-" + a.constraint_set);
-      require_safe_name(a.name, w + ".name");
-      // The identification phase records and seeds its noise under this name.
-      require(a.name != "identification", w + ".name",
-              "\"identification\" is the name of the identification phase");
-      if (const auto* sn = t->get("swaps")) {
-        const auto* sa = sn->as_array();
-        if (!sa) throw ScenarioError(w + ".swaps", "must be an array of {at, to} tables");
-        require(sa->size() <= limits::kMaxSwapsPerArm, w + ".swaps",
-                "at most " + std::to_string(limits::kMaxSwapsPerArm) + " swaps, got " +
-                    std::to_string(sa->size()));
-        double last = 0;
-        long long last_k = 0;
-        for (std::size_t j = 0; j < sa->size(); ++j) {
-          const std::string ws = w + ".swaps[" + std::to_string(j) + "]";
-          const auto* st = (*sa)[j].as_table();
-          if (!st) throw ScenarioError(ws, "must be a table {at = ..., to = ...}");
-          only_keys(*st, ws, {"at", "to"});
-          SwapSpec sw;
-          sw.at = get_double(*st, "at", ws, 0, true);
-          sw.to = get_string(*st, "to", ws, "", true);
-          require_component_name(sw.to, ws + ".to");
-          // Inside the minimum: an arm may end (settled) at any check from min_duration on,
-          // and a swap must happen in every run of the scenario.
-          require(sw.at > last && sw.at < s.run.min_duration, ws + ".at",
-                  "must increase and lie inside (0, run.min_duration = " + fmt(s.run.min_duration) +
-                      "), got " + fmt(sw.at));
-          // The hand-over happens at a sample: it must be one of the arm's, after sample 0
-          // (where the arm's controller starts) and after the previous swap's.
-          const long long k = swap_sample(s, sw);
-          require(k >= 1 && k < min_samples, ws + ".at",
-                  "lands on sample " + std::to_string(k) +
-                      ", outside the arm's guaranteed samples 1.." +
-                      std::to_string(min_samples - 1) + " (sample_time " + fmt(p.sample_time) +
-                      ")");
-          require(k > last_k, ws + ".at",
-                  "lands on sample " + std::to_string(k) + " like the swap before it");
-          last = sw.at;
-          last_k = k;
-          a.swaps.push_back(sw);
-        }
-      }
-      a.model = get_string(*t, "model", w, "identified");
-      if (a.model != "identified" && a.model != "true") {
-        // Quoted only when short and printable, so the message stays one readable line.
-        bool printable = a.model.size() <= 64;
-        for (const char c : a.model)
-          printable = printable && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
-        throw ScenarioError(w + ".model",
-                            "must be \"identified\" or \"true\", got " +
-                                (printable ? "\"" + a.model + "\""
-                                           : "a string of " + std::to_string(a.model.size()) +
-                                                 " bytes that is neither"));
-      }
-      a.standby = get_string(*t, "standby", w, "");
-      if (!a.standby.empty()) {
-        require_component_name(a.standby, w + ".standby");
-        require(a.standby != a.controller, w + ".standby",
-                "must name another instance than the arm's controller \"" + a.controller + "\"");
-        // The standby shadows the arm's one controller; swaps would leave it shadowing the
-        // wrong one.
-        require(a.swaps.empty(), w + ".standby",
-                "an arm with a hot standby cannot have swaps (" + std::to_string(a.swaps.size()) +
-                    " given)");
-      }
+      ArmSpec a = parse_arm(*t, w, s);
       for (const auto& other : s.run.arms)
         require(other.name != a.name, w + ".name", "duplicate arm name \"" + a.name + "\"");
-      s.run.arms.push_back(a);
+      s.run.arms.push_back(std::move(a));
     }
   }
   require(!s.run.arms.empty(), "arms", "at least one [[arms]] table is needed");
-  {
-    // Every arm's series (y and u per lane, thinned to kKeptSeriesSamples) is kept in memory
-    // for the report.
-    const double kept = static_cast<double>(std::min(samples, limits::kKeptSeriesSamples));
-    const double recorded = static_cast<double>(s.run.arms.size()) * kept * p.n;
-    require(recorded <= limits::kMaxRecordedValues, "arms",
-            "arms x kept samples x n = " + fmt(recorded) +
-                " recorded values, more than the limit of " + fmt(limits::kMaxRecordedValues) +
-                "; use fewer arms or a shorter run");
-  }
+  // Every arm's series (y and u per lane, thinned to kKeptSeriesSamples) is kept in memory
+  // for the report.
+  const double kept = static_cast<double>(std::min(arm_samples(s), limits::kKeptSeriesSamples));
+  const double recorded = static_cast<double>(s.run.arms.size()) * kept * s.plant.n;
+  require(recorded <= limits::kMaxRecordedValues, "arms",
+          "arms x kept samples x n = " + fmt(recorded) + " recorded values, more than the limit of " +
+              fmt(limits::kMaxRecordedValues) + "; use fewer arms or a shorter run");
+}
 
-  // ---- paper reference numbers (for reports only)
-  if (const auto* pr = table_at(root, "paper", "", false)) {
-    only_keys(*pr, "paper", {"sigma", "model_gains", "gain_radius", "design"});
-    if (const auto* sg = table_at(*pr, "sigma", "paper", false))
-      for (const auto& [k, v] : *sg) {
-        s.paper.sigma[std::string(k.str())] =
-            get_double(*sg, std::string(k.str()), "paper.sigma", 0, true);
-      }
-    const Eigen::VectorXd g = get_vector(*pr, "model_gains", "paper");
-    s.paper.model_gains.assign(g.data(), g.data() + g.size());
-    const Eigen::VectorXd r = get_vector(*pr, "gain_radius", "paper");
-    s.paper.gain_radius.assign(r.data(), r.data() + r.size());
-    if (const auto* dg = table_at(*pr, "design", "paper", false))
-      for (const auto& [ck, cv] : *dg) {
-        const std::string w = "paper.design." + std::string(ck.str());
-        if (!cv.is_table()) throw ScenarioError(w, "must be a table of fact = number");
-        for (const auto& [fk, fv] : *cv.as_table())
-          s.paper.design[std::string(ck.str())][std::string(fk.str())] =
-              get_double(*cv.as_table(), std::string(fk.str()), w, 0, true);
-      }
+void parse_paper(const toml::table& root, Scenario& s) {
+  const auto* pr = table_at(root, "paper", "", false);
+  if (!pr) return;
+  only_keys(*pr, "paper", declared_keys("paper"));
+  if (const auto* sg = table_at(*pr, "sigma", "paper", false))
+    for (const auto& [k, v] : *sg) {
+      s.paper.sigma[std::string(k.str())] =
+          get_double(*sg, std::string(k.str()), "paper.sigma", 0, true);
+    }
+  const Eigen::VectorXd g = read_numbers(*pr, paper_model_gains, "paper", false);
+  s.paper.model_gains.assign(g.data(), g.data() + g.size());
+  const Eigen::VectorXd r = read_numbers(*pr, paper_gain_radius, "paper", false);
+  s.paper.gain_radius.assign(r.data(), r.data() + r.size());
+  if (const auto* dg = table_at(*pr, "design", "paper", false))
+    for (const auto& [ck, cv] : *dg) {
+      const std::string w = "paper.design." + std::string(ck.str());
+      if (!cv.is_table()) throw ScenarioError(w, "must be a table of fact = number");
+      for (const auto& [fk, fv] : *cv.as_table())
+        s.paper.design[std::string(ck.str())][std::string(fk.str())] =
+            get_double(*cv.as_table(), std::string(fk.str()), w, 0, true);
+    }
+}
+
+// ---- Cross-key checks: rules between keys, each naming the key a user changes.
+
+// The bump size the identifier uses and whether the identification's constraint set allows
+// it: the identifier's ident::scenario_bump_plan and ident::validate (BumpPlan) refuse the run
+// otherwise. The same arithmetic, so check and run agree.
+void check_bump_size(const Scenario& s) {
+  const auto& id = s.identification;
+  const auto& cs = s.constraint_set(id.constraint_set);
+  auto pattern = [&](int test) {
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(s.plant.n);
+    const auto& acts = id.actuators_per_test.empty()
+                           ? id.actuators
+                           : id.actuators_per_test[static_cast<std::size_t>(test)];
+    for (const int a : acts) u(a) += 1.0;
+    return u;
+  };
+  // ident::largest_allowed_alpha.
+  double largest = bounds::kInf;
+  const int rows = core::bending_row_count(s.plant.n, cs.periodic);
+  for (int t = 0; t < id.tests; ++t) {
+    const Eigen::VectorXd u = pattern(t);
+    for (Eigen::Index i = 0; i < u.size(); ++i)
+      if (u(i) > 0.0) largest = std::min(largest, cs.u_max > 0.0 ? cs.u_max / u(i) : 0.0);
+    for (int r = 0; r < rows; ++r) {
+      const double b = std::abs(core::bending_moment(u, r, cs.periodic));
+      if (b > 0.0) largest = std::min(largest, cs.bend_limit / b);
+    }
   }
-  // Every controller an arm names is an instance of the run; one without a table is the
-  // built-in kind of that name with its defaults.
+  const std::string where = " of constraint set " + cs.name + " (identification.constraint_set)";
+  if (id.alpha == 0) {
+    require(largest >= bounds::kMinMagnitude, "identification.alpha",
+            "0 asks for the largest bump" + where + ", which is " + fmt(largest) +
+                ", below " + format_bound(bounds::kMinMagnitude) +
+                "; widen the constraint set or give alpha");
+    return;
+  }
+  require(id.alpha >= bounds::kMinMagnitude, "identification.alpha",
+          "must be 0 (the largest allowed) or >= " + format_bound(bounds::kMinMagnitude) +
+              ", got " + fmt(id.alpha));
+  for (int t = 0; t < id.tests; ++t) {
+    const core::ConstraintCheck c = core::check_constraints(id.alpha * pattern(t), cs);
+    require(c.satisfied(), "identification.alpha",
+            "a bump of " + fmt(id.alpha) + " in test " + std::to_string(t) + " breaks the " +
+                (c.minmax_violations > 0 ? "min-max limits" : "bending limit") + where +
+                "; the largest allowed is " + fmt(largest) + " (0 picks it)");
+  }
+}
+
+// A general plant's n^2 gains are identified only when the tests' inputs span R^n (the
+// least-squares fit is rank deficient otherwise and the run fails).
+void check_general_identifiable(const Scenario& s) {
+  const auto& id = s.identification;
+  if (s.plant.structure != core::StructureKind::general) return;
+  const int n = s.plant.n;
+  Eigen::MatrixXd patterns = Eigen::MatrixXd::Zero(n, id.tests);
+  for (int t = 0; t < id.tests; ++t) {
+    const auto& acts = id.actuators_per_test.empty()
+                           ? id.actuators
+                           : id.actuators_per_test[static_cast<std::size_t>(t)];
+    for (const int a : acts) patterns(a, t) += 1.0;
+  }
+  const auto rank = Eigen::FullPivLU<Eigen::MatrixXd>(patterns).rank();
+  require(rank == n,
+          id.actuators_per_test.empty() ? "identification.actuators"
+                                        : "identification.actuators_per_test",
+          "the bump tests' inputs span only " + std::to_string(rank) + " of the n = " +
+              std::to_string(n) + " directions, so they determine " + std::to_string(rank * n) +
+              " of the " + std::to_string(n * n) +
+              " gains of the general structure; step other actuators (identification.tests >= "
+              "n, e.g. one actuator per test)");
+}
+
+void check_identification(Scenario& s) {
+  if (s.identification.mode != "bump") return;
+  // The gains' 95% intervals scale with the noise: without noise they are empty, every
+  // sign looks certain, and an estimated variance is 0 / dof.
+  require(s.plant.noise_variance > 0, "plant.noise_variance",
+          "must be > 0 for bump identification (the 95% intervals scale with it), got " +
+              fmt(s.plant.noise_variance));
+  check_identification_size(s);
+  check_bump_size(s);
+  check_general_identifiable(s);
+}
+
+// Every controller an arm names is an instance of the run; one without a table is the
+// built-in kind of that name with its defaults.
+void add_implicit_controllers(Scenario& s) {
   for (const auto& arm : s.run.arms)
     for (const auto& name : s.arm_controllers(arm))
       if (!s.controllers.count(name)) {
@@ -872,10 +1080,43 @@ Scenario parse_scenario(const std::string& text, const std::string& origin, File
         spec.kind = name;
         s.controllers[name] = std::move(spec);
       }
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& origin, FileAccess files) {
+  if (text.size() > limits::kMaxTextBytes)
+    throw ScenarioError(origin, "scenario text has " + std::to_string(text.size()) +
+                                    " bytes, more than the limit of " +
+                                    std::to_string(limits::kMaxTextBytes));
+  toml::table root;
+  try {
+    root = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << "TOML syntax error at line " << e.source().begin.line << ", column "
+        << e.source().begin.column << ": " << e.description();
+    throw ScenarioError(origin, msg.str());
+  }
+  Scenario s;
+  s.source = text;
+  s.origin = origin;
+  check_top_level(root);
+  parse_scenario_table(root, s, origin);
+  parse_plant(root, s, origin, files);
+  parse_constraint_sets(root, s);
+  parse_disturbance(root, s);
+  parse_identification(root, s);
+  check_identification(s);
+  parse_controllers(root, s, origin);
+  parse_run(root, s);
+  parse_arms(root, s);
+  parse_paper(root, s);
+  add_implicit_controllers(s);
   check_standbys(s);
   // The text components receive: self-contained, so no component ever opens a file a
   // message names (docs/DESIGN.md §7).
-  if (!p.matrix_file.empty()) s.source = with_inline_matrix(root, p.matrix);
+  if (!s.plant.matrix_file.empty()) s.source = with_inline_matrix(root, s.plant.matrix);
   return s;
 }
 

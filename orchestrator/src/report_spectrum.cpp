@@ -137,7 +137,7 @@ std::vector<ArmSpectrum> arm_spectra(const config::Scenario& s,
     a.arm = m.name;
     a.controller = m.controller;
     a.basis = circulant ? "fourier" : "pseudo-svd";
-    const double end = m.duration > 0.0 ? m.duration : s.run.duration;
+    const double end = m.duration > 0.0 ? m.duration : s.run.max_duration;
     const auto profiles = window_profiles(s, rec, end);
     const config::ArmSpec* spec = nullptr;
     for (const auto& arm : s.run.arms)

@@ -120,6 +120,6 @@ TEST(ConfigIndustrialScenarios, Wide1000IsTheSameSheetAt1000Actuators) {
   EXPECT_EQ(s.plant.parameters, p.plant.parameters);
   EXPECT_DOUBLE_EQ(s.disturbance.rho, p.disturbance.rho);
   EXPECT_DOUBLE_EQ(s.disturbance.sigma, p.disturbance.sigma);
-  EXPECT_DOUBLE_EQ(s.run.duration, p.run.duration);
+  EXPECT_DOUBLE_EQ(s.run.max_duration, p.run.max_duration);
   EXPECT_DOUBLE_EQ(s.run.settle_window, p.run.settle_window);
 }

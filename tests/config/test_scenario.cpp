@@ -154,7 +154,7 @@ TEST(ConfigScenario, RunHorizonsAndSettleRule) {
   // Defaults: a fixed 60 with a 10 window, tolerance 0.02.
   const Scenario d = parse_scenario(with_arm(), "test.toml");
   EXPECT_DOUBLE_EQ(d.run.min_duration, 60.0);
-  EXPECT_DOUBLE_EQ(d.run.duration, 60.0);
+  EXPECT_DOUBLE_EQ(d.run.max_duration, 60.0);
   EXPECT_DOUBLE_EQ(d.run.settle_tolerance, 0.02);
   EXPECT_EQ(arm_samples(d), 600);
   EXPECT_EQ(min_arm_samples(d), 600);
@@ -162,19 +162,19 @@ TEST(ConfigScenario, RunHorizonsAndSettleRule) {
   // duration = D is min = max = D.
   const Scenario fixed = parse_scenario(run("duration = 25.0\nsettle_window = 5.0\n"), "t");
   EXPECT_DOUBLE_EQ(fixed.run.min_duration, 25.0);
-  EXPECT_DOUBLE_EQ(fixed.run.duration, 25.0);
+  EXPECT_DOUBLE_EQ(fixed.run.max_duration, 25.0);
   EXPECT_EQ(settle_window_samples(fixed), 50);
   // min / max / tolerance.
   const Scenario s = parse_scenario(
       run("min_duration = 60.0\nmax_duration = 600.0\nsettle_tolerance = 0.015\n"), "t");
   EXPECT_DOUBLE_EQ(s.run.min_duration, 60.0);
-  EXPECT_DOUBLE_EQ(s.run.duration, 600.0);
+  EXPECT_DOUBLE_EQ(s.run.max_duration, 600.0);
   EXPECT_DOUBLE_EQ(s.run.settle_tolerance, 0.015);
   EXPECT_EQ(min_arm_samples(s), 600);
   EXPECT_EQ(arm_samples(s), 6000);
   // Only a minimum: the maximum is the minimum (a fixed clock at min_duration).
   const Scenario only_min = parse_scenario(run("min_duration = 30.0\n"), "t");
-  EXPECT_DOUBLE_EQ(only_min.run.duration, 30.0);
+  EXPECT_DOUBLE_EQ(only_min.run.max_duration, 30.0);
   // Tolerance 0 is allowed (settled only when exactly equal).
   EXPECT_DOUBLE_EQ(parse_scenario(run("settle_tolerance = 0.0\n"), "t").run.settle_tolerance, 0.0);
 

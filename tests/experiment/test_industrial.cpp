@@ -56,7 +56,7 @@ TEST(ExperimentIndustrial, PaperMachine240SvdReducesVariance) {
   std::erase_if(s.run.arms, [](const config::ArmSpec& a) { return a.name != "svd"; });
   ASSERT_EQ(s.run.arms.size(), 1u);
   s.run.min_duration = 30.0;
-  s.run.duration = 30.0;
+  s.run.max_duration = 30.0;
   s.run.settle_window = 10.0;
 
   for (const std::uint64_t seed : {1, 2, 3, 4}) {

@@ -182,7 +182,7 @@ TEST(IntegrationOrchestrator, SettledArmsEndEarlyAndEqualInProcess) {
   std::ofstream(dir / "settle.toml") << toml;
   const auto s = cdlab::config::load_scenario((dir / "settle.toml").string());
   ASSERT_DOUBLE_EQ(s.run.min_duration, 20.0);
-  ASSERT_DOUBLE_EQ(s.run.duration, 33.0);
+  ASSERT_DOUBLE_EQ(s.run.max_duration, 33.0);
   // The in-process run decides what the DDS run must show; this scenario has both kinds.
   const auto in = cdlab::experiment::run_in_process(s, 1, false);
   int early = 0, unsettled = 0;

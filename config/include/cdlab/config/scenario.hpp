@@ -1,6 +1,7 @@
 #pragma once
-// A scenario: every number of one experiment (docs/DESIGN.md §7), loaded from TOML and validated up
-// front. Errors name the key and the problem ("plant.n: must be an integer in 2..2000, got -3").
+// A scenario: every number of one experiment (docs/DESIGN.md §7, the key reference
+// docs/SCENARIO.md), loaded from TOML and validated up front. The defaults below are the
+// declarations' (scenario_keys.hpp). Errors name the key and the problem ("plant.n: must be an integer in 2..2000, got -3").
 // Components receive the scenario's text in the Control reset, so a component on another
 // host needs no copy of the file; that text is self-contained (a matrix file is inlined) and a
 // component never opens a file a message names.
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cdlab/config/scenario_keys.hpp"
 #include "cdlab/core/constraints.hpp"
 #include "cdlab/core/settings_table.hpp"
 #include "cdlab/core/structure.hpp"
@@ -73,41 +75,43 @@ class ScenarioError : public std::runtime_error {
 };
 
 struct PlantSection {
-  int n = 5;  ///< actuators = sensors
+  int n = static_cast<int>(keys::plant_n.default_number);  ///< actuators = sensors
   core::StructureKind structure = core::StructureKind::circulant;
   Eigen::VectorXd parameters;    ///< true c (circulant/toeplitz)
   Eigen::MatrixXd matrix;        ///< general structure: the true G (plant.matrix or matrix_file)
   std::string matrix_file;       ///< as written in the scenario read from disk (else empty)
-  double tau = 1.0;              ///< time constant
-  double theta = 1.0;            ///< transport delay
-  double sample_time = 0.1;      ///< Ts
-  double noise_variance = 0.04;  ///< sigma_v^2
+  double tau = keys::plant_tau.default_number;                  ///< time constant
+  double theta = keys::plant_theta.default_number;              ///< transport delay
+  double sample_time = keys::plant_sample_time.default_number;  ///< Ts
+  double noise_variance = keys::plant_noise_variance.default_number;  ///< sigma_v^2
   /// What CVODE integrates: "full_state" (the n lanes) or "modal" (the scalar mode every lane
   /// shares, exact for this plant's common tau; docs/DESIGN.md §3).
-  std::string integration = "full_state";
+  std::string integration{default_string(keys::plant_integration)};
   /// True G of the scenario.
   Eigen::MatrixXd true_matrix() const;
 };
 
 struct DisturbanceSection {
-  std::string kind = "periodic-ar1";  ///< "periodic-ar1", "flat-ar1" or "none"
-  double rho = 0.8;                   ///< neighbour correlation rho_d
-  double sigma = 0.12;                ///< scale sigma_d
+  std::string kind{keys::choices::disturbance[0]};  ///< "periodic-ar1", "flat-ar1" or "none"
+  double rho = keys::disturbance_rho.default_number;      ///< neighbour correlation rho_d
+  double sigma = keys::disturbance_sigma.default_number;  ///< scale sigma_d
 };
 
 struct IdentificationSection {
-  std::string mode = "bump";   ///< "bump": run bump tests; "given": use `parameters`
-  int tests = 5;               ///< bump tests
+  std::string mode{default_string(keys::id_mode)};  ///< "bump": run bump tests; "given": use `parameters`
+  int tests = static_cast<int>(keys::id_tests.default_number);  ///< bump tests
   std::vector<int> actuators;  ///< 0-based actuators stepped together in each test
   /// Per test, the actuators it steps (empty: every test steps `actuators`); a general plant
   /// needs tests whose inputs span R^n.
   std::vector<std::vector<int>> actuators_per_test;
-  double alpha = 1.0;              ///< bump size; 0 = largest the constraint set allows
-  double wait = 0.0;               ///< time per step; 0 = theta + 8 tau
-  int scans_per_test = 1;          ///< steady-state scans per test (paper: 1)
-  bool estimate_variance = false;  ///< residual variance and Student-t instead of known
-  bool fit_dynamics = true;        ///< fit tau, theta from the step responses
-  std::string constraint_set = "CS-1";
+  double alpha = keys::id_alpha.default_number;  ///< bump size; 0 = largest the set allows
+  double wait = keys::id_wait.default_number;    ///< time per step; 0 = theta + 8 tau
+  /// Steady-state scans per test (paper: 1).
+  int scans_per_test = static_cast<int>(keys::id_scans_per_test.default_number);
+  /// Residual variance and Student-t instead of the known variance.
+  bool estimate_variance = keys::id_estimate_variance.default_number != 0;
+  bool fit_dynamics = keys::id_fit_dynamics.default_number != 0;  ///< fit tau, theta
+  std::string constraint_set{default_string(keys::id_constraint_set)};
   Eigen::VectorXd parameters;   ///< mode "given": the model's c
   Eigen::VectorXd gain_radius;  ///< mode "given": 95% radius per distinct gain
 };
@@ -119,7 +123,7 @@ struct ControllerSpec {
   std::string kind;               ///< registered kind (default: the name); external: any
   std::string command;            ///< external executable (empty: the built-in node)
   std::vector<std::string> args;  ///< extra arguments of the external executable
-  int strength = 10;              ///< ownership strength of its command writer
+  int strength = static_cast<int>(keys::ctl_strength.default_number);  ///< ownership strength
   core::SettingsTable settings;   ///< every other key of the table: the controller's own
   bool external() const { return !command.empty(); }
 };
@@ -140,26 +144,31 @@ struct ArmSpec {
   /// The model the arm's controllers design for: "identified" (the identification's, as in
   /// the paper) or "true" (the plant's own parameters, gain radii 0: an oracle arm that
   /// isolates what a correct model buys).
-  std::string model = "identified";
+  std::string model{default_string(keys::arm_model)};
 };
 
 struct RunSection {
   /// Maximum closed-loop time per arm (TOML `max_duration`, or `duration` for a fixed clock:
   /// min_duration = max_duration = duration).
-  double duration = 60.0;
-  double min_duration = 60.0;   ///< an arm runs at least this long (TOML `min_duration`)
-  double settle_window = 10.0;  ///< sigma_final averages the last window; <= min_duration
+  double max_duration = keys::run_max_duration.default_number;
+  /// An arm runs at least this long (TOML `min_duration`).
+  double min_duration = keys::run_min_duration.default_number;
+  /// sigma_final averages the last window; <= min_duration.
+  double settle_window = keys::run_settle_window.default_number;
   /// Settled: |sigma(last window) - sigma(window before)| <= settle_tolerance * sigma(window
   /// before), checked in whole samples after min_duration, min_duration + settle_window, ...
   /// and at max_duration (docs/DESIGN.md "Steady state"). 0: settled only when the two are
   /// exactly equal.
-  double settle_tolerance = 0.02;
-  bool closed_loop_noise = false;  ///< measurement noise in the closed-loop arms
-  std::uint64_t seed = 1;          ///< default seed (overridden by --seed)
+  double settle_tolerance = keys::run_settle_tolerance.default_number;
+  /// Measurement noise in the closed-loop arms.
+  bool closed_loop_noise = keys::run_closed_loop_noise.default_number != 0;
+  /// Default seed (overridden by --seed).
+  std::uint64_t seed = static_cast<std::uint64_t>(keys::run_seed.default_number);
   /// `cdlab run` starts its first phase only once this many readers outside the run's own
   /// components matched Profile and AppliedInput (observers; --wait-readers overrides).
-  int wait_readers = 0;
-  double wait_readers_timeout = 30.0;  ///< seconds the start gate waits (then the run fails)
+  int wait_readers = static_cast<int>(keys::run_wait_readers.default_number);
+  /// Seconds the start gate waits (then the run fails).
+  double wait_readers_timeout = keys::run_wait_readers_timeout.default_number;
   std::vector<ArmSpec> arms;
 };
 
@@ -199,7 +208,7 @@ struct Scenario {
 /// The true distinct gains (circulant: by spatial frequency; otherwise signed pseudo-SVD).
 Eigen::VectorXd true_gains(const Scenario& s);
 
-/// Samples of every arm at most: round(run.duration / plant.sample_time) (run.duration is
+/// Samples of every arm at most: round(run.max_duration / plant.sample_time) (run.max_duration is
 /// the maximum horizon), 1..limits::kMaxArmSamples.
 long long arm_samples(const Scenario& s);
 /// Samples every arm runs at least: round(run.min_duration / plant.sample_time), 1..arm_samples.

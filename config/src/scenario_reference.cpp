@@ -1,0 +1,1 @@
+#include "cdlab/config/scenario_reference.hpp"
