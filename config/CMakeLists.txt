@@ -5,3 +5,9 @@ target_include_directories(cdlab_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(cdlab_config PUBLIC cdlab_core nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus cdlab_options)
 target_compile_definitions(cdlab_config PRIVATE
   CDLAB_SOURCE_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
+
+# Prints docs/SCENARIO.md (--markdown) or the scenario JSON Schema (--schema) from the key
+# declarations; tests/config checks the checked-in copies against it.
+add_executable(cdlab-scenario-doc tools/scenario_doc.cpp)
+target_link_libraries(cdlab-scenario-doc PRIVATE cdlab_config cdlab_options)
+install(TARGETS cdlab-scenario-doc RUNTIME DESTINATION bin)

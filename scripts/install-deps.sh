@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libslicot-dev
   gnuplot-nox iproute2 procps clang-format python3
+  python3-jsonschema             # tests/config: shipped scenarios against the scenario JSON Schema
   openssl tcpdump
   parallel                       # GNU parallel: the sharding example of docs/STUDIES.md
   libcpp-httplib-dev libjs-chart.js  # cdlab dashboard: HTTP server, charts (README "Live dashboard")

@@ -1,10 +1,16 @@
 #include "cdlab/config/scenario.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <toml++/toml.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -39,7 +45,10 @@ const toml::table* table_at(const toml::table& t, const std::string& key, const 
                             bool required) {
   const auto* node = t.get(key);
   if (!node) {
-    if (required) throw ScenarioError(join(where, key), "missing table");
+    if (required)
+      throw ScenarioError(join(where, key),
+                          "missing table [" + join(where, key) +
+                              "] (a scenario needs [scenario], [plant] and at least one [[arms]])");
     return nullptr;
   }
   if (!node->is_table()) throw ScenarioError(join(where, key), "must be a table");
@@ -191,9 +200,9 @@ long long integer_bound(double b) {
 long long read_integer(const toml::table& t, const KeyDecl& k, const std::string& where) {
   const long long lo = integer_bound(k.lo), hi = integer_bound(k.hi);
   const std::string key = key_at(where, k);
-  const long long v = get_int(t, std::string(k.leaf()), where,
-                              static_cast<long long>(k.default_number), LLONG_MIN, LLONG_MAX,
-                              k.required);
+  const long long v =
+      get_int(t, std::string(k.leaf()), where, static_cast<long long>(k.default_number), LLONG_MIN,
+              LLONG_MAX, k.required);
   if (v < lo || v > hi)
     throw ScenarioError(key, "must be an integer in " + std::to_string(lo) + ".." +
                                  std::to_string(hi) + with_note(v < lo ? k.lo_note : k.hi_note) +
@@ -550,8 +559,9 @@ std::set<std::string> declared_keys(std::string_view table_path) {
 const toml::table& required_table(const toml::table& root, const std::string& name,
                                   const std::string& origin) {
   if (root.empty())
-    throw ScenarioError(origin, "the scenario is empty; it needs at least the tables [scenario], "
-                                "[plant] and one [[arms]]");
+    throw ScenarioError(origin,
+                        "the scenario is empty; it needs at least the tables [scenario], "
+                        "[plant] and one [[arms]]");
   return *table_at(root, name, "", true);
 }
 
@@ -569,7 +579,8 @@ void parse_plant(const toml::table& root, Scenario& s, const std::string& origin
   only_keys(pt, "plant", declared_keys("plant"));
   auto& p = s.plant;
   p.n = static_cast<int>(read_integer(pt, plant_n, "plant"));
-  const std::string kind = read_string(pt, plant_structure, "plant", std::string(default_string(plant_structure)));
+  const std::string kind =
+      read_string(pt, plant_structure, "plant", std::string(default_string(plant_structure)));
   p.structure = core::structure_kind_from_string(kind);
   if (p.structure == core::StructureKind::general) {
     require(!pt.contains("parameters"), "plant.parameters",
@@ -633,7 +644,8 @@ void parse_plant(const toml::table& root, Scenario& s, const std::string& origin
           "must be at most " + format_bound(bounds::kMaxSamplesPerLag) +
               " plant.tau = " + fmt(bounds::kMaxSamplesPerLag * p.tau) +
               " (the plant's CVODE integration fails from about 1e4 samples per time "
-              "constant), got " + fmt(p.sample_time));
+              "constant), got " +
+              fmt(p.sample_time));
   require(p.tau <= bounds::kMaxLagSamples * p.sample_time, "plant.tau",
           "must be at most " + format_bound(bounds::kMaxLagSamples) +
               " plant.sample_time = " + fmt(bounds::kMaxLagSamples * p.sample_time) +
@@ -650,7 +662,8 @@ void parse_plant(const toml::table& root, Scenario& s, const std::string& origin
               " values (n x theta / sample_time), more than the limit of " +
               fmt(limits::kMaxBufferedValues));
   p.noise_variance = read_number(pt, plant_noise_variance, "plant");
-  p.integration = read_string(pt, plant_integration, "plant", std::string(default_string(plant_integration)));
+  p.integration =
+      read_string(pt, plant_integration, "plant", std::string(default_string(plant_integration)));
 }
 
 void parse_constraint_sets(const toml::table& root, Scenario& s) {
@@ -741,7 +754,8 @@ void parse_identification(const toml::table& root, Scenario& s) {
   id.scans_per_test = static_cast<int>(read_integer(*it, id_scans_per_test, w));
   id.estimate_variance = read_bool(*it, id_estimate_variance, w);
   id.fit_dynamics = read_bool(*it, id_fit_dynamics, w);
-  id.constraint_set = read_string(*it, id_constraint_set, w, std::string(default_string(id_constraint_set)));
+  id.constraint_set =
+      read_string(*it, id_constraint_set, w, std::string(default_string(id_constraint_set)));
   require(s.constraint_sets.count(id.constraint_set) > 0, "identification.constraint_set",
           "no constraint set named \"" + id.constraint_set + "\"");
   id.parameters = read_numbers(*it, id_parameters, w, id.mode == "given");
@@ -874,7 +888,8 @@ ArmSpec parse_arm(const toml::table& t, const std::string& w, const Scenario& s)
   ArmSpec a;
   a.controller = read_string(t, arm_controller, w);
   require_component_name(a.controller, w + ".controller");
-  a.constraint_set = read_string(t, arm_constraint_set, w, std::string(default_string(arm_constraint_set)));
+  a.constraint_set =
+      read_string(t, arm_constraint_set, w, std::string(default_string(arm_constraint_set)));
   require(s.constraint_sets.count(a.constraint_set) > 0, w + ".constraint_set",
           "no constraint set named \"" + a.constraint_set + "\"");
   a.name = read_string(t, arm_name, w, a.controller + "-" + a.constraint_set);
@@ -909,8 +924,9 @@ ArmSpec parse_arm(const toml::table& t, const std::string& w, const Scenario& s)
       // (where the arm's controller starts) and after the previous swap's.
       const long long k = swap_sample(s, sw);
       require(k >= 1 && k < min_samples, ws + ".at",
-              "lands on sample " + std::to_string(k) + ", outside the arm's guaranteed samples 1.." +
-                  std::to_string(min_samples - 1) + " (sample_time " + fmt(p.sample_time) + ")");
+              "lands on sample " + std::to_string(k) +
+                  ", outside the arm's guaranteed samples 1.." + std::to_string(min_samples - 1) +
+                  " (sample_time " + fmt(p.sample_time) + ")");
       require(k > last_k, ws + ".at",
               "lands on sample " + std::to_string(k) + " like the swap before it");
       last = sw.at;
@@ -956,8 +972,9 @@ void parse_arms(const toml::table& root, Scenario& s) {
   const double kept = static_cast<double>(std::min(arm_samples(s), limits::kKeptSeriesSamples));
   const double recorded = static_cast<double>(s.run.arms.size()) * kept * s.plant.n;
   require(recorded <= limits::kMaxRecordedValues, "arms",
-          "arms x kept samples x n = " + fmt(recorded) + " recorded values, more than the limit of " +
-              fmt(limits::kMaxRecordedValues) + "; use fewer arms or a shorter run");
+          "arms x kept samples x n = " + fmt(recorded) +
+              " recorded values, more than the limit of " + fmt(limits::kMaxRecordedValues) +
+              "; use fewer arms or a shorter run");
 }
 
 void parse_paper(const toml::table& root, Scenario& s) {
@@ -1014,9 +1031,8 @@ void check_bump_size(const Scenario& s) {
   const std::string where = " of constraint set " + cs.name + " (identification.constraint_set)";
   if (id.alpha == 0) {
     require(largest >= bounds::kMinMagnitude, "identification.alpha",
-            "0 asks for the largest bump" + where + ", which is " + fmt(largest) +
-                ", below " + format_bound(bounds::kMinMagnitude) +
-                "; widen the constraint set or give alpha");
+            "0 asks for the largest bump" + where + ", which is " + fmt(largest) + ", below " +
+                format_bound(bounds::kMinMagnitude) + "; widen the constraint set or give alpha");
     return;
   }
   require(id.alpha >= bounds::kMinMagnitude, "identification.alpha",
@@ -1048,9 +1064,9 @@ void check_general_identifiable(const Scenario& s) {
   require(rank == n,
           id.actuators_per_test.empty() ? "identification.actuators"
                                         : "identification.actuators_per_test",
-          "the bump tests' inputs span only " + std::to_string(rank) + " of the n = " +
-              std::to_string(n) + " directions, so they determine " + std::to_string(rank * n) +
-              " of the " + std::to_string(n * n) +
+          "the bump tests' inputs span only " + std::to_string(rank) +
+              " of the n = " + std::to_string(n) + " directions, so they determine " +
+              std::to_string(rank * n) + " of the " + std::to_string(n * n) +
               " gains of the general structure; step other actuators (identification.tests >= "
               "n, e.g. one actuator per test)");
 }
@@ -1078,6 +1094,7 @@ void add_implicit_controllers(Scenario& s) {
         ControllerSpec spec;
         spec.name = name;
         spec.kind = name;
+        spec.implicit = true;
         s.controllers[name] = std::move(spec);
       }
 }
@@ -1144,10 +1161,73 @@ std::vector<std::string> shipped_scenarios() {
   return {names.begin(), names.end()};
 }
 
+namespace {
+
+// What a path that is not a regular file is, for the message ("a directory").
+std::string file_kind(const fs::file_status& st) {
+  switch (st.type()) {
+    case fs::file_type::directory:
+      return "a directory";
+    case fs::file_type::fifo:
+      return "a FIFO";
+    case fs::file_type::character:
+      return "a character device";
+    case fs::file_type::block:
+      return "a block device";
+    case fs::file_type::socket:
+      return "a socket";
+    default:
+      return "not a regular file";
+  }
+}
+
+// The scenario's bytes, read only once the opened file is known to be a regular file below the
+// limit: a device (/dev/zero) would grow memory for ever and a FIFO would block. The checks run
+// on the opened descriptor (fstat), so a path swapped after the lookup cannot slip through, and
+// O_NONBLOCK keeps the open itself from blocking on a FIFO.
+std::string read_scenario_file(const fs::path& path) {
+  const std::string p = path.string();
+  const int fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) throw ScenarioError(p, std::string("cannot be opened: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw ScenarioError(p, "cannot be read");
+  if (!S_ISREG(st.st_mode))
+    throw ScenarioError(p,
+                        "is not a regular file (a directory, device or FIFO); a scenario is a "
+                        "TOML file");
+  if (static_cast<std::uintmax_t>(st.st_size) > limits::kMaxTextBytes)
+    throw ScenarioError(p, "has " + std::to_string(st.st_size) + " bytes, more than the limit of " +
+                               std::to_string(limits::kMaxTextBytes));
+  std::string text;
+  text.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[65536];
+  for (;;) {
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw ScenarioError(p, "cannot be read");
+    if (got == 0) break;
+    // The file may grow after fstat: the bound holds for what is read.
+    if (text.size() + static_cast<std::size_t>(got) > limits::kMaxTextBytes)
+      throw ScenarioError(p, "grew beyond the limit of " + std::to_string(limits::kMaxTextBytes) +
+                                 " bytes while being read");
+    text.append(buf, static_cast<std::size_t>(got));
+  }
+  return text;
+}
+
+}  // namespace
+
 Scenario load_scenario(const std::string& name_or_path) {
   fs::path path(name_or_path);
-  // A directory named like a shipped scenario (a run folder, say) is not a scenario file.
-  if (!fs::is_regular_file(path)) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  // A directory named like a shipped scenario (a run folder, say) is not a scenario file: a
+  // bare name that is not a regular file is looked up among the shipped scenarios first.
+  if (!fs::is_regular_file(st)) {
     bool found = false;
     if (name_or_path.find('/') == std::string::npos) {
       for (const auto& d : scenario_search_path()) {
@@ -1159,6 +1239,10 @@ Scenario load_scenario(const std::string& name_or_path) {
         }
       }
     }
+    if (!found && fs::exists(st))
+      throw ScenarioError(name_or_path, "is " + file_kind(st) +
+                                            ", not a regular file; a scenario is a TOML file or "
+                                            "the name of a shipped one");
     if (!found) {
       std::string known;
       for (const auto& s : shipped_scenarios()) known += (known.empty() ? "" : ", ") + s;
@@ -1167,20 +1251,7 @@ Scenario load_scenario(const std::string& name_or_path) {
                                             ")");
     }
   }
-  // Checked before reading: a scenario is a regular file of bounded size. The is_regular_file
-  // above follows the path, so the size is that of what will be opened.
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) throw ScenarioError(path.string(), "cannot be read");
-  if (size > limits::kMaxTextBytes)
-    throw ScenarioError(path.string(), "has " + std::to_string(size) +
-                                           " bytes, more than the limit of " +
-                                           std::to_string(limits::kMaxTextBytes));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path.string(), "cannot be read");
-  std::string text(static_cast<std::size_t>(size), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(size));
-  text.resize(static_cast<std::size_t>(in.gcount()));
+  const std::string text = read_scenario_file(path);
   return parse_scenario(text, path.string(), FileAccess::resolve);
 }
 

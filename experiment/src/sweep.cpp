@@ -6,11 +6,13 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "cdlab/config/controllers.hpp"
+#include "cdlab/config/scenario_keys.hpp"
 #include "cdlab/controllers/builtin.hpp"
 
 namespace cdlab::experiment {
@@ -188,6 +190,34 @@ void write_default_constraint_sets(toml::table& root, const config::Scenario& ba
   root.insert("constraint_sets", std::move(sets));
 }
 
+// Whether --set may sweep the key is the key's declaration's (config/scenario_keys.hpp): only
+// numeric keys declared sweepable. A controller's own setting (controllers.NAME.KEY with a key
+// the run does not declare) is the controller's to validate, numeric or not.
+void refuse_unsweepable(const std::vector<KeyPart>& parts, const std::string& key,
+                        const std::string& flag, const std::string& with_values) {
+  std::vector<std::string> segments;
+  for (const KeyPart& p : parts) segments.push_back(p.indices.empty() ? p.name : p.name + "[]");
+  const config::KeyDecl* decl = config::find_key(segments);
+  if (decl == nullptr) {
+    if (parts.front().name == "controllers" && parts.size() == 3 && parts[2].indices.empty())
+      return;
+    throw std::invalid_argument(with_values + ": " + key +
+                                " is not a setting of the scenario or its defaults (no such key "
+                                "in docs/SCENARIO.md)");
+  }
+  if (decl->sweepable) return;
+  if (!decl->sweep_note.empty())
+    throw std::invalid_argument(flag + ": " + std::string(decl->sweep_note));
+  static const std::map<config::KeyType, std::string> kinds = {
+      {config::KeyType::boolean, "true/false"}, {config::KeyType::string, "a string"},
+      {config::KeyType::numbers, "an array"},   {config::KeyType::matrix, "an array"},
+      {config::KeyType::indices, "an array"},   {config::KeyType::index_lists, "an array"},
+      {config::KeyType::strings, "an array"},   {config::KeyType::number, "a number"},
+      {config::KeyType::integer, "an integer"}};
+  throw std::invalid_argument(with_values + ": " + key + " is " + kinds.at(decl->type) +
+                              " in the scenario, not a number: --set takes numeric settings only");
+}
+
 bool key_covers(const std::string& key, const std::string& error_key) {
   return !error_key.empty() &&
          (error_key == key ||
@@ -244,14 +274,6 @@ Sweep::Sweep(const config::Scenario& base, std::vector<SweepSetting> sets)
                                   " combinations of values");
     const auto parts = parse_key(sets_[a].key, flag);
     const std::string& top = parts.front().name;
-    if (top == "paper")
-      throw std::invalid_argument(flag +
-                                  ": the paper's numbers are printed beside ours, never "
-                                  "used to compute anything");
-    if (sets_[a].key == "run.seed")
-      throw std::invalid_argument(flag +
-                                  ": the seeds of a study are --first-seed .. --first-seed "
-                                  "+ --runs - 1 (run.seed is cdlab run's default only)");
     if (top == "controllers" && parts.size() >= 2 && parts[1].indices.empty() &&
         !base_.controllers.count(parts[1].name)) {
       std::string known;
@@ -259,6 +281,13 @@ Sweep::Sweep(const config::Scenario& base, std::vector<SweepSetting> sets)
       throw std::invalid_argument(flag + ": no controller instance " + shown(parts[1].name) +
                                   " in scenario " + base_.name + " (instances: " + known + ")");
     }
+    std::string with_values = "--set " + sets_[a].key;
+    with_values += '=';
+    for (std::size_t v = 0; v < sets_[a].values.size(); ++v) {
+      if (v > 0) with_values += ',';
+      with_values += sets_[a].values[v].text;
+    }
+    refuse_unsweepable(parts, sets_[a].key, flag, with_values);
   }
   base_toml_ = base_.source;
   // Every combination is built and validated now: a bad value fails before a seed runs.

@@ -371,10 +371,16 @@ TEST(StudiesSet, DefaultConstraintSetsCanBeSwept) {
   text.erase(from, to - from);
   const auto bare = config::parse_scenario(text, "bare");
   ASSERT_EQ(bare.constraint_sets.size(), 2u);
-  const experiment::Sweep sw(bare, sets({"constraint_sets.CS-1.u_max=0.5"}));
+  const experiment::Sweep sw(bare, sets({"constraint_sets.CS-1.u_max=1.5"}));
   const auto v = sw.variant(0);
-  EXPECT_EQ(v.constraint_set("CS-1").u_max, 0.5);
+  EXPECT_EQ(v.constraint_set("CS-1").u_max, 1.5);
   EXPECT_EQ(v.constraint_set("CS-1").u_min, core::ConstraintSet::cs1(true).u_min);
   EXPECT_EQ(v.constraint_set("CS-2").u_max, core::ConstraintSet::cs2(true).u_max);
   EXPECT_EQ(v.constraint_set("CS-2").bend_limit, core::ConstraintSet::cs2(true).bend_limit);
+  // A limit below the identification's bump (alpha = 1 in CS-1) is a scenario the identifier
+  // refuses at run time, so the sweep refuses it up front, naming the bump.
+  EXPECT_NE(error_of([&] {
+              experiment::Sweep(bare, sets({"constraint_sets.CS-1.u_max=0.5"}));
+            }).find("identification.alpha: a bump of 1 in test 0 breaks the min-max limits"),
+            std::string::npos);
 }

@@ -1,10 +1,10 @@
 #pragma once
 // A scenario: every number of one experiment (docs/DESIGN.md §7, the key reference
 // docs/SCENARIO.md), loaded from TOML and validated up front. The defaults below are the
-// declarations' (scenario_keys.hpp). Errors name the key and the problem ("plant.n: must be an integer in 2..2000, got -3").
-// Components receive the scenario's text in the Control reset, so a component on another
-// host needs no copy of the file; that text is self-contained (a matrix file is inlined) and a
-// component never opens a file a message names.
+// declarations' (scenario_keys.hpp). Errors name the key and the problem ("plant.n: must be an
+// integer in 2..2000, got -3"). Components receive the scenario's text in the Control reset, so a
+// component on another host needs no copy of the file; that text is self-contained (a matrix file
+// is inlined) and a component never opens a file a message names.
 
 #include <Eigen/Dense>
 #include <cstddef>
@@ -77,12 +77,12 @@ class ScenarioError : public std::runtime_error {
 struct PlantSection {
   int n = static_cast<int>(keys::plant_n.default_number);  ///< actuators = sensors
   core::StructureKind structure = core::StructureKind::circulant;
-  Eigen::VectorXd parameters;    ///< true c (circulant/toeplitz)
-  Eigen::MatrixXd matrix;        ///< general structure: the true G (plant.matrix or matrix_file)
-  std::string matrix_file;       ///< as written in the scenario read from disk (else empty)
-  double tau = keys::plant_tau.default_number;                  ///< time constant
-  double theta = keys::plant_theta.default_number;              ///< transport delay
-  double sample_time = keys::plant_sample_time.default_number;  ///< Ts
+  Eigen::VectorXd parameters;  ///< true c (circulant/toeplitz)
+  Eigen::MatrixXd matrix;      ///< general structure: the true G (plant.matrix or matrix_file)
+  std::string matrix_file;     ///< as written in the scenario read from disk (else empty)
+  double tau = keys::plant_tau.default_number;                        ///< time constant
+  double theta = keys::plant_theta.default_number;                    ///< transport delay
+  double sample_time = keys::plant_sample_time.default_number;        ///< Ts
   double noise_variance = keys::plant_noise_variance.default_number;  ///< sigma_v^2
   /// What CVODE integrates: "full_state" (the n lanes) or "modal" (the scalar mode every lane
   /// shares, exact for this plant's common tau; docs/DESIGN.md §3).
@@ -92,13 +92,14 @@ struct PlantSection {
 };
 
 struct DisturbanceSection {
-  std::string kind{keys::choices::disturbance[0]};  ///< "periodic-ar1", "flat-ar1" or "none"
+  std::string kind{keys::choices::disturbance[0]};        ///< "periodic-ar1", "flat-ar1" or "none"
   double rho = keys::disturbance_rho.default_number;      ///< neighbour correlation rho_d
   double sigma = keys::disturbance_sigma.default_number;  ///< scale sigma_d
 };
 
 struct IdentificationSection {
-  std::string mode{default_string(keys::id_mode)};  ///< "bump": run bump tests; "given": use `parameters`
+  std::string mode{
+      default_string(keys::id_mode)};  ///< "bump": run bump tests; "given": use `parameters`
   int tests = static_cast<int>(keys::id_tests.default_number);  ///< bump tests
   std::vector<int> actuators;  ///< 0-based actuators stepped together in each test
   /// Per test, the actuators it steps (empty: every test steps `actuators`); a general plant
@@ -124,7 +125,10 @@ struct ControllerSpec {
   std::string command;            ///< external executable (empty: the built-in node)
   std::vector<std::string> args;  ///< extra arguments of the external executable
   int strength = static_cast<int>(keys::ctl_strength.default_number);  ///< ownership strength
-  core::SettingsTable settings;   ///< every other key of the table: the controller's own
+  core::SettingsTable settings;  ///< every other key of the table: the controller's own
+  /// No [controllers.NAME] table in the scenario: an arm named the instance, and it is the
+  /// built-in kind of that name with its defaults.
+  bool implicit = false;
   bool external() const { return !command.empty(); }
 };
 

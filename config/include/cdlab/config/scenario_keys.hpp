@@ -37,7 +37,7 @@ enum class KeyType {
 /// products of two stay below 1e100. No sheet process comes near either end.
 namespace bounds {
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
-inline constexpr double kMaxMagnitude = 1e50;  ///< gains, noise variance, disturbance, alpha
+inline constexpr double kMaxMagnitude = 1e50;   ///< gains, noise variance, disturbance, alpha
 inline constexpr double kMinMagnitude = 1e-50;  ///< bend limit, the bump size alpha uses
 inline constexpr double kMaxLimit = 1e100;      ///< |u_min|, |u_max|, bend_limit (the limiter's)
 /// Times (tau, theta, sample_time, wait) in the scenario's unit: 1e-9 .. 1e9 covers
@@ -92,8 +92,9 @@ struct KeyDecl {
 /// is described, not a string).
 constexpr std::string_view default_string(const KeyDecl& k) {
   const std::string_view t = k.default_text;
-  return t.size() >= 2 && t.front() == '"' && t.back() == '"' ? t.substr(1, t.size() - 2)
-                                                              : std::string_view{};
+  if (t.size() < 2 || t.front() != '"' || t.back() != '"') return {};
+  const std::string_view inner = t.substr(1, t.size() - 2);
+  return inner.find('"') == std::string_view::npos ? inner : std::string_view{};
 }
 
 /// A table of the format. `path` as for keys; `named` tables ("constraint_sets.<name>") are
