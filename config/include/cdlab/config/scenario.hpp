@@ -22,36 +22,7 @@
 
 namespace cdlab::config {
 
-/// Upper limits of a scenario (docs/DESIGN.md §7 "Limits"). They keep one run's memory to
-/// about a GiB and every count inside the type it is stored in; the values are far above the
-/// paper's scenarios and allow the 1000-lane ones.
-namespace limits {
-inline constexpr long long kMaxLanes = 2000;                          ///< plant.n
-inline constexpr std::size_t kMaxTextBytes = std::size_t{128} << 20;  ///< scenario text
-inline constexpr long long kMaxDelaySamples = 100000;                 ///< ceil(theta / Ts)
-inline constexpr long long kMaxArmSamples = 10000000;                 ///< round(duration / Ts)
-/// Values buffered per lane and sample: the delay line (n x (delay + 2)) and the bump tests'
-/// step responses (tests x (wait samples + 1) x n), each.
-inline constexpr double kMaxBufferedValues = 2e7;
-/// Samples per arm a run keeps for its figures at most (experiment::ArmRecorder thins longer
-/// arms to this many).
-inline constexpr long long kKeptSeriesSamples = 16384;
-/// arms x min(samples per arm, kKeptSeriesSamples) x n: the values a run keeps for its report
-/// (y and u of each kept sample).
-inline constexpr double kMaxRecordedValues = 5e7;
-/// Parameters least squares identifies (general: n^2); its covariance is m x m.
-inline constexpr long long kMaxIdentifiedParameters = 2000;
-/// Entries of the least-squares regressor, (n x tests x scans_per_test) x m.
-inline constexpr double kMaxRegressorValues = 2e7;
-inline constexpr long long kMaxBumpTests = 1000;    ///< identification.tests
-inline constexpr long long kMaxScansPerTest = 100;  ///< identification.scans_per_test
-inline constexpr std::size_t kMaxArms = 64;         ///< [[arms]]
-inline constexpr std::size_t kMaxSwapsPerArm = 64;  ///< arms[i].swaps
-inline constexpr std::size_t kMaxControllers = 32;  ///< controller instances (one process each)
-inline constexpr std::size_t kMaxConstraintSets = 32;
-inline constexpr std::size_t kMaxNameLength = 64;  ///< scenario, arm and constraint set names
-inline constexpr long long kMaxWaitReaders = 64;   ///< run.wait_readers, --wait-readers
-}  // namespace limits
+// The limits of a scenario (config::limits) are in scenario_keys.hpp beside the key bounds.
 
 /// Whether parse_scenario may read the file plant.matrix_file names (docs/DESIGN.md §7).
 enum class FileAccess {

@@ -10,6 +10,7 @@
 // controllers and constraint sets, the limits::* sizes) are explicit checks in scenario.cpp
 // after the per-key pass; they name the key too.
 
+#include <cstddef>
 #include <limits>
 #include <span>
 #include <string>
@@ -29,6 +30,37 @@ enum class KeyType {
   index_lists,  ///< an array of arrays of 0-based actuator indices
   strings,      ///< an array of strings
 };
+
+/// Upper limits of a scenario (docs/DESIGN.md §7 "Limits"). They keep one run's memory to
+/// about a GiB and every count inside the type it is stored in; the values are far above the
+/// paper's scenarios and allow the 1000-lane ones.
+namespace limits {
+inline constexpr long long kMaxLanes = 2000;                          ///< plant.n
+inline constexpr std::size_t kMaxTextBytes = std::size_t{128} << 20;  ///< scenario text
+inline constexpr long long kMaxDelaySamples = 100000;                 ///< ceil(theta / Ts)
+inline constexpr long long kMaxArmSamples = 10000000;                 ///< round(duration / Ts)
+/// Values buffered per lane and sample: the delay line (n x (delay + 2)) and the bump tests'
+/// step responses (tests x (wait samples + 1) x n), each.
+inline constexpr double kMaxBufferedValues = 2e7;
+/// Samples per arm a run keeps for its figures at most (experiment::ArmRecorder thins longer
+/// arms to this many).
+inline constexpr long long kKeptSeriesSamples = 16384;
+/// arms x min(samples per arm, kKeptSeriesSamples) x n: the values a run keeps for its report
+/// (y and u of each kept sample).
+inline constexpr double kMaxRecordedValues = 5e7;
+/// Parameters least squares identifies (general: n^2); its covariance is m x m.
+inline constexpr long long kMaxIdentifiedParameters = 2000;
+/// Entries of the least-squares regressor, (n x tests x scans_per_test) x m.
+inline constexpr double kMaxRegressorValues = 2e7;
+inline constexpr long long kMaxBumpTests = 1000;    ///< identification.tests
+inline constexpr long long kMaxScansPerTest = 100;  ///< identification.scans_per_test
+inline constexpr std::size_t kMaxArms = 64;         ///< [[arms]]
+inline constexpr std::size_t kMaxSwapsPerArm = 64;  ///< arms[i].swaps
+inline constexpr std::size_t kMaxControllers = 32;  ///< controller instances (one process each)
+inline constexpr std::size_t kMaxConstraintSets = 32;
+inline constexpr std::size_t kMaxNameLength = 64;  ///< scenario, arm and constraint set names
+inline constexpr long long kMaxWaitReaders = 64;   ///< run.wait_readers, --wait-readers
+}  // namespace limits
 
 /// Magnitudes of the scenario's values (docs/SCENARIO.md "Bounds"). The identified model and a
 /// controller's design refuse magnitudes beyond 1e100 (core::ProcessModel::kMaxMagnitude); a
@@ -133,7 +165,7 @@ inline constexpr KeyDecl scenario_description{.path = "scenario.description", .t
 // ---- [plant]
 inline constexpr KeyDecl plant_n{.path = "plant.n", .type = integer,
     .doc = "Actuators = sensors (lanes) across the sheet.", .default_number = 5, .lo = 2,
-    .hi = 2000, .unit = "lanes", .required = true, .sweepable = true};
+    .hi = limits::kMaxLanes, .unit = "lanes", .required = true, .sweepable = true};
 inline constexpr KeyDecl plant_structure{.path = "plant.structure", .type = string,
     .doc = "Structure of the true gain matrix G.", .default_text = "\"circulant\"",
     .choices = choices::structure};
@@ -182,8 +214,9 @@ inline constexpr KeyDecl cs_u_max{.path = "constraint_sets.<name>.u_max", .type 
 inline constexpr KeyDecl cs_bend_limit{.path = "constraint_sets.<name>.bend_limit",
     .type = number, .doc = "Largest bending moment |u_{i-1} - 2 u_i + u_{i+1}|.",
     .lo = bounds::kMinMagnitude, .hi = bounds::kMaxLimit,
-    .lo_note = "smaller bump tests drown in any noise", .hi_note = "the plant's limiter refuses "
-    "more", .unit = "actuator units", .required = true, .sweepable = true};
+    .lo_note = "no actuator bends that little; a bump it allows would be smaller still",
+    .hi_note = "the plant's limiter refuses more", .unit = "actuator units", .required = true,
+    .sweepable = true};
 inline constexpr KeyDecl cs_periodic{.path = "constraint_sets.<name>.periodic", .type = boolean,
     .doc = "Bending rows wrap around (a circular die).", .default_text = "true for a circulant "
     "plant, else false"};
@@ -207,7 +240,8 @@ inline constexpr KeyDecl id_mode{.path = "identification.mode", .type = string,
     .doc = "bump: run bump tests; given: use identification.parameters and gain_radius.",
     .default_text = "\"bump\"", .choices = choices::identification_mode};
 inline constexpr KeyDecl id_tests{.path = "identification.tests", .type = integer,
-    .doc = "Bump tests.", .default_text = "5", .default_number = 5, .lo = 1, .hi = 1000,
+    .doc = "Bump tests.", .default_text = "5", .default_number = 5, .lo = 1,
+    .hi = limits::kMaxBumpTests,
     .sweepable = true};
 inline constexpr KeyDecl id_actuators{.path = "identification.actuators", .type = indices,
     .doc = "0-based actuators every test steps together.", .default_text = "[n / 2]"};
@@ -223,7 +257,7 @@ inline constexpr KeyDecl id_wait{.path = "identification.wait", .type = number,
     .default_number = 0.0, .lo = 0, .hi = bounds::kMaxTime, .unit = kTime, .sweepable = true};
 inline constexpr KeyDecl id_scans_per_test{.path = "identification.scans_per_test",
     .type = integer, .doc = "Steady-state scans per test (the paper: 1).", .default_text = "1",
-    .default_number = 1, .lo = 1, .hi = 100, .sweepable = true};
+    .default_number = 1, .lo = 1, .hi = limits::kMaxScansPerTest, .sweepable = true};
 inline constexpr KeyDecl id_estimate_variance{.path = "identification.estimate_variance",
     .type = boolean, .doc = "Estimate the noise variance from the residuals (Student-t).",
     .default_text = "false", .default_number = 0};
@@ -282,7 +316,8 @@ inline constexpr KeyDecl run_seed{.path = "run.seed", .type = integer,
                   "is cdlab run's default only)"};
 inline constexpr KeyDecl run_wait_readers{.path = "run.wait_readers", .type = integer,
     .doc = "cdlab run waits for this many outside readers of Profile and AppliedInput "
-           "(docs/INTEROP.md).", .default_text = "0", .default_number = 0, .lo = 0, .hi = 64,
+           "(docs/INTEROP.md).", .default_text = "0", .default_number = 0, .lo = 0,
+    .hi = limits::kMaxWaitReaders,
     .unit = "readers", .sweep_note = "the start gate of cdlab run; a study has none"};
 inline constexpr KeyDecl run_wait_readers_timeout{.path = "run.wait_readers_timeout",
     .type = number, .doc = "Seconds the start gate waits before the run fails.",
