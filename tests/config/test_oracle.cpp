@@ -184,7 +184,8 @@ matrix = [[1.0, 0.3, 0.0, 0.1],
           [0.2, 0.9, 0.4, 0.0],
           [0.0, 0.1, 1.1, 0.5],
           [0.3, 0.0, 0.2, 0.8]]
-)") + "[identification]\ntests = 4\nactuators_per_test = [[0], [1], [2], [3]]\n" + kTwoArms,
+)") + "[identification]\ntests = 4\nactuators_per_test = [[0], [1], [2], [3]]\n" +
+                                        kTwoArms,
                                     "t.toml");
   Eigen::MatrixXd g(4, 4);
   g << 1.0, 0.3, 0.0, 0.1, 0.2, 0.9, 0.4, 0.0, 0.0, 0.1, 1.1, 0.5, 0.3, 0.0, 0.2, 0.8;
