@@ -664,6 +664,7 @@ void parse_plant(const toml::table& root, Scenario& s, const std::string& origin
   p.noise_variance = read_number(pt, plant_noise_variance, "plant");
   p.integration =
       read_string(pt, plant_integration, "plant", std::string(default_string(plant_integration)));
+  p.cvode_max_steps = static_cast<long>(read_integer(pt, plant_cvode_max_steps, "plant"));
 }
 
 void parse_constraint_sets(const toml::table& root, Scenario& s) {
@@ -1040,10 +1041,13 @@ void check_bump_size(const Scenario& s) {
               ", got " + fmt(id.alpha));
   for (int t = 0; t < id.tests; ++t) {
     const core::ConstraintCheck c = core::check_constraints(id.alpha * pattern(t), cs);
-    require(c.satisfied(), "identification.alpha",
-            "a bump of " + fmt(id.alpha) + " in test " + std::to_string(t) + " breaks the " +
-                (c.minmax_violations > 0 ? "min-max limits" : "bending limit") + where +
-                "; the largest allowed is " + fmt(largest) + " (0 picks it)");
+    require(
+        c.satisfied(), "identification.alpha",
+        "a bump of " + fmt(id.alpha) + " in test " + std::to_string(t) + " breaks the " +
+            (c.minmax_violations > 0
+                 ? "min-max limits (u_min = " + fmt(cs.u_min) + ", u_max = " + fmt(cs.u_max) + ")"
+                 : "bending limit (bend_limit = " + fmt(cs.bend_limit) + ")") +
+            where + "; the largest allowed is " + fmt(largest) + " (0 picks it)");
   }
 }
 

@@ -11,8 +11,10 @@ using namespace keys;
 // a closed table.
 constexpr const KeyDecl* kScenario[] = {&scenario_name, &scenario_description};
 constexpr const KeyDecl* kPlant[] = {
-    &plant_n,   &plant_structure, &plant_parameters,  &plant_matrix,         &plant_matrix_file,
-    &plant_tau, &plant_theta,     &plant_sample_time, &plant_noise_variance, &plant_integration};
+    &plant_n,           &plant_structure,      &plant_parameters,
+    &plant_matrix,      &plant_matrix_file,    &plant_tau,
+    &plant_theta,       &plant_sample_time,    &plant_noise_variance,
+    &plant_integration, &plant_cvode_max_steps};
 constexpr const KeyDecl* kConstraintSet[] = {&cs_u_min, &cs_u_max, &cs_bend_limit, &cs_periodic};
 constexpr const KeyDecl* kDisturbance[] = {&disturbance_kind, &disturbance_rho, &disturbance_sigma};
 constexpr const KeyDecl* kIdentification[] = {

@@ -56,12 +56,11 @@ double unix_now() {
 /// A 5x5 scenario with the given model (no identification; `bump`: bump tests), one
 /// controller instance svd and
 /// one arm of `duration` time units (Ts = 0.1). A long one runs for minutes: the tests end it.
-std::string scenario(const std::string& name, double duration, const std::string& tau = "1.0",
+std::string scenario(const std::string& name, double duration, const std::string& plant_extra = "",
                      bool bump = false) {
   return "[scenario]\nname = \"" + name +
-         "\"\n\n[plant]\nn = 5\nstructure = \"circulant\"\nparameters = [1.0, 0.9, 0.7]\n"
-         "tau = " +
-         tau +
+         "\"\n\n[plant]\nn = 5\nstructure = \"circulant\"\nparameters = [1.0, 0.9, 0.7]\n" +
+         plant_extra + "tau = 1.0" +
          "\ntheta = 1.0\nsample_time = 0.1\nnoise_variance = 0.04\n\n"
          "[constraint_sets.CS-1]\nu_min = -1.0\nu_max = 1.0\nbend_limit = 2.0\n\n"
          "[disturbance]\nkind = \"periodic-ar1\"\nrho = 0.8\nsigma = 0.12\n\n" +
@@ -368,14 +367,15 @@ TEST(Supervision, AttachedComponentsGoIdleWhenTheirOrchestratorIsKilled) {
   if (!testing::Test::HasFailure()) fs::remove_all(dir);  // kept for a look otherwise
 }
 
-// A plant whose integrator fails (tau = 1e-310: 1/tau overflows, CVODE's corrector fails; 1e-300
-// does not make it fail) reports one FAULT and stops; the run ends at once, in identification
-// (bump tests; a given model with such a tau is refused by the controllers), with the plant's
-// error and exit code 1, not after --progress-timeout.
+// A plant whose integrator fails (plant.cvode_max_steps = 1: CVODE needs more internal steps
+// for a sample and returns CV_TOO_MUCH_WORK; no valid tau makes it fail, `cdlab check` refuses
+// those that did) reports one FAULT and stops; the run ends at once, in identification (bump
+// tests), with the plant's error and exit code 1, not after --progress-timeout.
 TEST(Supervision, PlantIntegratorFailureEndsRunWithItsError) {
   const int domain = kDomain + 6;
   const fs::path dir = fresh_dir("integrator", "supervision");
-  const fs::path toml = write_file(dir / "tau.toml", scenario("sup-tau", 20.0, "1e-310", true));
+  const fs::path toml =
+      write_file(dir / "steps.toml", scenario("sup-steps", 20.0, "cvode_max_steps = 1\n", true));
   const auto started = Clock::now();
   const int rc = run_cdlab({"run", toml.string(), "--out", (dir / "run").string(), "--domain",
                             std::to_string(domain), "--progress-timeout", "30"},

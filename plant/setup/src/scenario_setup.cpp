@@ -34,6 +34,7 @@ PlantSettings scenario_plant_settings(const config::Scenario& s,
   p.noise_sigma = std::sqrt(s.plant.noise_variance);
   p.integration =
       s.plant.integration == "modal" ? PlantIntegration::modal : PlantIntegration::full_state;
+  p.cvode.max_steps = s.plant.cvode_max_steps;
   p.constraints = s.constraint_set(constraint_set);
   return p;
 }

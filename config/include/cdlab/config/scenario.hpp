@@ -58,6 +58,8 @@ struct PlantSection {
   /// What CVODE integrates: "full_state" (the n lanes) or "modal" (the scalar mode every lane
   /// shares, exact for this plant's common tau; docs/DESIGN.md §3).
   std::string integration{default_string(keys::plant_integration)};
+  /// CVODE's internal steps per sample at most (full-state and modal integration alike).
+  long cvode_max_steps = static_cast<long>(keys::plant_cvode_max_steps.default_number);
   /// True G of the scenario.
   Eigen::MatrixXd true_matrix() const;
 };

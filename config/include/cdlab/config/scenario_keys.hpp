@@ -201,6 +201,12 @@ inline constexpr KeyDecl plant_integration{.path = "plant.integration", .type = 
     .doc = "What CVODE integrates: the n lanes, or the one mode they share (docs/DESIGN.md §3).",
     .default_text = "\"full_state\"", .choices = choices::integration};
 
+inline constexpr KeyDecl plant_cvode_max_steps{.path = "plant.cvode_max_steps", .type = integer,
+    .doc = "CVODE's internal steps per sample at most (CVodeSetMaxNumSteps); too few and the "
+           "integration fails (CV_TOO_MUCH_WORK), which ends the run with the plant's error.",
+    .default_text = "100000", .default_number = 100000, .lo = 1, .hi = 10000000,
+    .unit = "steps"};
+
 // ---- [constraint_sets.NAME]
 inline constexpr KeyDecl cs_u_min{.path = "constraint_sets.<name>.u_min", .type = number,
     .doc = "Lower actuator limit (<= 0: u = 0 must be allowed).", .lo = -bounds::kMaxLimit,
