@@ -13,7 +13,8 @@ add_library(cdlab_core STATIC
   src/design_report.cpp
   src/controller_registry.cpp
   src/seed.cpp
-  src/text_format.cpp)
+  src/text_format.cpp
+  src/ownership_timeline.cpp)
 target_include_directories(cdlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_core PUBLIC Eigen3::Eigen PRIVATE PkgConfig::FFTW3 Boost::headers cdlab_options)
 set_target_properties(cdlab_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

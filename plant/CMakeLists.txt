@@ -12,7 +12,6 @@ add_library(cdlab_plant STATIC
   src/modal_propagator.cpp
   src/plant_simulator.cpp
   src/plant_lifecycle.cpp
-  src/ownership_timeline.cpp
   src/command_guard.cpp)
 target_include_directories(cdlab_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cdlab_plant

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <stdexcept>
 
 namespace cdlab::dds {
 
@@ -10,7 +9,6 @@ CommandWriter::CommandWriter(Participant& participant, const std::string& contro
                              std::int32_t ownership_strength)
     : writer_(participant, ownership_strength), id_(controller_id) {
   assign_string(command_->controller_id, controller_id);
-  switches_.reserve(kMaxSwitches);
 }
 
 CommandWriter::~CommandWriter() {
@@ -25,50 +23,21 @@ void CommandWriter::reset(const std::string& run_id, int n) {
   release();
   assign_string(command_->run_id, run_id);
   reserve(command_->u, static_cast<std::uint32_t>(std::max(n, 0)));
-  switches_.clear();
+  timeline_.clear();
   answered_ = false;
   last_k_ = 0;
 }
 
-void CommandWriter::set(unsigned long long at, bool on) {
-  auto it = std::lower_bound(switches_.begin(), switches_.end(), at,
-                             [](const Switch& s, unsigned long long k) { return s.at < k; });
-  if (it != switches_.end() && it->at == at) {
-    it->on = on;
-    return;
-  }
-  if (switches_.size() >= kMaxSwitches)
-    throw std::length_error("more than " + std::to_string(kMaxSwitches) +
-                            " ownership switches in one arm");
-  switches_.insert(it, Switch{at, on});
-}
-
-void CommandWriter::activate(unsigned long long at) { set(at, true); }
+void CommandWriter::activate(unsigned long long at) { timeline_.set(id_, at, true); }
 
 void CommandWriter::deactivate(unsigned long long at) {
-  set(at, false);
+  timeline_.set(id_, at, false);
   if (answered_ && last_k_ + 1 >= at) release();
 }
 
 void CommandWriter::stop() {
-  switches_.clear();
+  timeline_.clear();
   release();
-}
-
-bool CommandWriter::owns(unsigned long long k) const {
-  bool on = false;
-  for (const auto& s : switches_) {
-    if (s.at > k) break;
-    on = s.on;
-  }
-  return on;
-}
-
-bool CommandWriter::owns_from(unsigned long long k) const {
-  if (owns(k)) return true;
-  for (const auto& s : switches_)
-    if (s.at > k && s.on) return true;
-  return false;
 }
 
 void CommandWriter::resend() {

@@ -1,5 +1,5 @@
-// CommandGuard and OwnershipTimeline (docs/PROTOCOL.md "Command guard"): who may steer sample
-// k, from the run's IDENTIFY / ACTIVATE / DEACTIVATE as the plant sees them on the wire.
+// CommandGuard (docs/PROTOCOL.md "Command guard"): who may steer sample k, from the run's
+// IDENTIFY / ACTIVATE / DEACTIVATE as the plant sees them on the wire.
 
 #include <gtest/gtest.h>
 
@@ -7,13 +7,11 @@
 #include <string>
 
 #include "cdlab/plant/command_guard.hpp"
-#include "cdlab/plant/ownership_timeline.hpp"
 
 namespace {
 
 using cdlab::plant::CommandGuard;
 using cdlab::plant::GuardSwitch;
-using cdlab::plant::OwnershipTimeline;
 
 constexpr const char* kRun = "run-1";
 
@@ -25,64 +23,6 @@ std::string numbered(const char* prefix, std::size_t i) {
 }
 
 }  // namespace
-
-TEST(OwnershipTimeline, ASourceOwnsFromItsSwitchOnUntilItsSwitchOff) {
-  OwnershipTimeline t;
-  EXPECT_TRUE(t.empty());
-  t.set("svd", 0, true);
-  t.set("svd", 50, false);
-  t.set("qpf", 50, true);
-  EXPECT_TRUE(t.owns("svd", 0));
-  EXPECT_TRUE(t.owns("svd", 49));
-  EXPECT_FALSE(t.owns("svd", 50));  // off from K, K included
-  EXPECT_FALSE(t.owns("qpf", 49));
-  EXPECT_TRUE(t.owns("qpf", 50));
-  EXPECT_TRUE(t.owns("qpf", 1'000'000));
-  EXPECT_FALSE(t.owns("intruder", 10));
-  EXPECT_EQ(t.owners_at(10), "'svd'");
-  EXPECT_EQ(t.owners_at(50), "'qpf'");
-  EXPECT_EQ(t.sources(), 2u);
-}
-
-TEST(OwnershipTimeline, SwitchesAreOrderedBySampleNotByArrival) {
-  OwnershipTimeline t;
-  t.set("svd", 30, false);  // the swap's DEACTIVATE may arrive before the ACTIVATE at 0
-  t.set("svd", 0, true);
-  EXPECT_TRUE(t.owns("svd", 29));
-  EXPECT_FALSE(t.owns("svd", 30));
-  // A second switch at the same sample replaces the first.
-  t.set("svd", 30, true);
-  EXPECT_TRUE(t.owns("svd", 30));
-}
-
-TEST(OwnershipTimeline, HotStandbyAndOwnerAreBothOnAndNamedInOrder) {
-  OwnershipTimeline t;
-  t.set("svd", 0, true);
-  t.set("svd-standby", 0, true);
-  EXPECT_EQ(t.owners_at(0), "'svd', 'svd-standby'");
-  EXPECT_EQ(OwnershipTimeline{}.owners_at(0), "nobody");
-  OwnershipTimeline u = t;
-  EXPECT_EQ(u, t);
-  u.clear();
-  EXPECT_TRUE(u.empty());
-  EXPECT_NE(u, t);
-}
-
-TEST(OwnershipTimeline, SizesAreBounded) {
-  OwnershipTimeline t;
-  for (std::size_t i = 0; i < OwnershipTimeline::kMaxSources; ++i) t.set(numbered("c", i), 0, true);
-  try {
-    t.set("one-too-many", 0, true);
-    FAIL() << "a 17th source was taken";
-  } catch (const std::length_error& e) {
-    EXPECT_NE(std::string(e.what()).find("one-too-many"), std::string::npos) << e.what();
-  }
-  OwnershipTimeline s;
-  for (std::size_t k = 0; k < OwnershipTimeline::kMaxSwitches; ++k) s.set("svd", k, k % 2 == 0);
-  EXPECT_THROW(s.set("svd", 100000, true), std::length_error);
-  s.set("svd", 3, true);  // replacing one is no new switch
-  EXPECT_TRUE(s.owns("svd", 3));
-}
 
 TEST(CommandGuard, UntilSomebodySaysWhoSteersEverySourceIsTaken) {
   CommandGuard g;

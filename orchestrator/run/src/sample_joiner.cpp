@@ -35,8 +35,10 @@ void SampleJoiner::begin_arm(const std::string& label, long long samples,
   samples_ = samples;
 }
 
-void SampleJoiner::expect_swap(long long k, const std::string& controller) {
-  swaps_[k] = controller;
+void SampleJoiner::expect_swap(long long k, const std::string& from, const std::string& to) {
+  const auto at = static_cast<unsigned long long>(k);
+  if (!from.empty()) swaps_.set(from, at, false);
+  swaps_.set(to, at, true);
 }
 
 void SampleJoiner::note_progress() { last_progress_ = last_applied_progress_ = Clock::now(); }
@@ -116,13 +118,13 @@ void SampleJoiner::flush() {
     const Pending& s = it->second;
     recorder_->add(next_k_, s.t, s.y_clean, s.command, s.applied);
     // A swap takes effect at its sample: who actually drove the plant there.
-    const auto sw = swaps_.find(next_k_);
-    if (sw != swaps_.end()) {
-      const bool ok = s.controller == sw->second;
-      const std::string detail = "to " + sw->second + " at k = " + std::to_string(next_k_) +
+    const std::string to(swaps_.switched_on_at(static_cast<unsigned long long>(next_k_)));
+    if (!to.empty()) {
+      const bool ok = s.controller == to;
+      const std::string detail = "to " + to + " at k = " + std::to_string(next_k_) +
                                  ": sample applied from " + s.controller +
                                  (ok ? "" : " (NOT the incoming controller)");
-      recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail, sw->second});
+      recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail, to});
       record_.arm_event(label_, recorder_->events().back());
       record_.event(label_, next_k_, s.t, "swap-applied", detail);
     }

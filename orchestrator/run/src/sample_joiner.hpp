@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 
+#include "cdlab/core/ownership_timeline.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/experiment/metrics.hpp"
@@ -44,8 +45,8 @@ class SampleJoiner {
   /// The arm's recorder is no longer fed (it is about to be moved or destroyed); samples keep
   /// going into the run record under the arm's label.
   void end_arm() { recorder_ = nullptr; }
-  /// The plant should apply the command of `controller` from sample k on.
-  void expect_swap(long long k, const std::string& controller);
+  /// The plant should apply the command of `to` instead of `from`'s from sample k on.
+  void expect_swap(long long k, const std::string& from, const std::string& to);
   /// The plant was paused on purpose (live swap): progress timers start again.
   void note_progress();
 
@@ -99,7 +100,7 @@ class SampleJoiner {
   Clock::time_point last_progress_{};
   Clock::time_point last_applied_progress_{};
   std::map<long long, Pending> pending_;
-  std::map<long long, std::string> swaps_;
+  core::OwnershipTimeline swaps_;  // the expected swaps: on from K (the arm's start not kept)
 };
 
 }  // namespace cdlab::orchestrator

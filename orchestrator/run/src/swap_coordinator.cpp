@@ -10,6 +10,9 @@
 namespace cdlab::orchestrator {
 using core::join;
 
+// Every instance of a scenario (and the identifier) fits in one arm's timeline.
+static_assert(config::limits::kMaxControllers + 1 <= core::OwnershipTimeline::kMaxSources);
+
 SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop) : s_(s), loop_(loop) {}
 
 const config::ArmSpec& SwapCoordinator::arm() const {
@@ -34,8 +37,8 @@ void SwapCoordinator::begin_arm(std::size_t index) {
   current_ = static_cast<int>(index);
   running_ = false;
   paused_ = false;
-  timeline_.clear();
-  timeline_[0] = arm().controller;
+  owners_.clear();
+  owners_.set(arm().controller, 0, true);
 }
 
 void SwapCoordinator::end_arm() {
@@ -45,9 +48,8 @@ void SwapCoordinator::end_arm() {
 }
 
 std::string SwapCoordinator::in_charge(long long k) const {
-  auto it = timeline_.upper_bound(k);
-  if (it == timeline_.begin()) return {};
-  return std::prev(it)->second;
+  if (k < 0) return {};
+  return std::string(owners_.owner(static_cast<unsigned long long>(k)));
 }
 
 Reply SwapCoordinator::activate(long long k, const std::string& to) {
@@ -63,16 +65,19 @@ std::string SwapCoordinator::hand_over(long long k, const std::string& to) {
                                .target = outgoing,
                                .at_sample = static_cast<unsigned long long>(k)});
   // A switch after K (scheduled before this swap came) hands the loop on from `to`.
-  const auto next = timeline_.upper_bound(k);
-  if (next != timeline_.end() && next->second != to) {
-    const auto later = loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE,
-                                   .target = to,
-                                   .at_sample = static_cast<unsigned long long>(next->first)});
-    loop_.await(later, {to}, "DEACTIVATE at sample " + std::to_string(next->first));
+  const auto next = owners_.next_switch_after(static_cast<unsigned long long>(k));
+  const bool hand_on = next.has_value() && owners_.owner(*next) != to;
+  if (hand_on) {
+    const auto later =
+        loop_.send({.verb = cdlab_msg_CONTROL_DEACTIVATE, .target = to, .at_sample = *next});
+    loop_.await(later, {to}, "DEACTIVATE at sample " + std::to_string(*next));
   }
   loop_.await(off, {outgoing}, "DEACTIVATE at sample " + std::to_string(k));
-  timeline_[k] = to;
-  loop_.samples().expect_swap(k, to);
+  const auto at = static_cast<unsigned long long>(k);
+  if (!outgoing.empty()) owners_.set(outgoing, at, false);
+  owners_.set(to, at, true);
+  if (hand_on) owners_.set(to, *next, false);
+  loop_.samples().expect_swap(k, outgoing, to);
   return outgoing;
 }
 
@@ -89,7 +94,7 @@ void SwapCoordinator::schedule() {
   for (const auto& [k, to] : planned) {
     const std::string outgoing = in_charge(k - 1);
     if (outgoing == to) {
-      timeline_[k] = to;
+      owners_.set(to, static_cast<unsigned long long>(k), true);  // kept: a later swap sees it
       loop_.record_event(
           a.name, k, static_cast<double>(k) * s_.plant.sample_time, "swap-scheduled",
           "to " + to + " at k = " + std::to_string(k) + ": in charge already, nothing to do");
@@ -291,13 +296,22 @@ SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsig
     if (k >= samples)
       return refuse("arm " + name + " ends before sample " + std::to_string(k) + " (0.." +
                     std::to_string(samples - 1) + ")");
-    if (const auto it = timeline_.find(k); it != timeline_.end()) {
-      if (it->second != to)
-        return refuse("a swap to " + it->second + " is scheduled at sample " + std::to_string(k) +
-                      " of arm " + name + " already; choose another sample");
+    if (const auto there = owners_.switched_on_at(static_cast<unsigned long long>(k));
+        !there.empty()) {
+      if (there != to)
+        return refuse("a swap to " + std::string(there) + " is scheduled at sample " +
+                      std::to_string(k) + " of arm " + name + " already; choose another sample");
       return accepted(k, " (scheduled already)");
     }
-    if (in_charge(k - 1) == to) return accepted(k, " (" + to + " is in charge already)");
+    const std::string owner = in_charge(k - 1);
+    if (owner == to) return accepted(k, " (" + to + " is in charge already)");
+    // A swap adds at most two switches of the incoming and one of the outgoing; the plant's
+    // guard and the command writers keep the same bounded timeline.
+    if (owners_.switches(to) + 2 > core::OwnershipTimeline::kMaxSwitches ||
+        owners_.switches(owner) + 1 > core::OwnershipTimeline::kMaxSwitches)
+      return refuse("arm " + name + " has taken as many swaps as a timeline holds (" +
+                    std::to_string(core::OwnershipTimeline::kMaxSwitches) +
+                    " switches per controller)");
     // Lockstep hand-over: the plant holds Profile K back until both controllers have
     // acknowledged their part, whatever the timing.
     if (!held) {

@@ -1,6 +1,7 @@
 #pragma once
-// Controller swaps (docs/PROTOCOL.md "Swaps"). The arm's timeline says which controller
-// instance owns which samples: its controller from 0, then every swap (K, incoming).
+// Controller swaps (docs/PROTOCOL.md "Swaps"). The arm's core::OwnershipTimeline (the rule the
+// plant's guard and the command writers apply) says which controller instance owns which
+// samples: its controller from 0, then every swap: the incoming on from K, the outgoing off.
 //
 //   scheduled   before an arm's START: the scenario's swaps and the pending requests for the
 //               arm, sorted by K: ACTIVATE the incoming and DEACTIVATE the outgoing (whoever
@@ -27,6 +28,7 @@
 #include <vector>
 
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/core/ownership_timeline.hpp"
 #include "run_loop.hpp"
 
 namespace cdlab::orchestrator {
@@ -86,12 +88,12 @@ class SwapCoordinator {
 
   const config::Scenario& s_;
   RunLoop& loop_;
-  int current_ = -1;                           ///< index of the arm begun last (-1: none yet)
-  bool running_ = false;                       ///< its plant was started and it is not over
-  bool paused_ = false;                        ///< an operator's pause is in force
-  long long pause_k_ = 0;                      ///< ... before this sample
-  int finished_ = 0;                           ///< arms 0 .. finished_ - 1 are over
-  std::map<long long, std::string> timeline_;  ///< the running arm: K -> owner from K
+  int current_ = -1;                ///< index of the arm begun last (-1: none yet)
+  bool running_ = false;            ///< its plant was started and it is not over
+  bool paused_ = false;             ///< an operator's pause is in force
+  long long pause_k_ = 0;           ///< ... before this sample
+  int finished_ = 0;                ///< arms 0 .. finished_ - 1 are over
+  core::OwnershipTimeline owners_;  ///< the running arm's, as sent to its components
   std::map<std::string, std::map<long long, std::string>> pending_;  ///< by arm: K -> incoming
 };
 

@@ -2,10 +2,10 @@
 // The ActuatorCommand side of every command writer (identifier, controllers): which samples
 // it owns, the repeat cache and the hand-over (docs/PROTOCOL.md "Lockstep", "Swaps").
 //
-//   ownership   a timeline of switches: ACTIVATE at K turns ownership on from sample K,
-//               DEACTIVATE at K turns it off from K. owns(k) is the last switch at or before
-//               k (off before the first). A swap A -> B -> A is three switches; nothing is
-//               lost or reordered whatever order the Controls arrive in.
+//   ownership   this writer's source in a core::OwnershipTimeline (the rule the plant's guard
+//               and the orchestrator use too): ACTIVATE at K turns ownership on from sample K,
+//               DEACTIVATE at K turns it off from K. A swap A -> B -> A is three switches;
+//               nothing is lost or reordered whatever order the Controls arrive in.
 //   answering   write(k, u) sends ActuatorCommand{k}; a repeated Profile k gets the same
 //               command again (resend), never a second step.
 //   hand-over   right after answering k, if k + 1 is not owned, the instance is unregistered
@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cdlab/core/ownership_timeline.hpp"
 #include "cdlab/dds/endpoint.hpp"
 
 namespace cdlab::dds {
@@ -24,7 +25,7 @@ namespace cdlab::dds {
 class CommandWriter {
  public:
   /// Switches kept per run (bounded: a run that swaps more often is refused).
-  static constexpr std::size_t kMaxSwitches = 256;
+  static constexpr std::size_t kMaxSwitches = core::OwnershipTimeline::kMaxSwitches;
 
   CommandWriter(Participant& participant, const std::string& controller_id,
                 std::int32_t ownership_strength);
@@ -43,9 +44,9 @@ class CommandWriter {
   /// Everything off (STOP): no sample owned any more, the instance given up.
   void stop();
 
-  bool owns(unsigned long long k) const;
+  bool owns(unsigned long long k) const { return timeline_.owns(id_, k); }
   /// Owns some sample >= k (active now or later).
-  bool owns_from(unsigned long long k) const;
+  bool owns_from(unsigned long long k) const { return timeline_.owns_from(id_, k); }
   /// Sample k was answered already (a repeated Profile): resend() it.
   bool answered(unsigned long long k) const { return answered_ && last_k_ == k; }
   /// Whether k - 1 was answered by this writer (continuity: no bumpless restart needed).
@@ -62,18 +63,13 @@ class CommandWriter {
   const Writer<cdlab_msg_ActuatorCommand>& writer() const { return writer_; }
 
  private:
-  struct Switch {
-    unsigned long long at;
-    bool on;
-  };
   Writer<cdlab_msg_ActuatorCommand> writer_;
   Sample<cdlab_msg_ActuatorCommand> command_;
   std::string id_;
-  std::vector<Switch> switches_;  // sorted by at
+  core::OwnershipTimeline timeline_;  // one source: id_
   bool answered_ = false;
   unsigned long long last_k_ = 0;
   bool registered_ = false;
-  void set(unsigned long long at, bool on);
 };
 
 }  // namespace cdlab::dds

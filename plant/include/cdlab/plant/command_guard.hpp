@@ -12,14 +12,14 @@
 // against an attacker, who writes the activated id or outweighs the owner's strength.
 //
 // Pure: no DDS; the node converts Control and ActuatorCommand samples into these calls.
-// Bounded: the timeline's bounds (OwnershipTimeline), kMaxTallies ids counted by name (the
+// Bounded: the timeline's bounds (core::OwnershipTimeline), kMaxTallies ids counted by name (the
 // rest together), ids cut at kMaxIdLength characters, run ids at kMaxRunIdLength.
 
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "cdlab/plant/ownership_timeline.hpp"
+#include "cdlab/core/ownership_timeline.hpp"
 
 namespace cdlab::plant {
 
@@ -63,7 +63,7 @@ class CommandGuard {
   void clear_tallies();
   /// Somebody said who steers since the last begin().
   bool armed() const { return armed_; }
-  const OwnershipTimeline& timeline() const { return timeline_; }
+  const core::OwnershipTimeline& timeline() const { return timeline_; }
   const std::string& run() const { return run_; }
   /// Commands of `id` may steer sample k.
   bool allows(std::string_view id, unsigned long long k) const;
@@ -84,7 +84,7 @@ class CommandGuard {
   static std::string_view cut(std::string_view id);
 
  private:
-  OwnershipTimeline timeline_;
+  core::OwnershipTimeline timeline_;
   std::string run_;
   unsigned long long seq_ = 0;
   std::vector<Tally> tallies_;
