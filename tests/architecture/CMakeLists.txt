@@ -2,8 +2,9 @@
 # and, transitively, theirs) of each node executable and of the libraries that must stay free of
 # DDS is written at configure time; the test checks that no node links the in-process
 # experiment or any orchestrator library, that cdlab-plant links no controller or identifier
-# code, that the run record, the report and the dashboard's model link no DDS (and the model no
-# HTTP), and the source rules of check_dependencies.sh.
+# code, that the run record, the report, the live run's decisions (cdlab_run_logic) and the
+# dashboard's model link no DDS (and the model no HTTP), and the source rules of
+# check_dependencies.sh.
 
 function(cdlab_link_closure target out_var)
   set(seen "")
@@ -35,7 +36,8 @@ function(cdlab_link_closure target out_var)
 endfunction()
 
 set(closures "")
-foreach(exe cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_dashboard)
+foreach(exe cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_run_logic
+            cdlab_dashboard)
   if(TARGET ${exe})
     cdlab_link_closure(${exe} deps)
     string(APPEND closures "${exe}: ${deps}\n")

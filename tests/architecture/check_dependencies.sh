@@ -8,7 +8,8 @@ status=0
 bad() { echo "architecture: $*" >&2; status=1; }
 
 closure() { grep "^$1: " "$CLOSURES" | sed "s/^$1: //" | tr ';' ' '; }
-for exe in cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_dashboard; do
+for exe in cdlab-plant cdlab-identifier cdlab-controller cdlab_record cdlab_report cdlab_run_logic \
+  cdlab_dashboard; do
   grep -q "^$exe: " "$CLOSURES" || bad "no link closure for $exe"
 done
 forbid() {  # forbid EXE LIB...
@@ -32,18 +33,21 @@ forbid cdlab-identifier cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_svd
 forbid cdlab-controller cdlab_experiment cdlab_plant cdlab_plant_setup cdlab_identifier \
   cdlab_identifier_setup $orchestrator_libs
 
-# The run record and the report work on converted values (no DDS), so the in-process studies
+# The run record, the report and the live run's decisions work on converted values (no DDS), so the in-process studies
 # and the tests use them without a domain; the dashboard's model is pure (no DDS, no HTTP).
 dds_libs="cdlab_dds cdlab_msg cdlab_msg_generated CycloneDDS::ddsc"
 # shellcheck disable=SC2086
 forbid cdlab_record $dds_libs
 # shellcheck disable=SC2086
 forbid cdlab_report $dds_libs
+# The live run's decisions (orchestrator/run/logic) are plain classes; src/ is their DDS driver.
+# shellcheck disable=SC2086
+forbid cdlab_run_logic $dds_libs cdlab_run
 # shellcheck disable=SC2086
 forbid cdlab_dashboard $dds_libs PkgConfig::HTTPLIB
 
 # ... nor do their sources include DDS headers.
-for dir in orchestrator/record orchestrator/report dashboard/src dashboard/include; do
+for dir in orchestrator/record orchestrator/report orchestrator/run/logic dashboard/src dashboard/include; do
   if grep -rnE '#include [<"](dds/|cdlab/dds/|cdlab\.h)' "$SRC/$dir" >/dev/null; then
     bad "$dir includes DDS headers: $(grep -rlnE '#include [<"](dds/|cdlab/dds/|cdlab\.h)' "$SRC/$dir" | tr '\n' ' ')"
   fi

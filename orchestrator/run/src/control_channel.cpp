@@ -12,14 +12,22 @@ namespace cdlab::orchestrator {
 namespace {
 constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(500);
 constexpr const char* kSelf = "orchestrator";
-// Status is keyed by component, so anyone can make up run ids; only this many are kept.
-constexpr std::size_t kMaxOtherRuns = 16;
-// Operator requests waiting to be handled, and answers kept for repeats (oldest seq dropped).
-constexpr std::size_t kMaxQueuedRequests = 64;
-// Components remembered (a run has a handful), and how long an id that stopped sending is kept.
-constexpr std::size_t kMaxPeers = 256;
-constexpr auto kPeerForgottenAfter = std::chrono::seconds(10);
-constexpr std::size_t kMaxRememberedRequests = 4096;
+
+run::StatusKind kind_of(cdlab_msg_StatusKind kind) {
+  switch (kind) {
+    case cdlab_msg_STATUS_READY:
+      return run::StatusKind::ready;
+    case cdlab_msg_STATUS_FAULT:
+      return run::StatusKind::fault;
+    case cdlab_msg_STATUS_INFO:
+      return run::StatusKind::info;
+    case cdlab_msg_STATUS_DONE:
+      return run::StatusKind::done;
+    case cdlab_msg_STATUS_HEARTBEAT:
+      break;
+  }
+  return run::StatusKind::heartbeat;
+}
 }  // namespace
 
 ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id,
@@ -33,6 +41,7 @@ ControlChannel::ControlChannel(dds::Participant& participant, std::string run_id
       statuses_(participant),
       liveliness_topic_(participant),
       liveliness_(participant, liveliness_topic_, 1),
+      book_(run_id_),
       status_writer_(participant) {
   dds::assign_string(status_out_->component_id, kSelf);
   dds::assign_string(status_out_->run_id, run_id_);
@@ -60,9 +69,8 @@ unsigned long long ControlChannel::send(const Command& c) {
 }
 
 bool ControlChannel::lost(const std::string& component, std::chrono::milliseconds grace) const {
-  const auto it = peers_.find(component);
-  return it != peers_.end() && it->second.writer != 0 &&
-         liveliness_.lost(it->second.writer, grace, Clock::now());
+  const Peer* p = book_.peer(component);
+  return p != nullptr && p->writer != 0 && liveliness_.lost(p->writer, grace, Clock::now());
 }
 
 bool ControlChannel::reaches(const std::vector<std::string>& components) const {
@@ -84,158 +92,94 @@ void ControlChannel::drain(const EventSink& events) {
   dds_sample_info_t info;
   while (statuses_.take(info)) {
     const cdlab_msg_Status& st = statuses_.sample();
+    const auto now = Clock::now();
     // Samples without data (instance state changes) carry the key, the component id.
-    const std::string component(dds::text(st.component_id));
-    const bool alive = info.instance_state == DDS_IST_ALIVE;
+    const std::string_view component = dds::text(st.component_id);
     if (component == kSelf) {
-      // Our own Status comes back too; another run id is another orchestrator (its instance
-      // is shared with ours, so its state says nothing about the other one).
-      const std::string run(dds::text(st.run_id));
-      if (!info.valid_data || run == run_id_) continue;
-      if (others_.count(run) == 0 && others_.size() >= kMaxOtherRuns)
-        others_.erase(std::min_element(others_.begin(), others_.end(), [](auto& a, auto& b) {
-          return a.second.last_seen < b.second.last_seen;
-        }));
-      OtherRun& o = others_[run];
-      if (o.run_id.empty()) o = {run, {}, Clock::now(), {}};
-      o.state = std::string(dds::text(st.state));
-      o.last_seen = Clock::now();
+      if (info.valid_data)
+        book_.observe_orchestrator(dds::text(st.run_id), dds::text(st.state), now);
       continue;
     }
-    if (!info.valid_data) {
-      const auto it = peers_.find(component);
-      if (it != peers_.end()) it->second.alive = alive;
-      continue;
-    }
-    const bool first = peers_.count(component) == 0;
-    if (first && peers_.size() >= kMaxPeers && run_components_.count(component) == 0) {
-      // Status is keyed by component id and anyone may write it: a flood of made-up ids must
-      // not grow this map without end. Ids not heard of for a while go first; when every
-      // entry is fresh the new id is not kept (a real component keeps sending heartbeats).
-      const auto stale = Clock::now() - kPeerForgottenAfter;
-      for (auto it = peers_.begin(); it != peers_.end();) {
-        if (it->second.last_seen >= stale) {
-          ++it;
-          continue;
-        }
-        if (it->second.writer != 0) liveliness_.forget(it->second.writer);
-        it = peers_.erase(it);
+    run::StatusIn in{.component = component,
+                     .valid_data = info.valid_data,
+                     .alive = info.instance_state == DDS_IST_ALIVE,
+                     .writer = info.publication_handle,
+                     .kind = kind_of(st.kind),
+                     .control_seq = st.control_seq,
+                     .state = dds::text(st.state),
+                     .run_id = dds::text(st.run_id),
+                     .detail = dds::text(st.detail),
+                     .published = {}};
+    if (info.valid_data) {
+      // Bounded by the IDL (8) and checked again: any process may write Status.
+      for (std::uint32_t i = 0; i < st.published._length && i < run::ControlBook::kMaxPublished;
+           ++i) {
+        const cdlab_msg_TopicCount& c = st.published._buffer[i];
+        in.published.push_back(
+            {std::string(c.topic, ::strnlen(c.topic, sizeof c.topic)), c.count, c.readers});
       }
-      if (peers_.size() >= kMaxPeers) continue;
     }
-    Peer& p = peers_[component];
-    p.last_seen = Clock::now();
-    if (first) p.first_seen = p.last_seen;
-    p.alive = alive;
-    if (p.writer != info.publication_handle) {
-      if (p.writer != 0) liveliness_.forget(p.writer);
-      p.writer = info.publication_handle;
-      p.participant =
-          dds::matched_writer_participant(statuses_.reader().get(), p.writer).value_or(Guid{});
-    }
-    p.state = std::string(dds::text(st.state));
-    p.run_id = std::string(dds::text(st.run_id));
-    // Before the run's RESET too: the start gate reads the plant's matched readers.
-    p.published.clear();
-    // Bounded by the IDL (8) and checked again: any process may write Status.
-    for (std::uint32_t i = 0; i < st.published._length && i < 8; ++i) {
-      const cdlab_msg_TopicCount& c = st.published._buffer[i];
-      p.published.push_back(
-          {std::string(c.topic, ::strnlen(c.topic, sizeof c.topic)), c.count, c.readers});
-    }
-    if (p.run_id != run_id_) continue;
-    const std::string detail(dds::text(st.detail));
-    if (st.kind == cdlab_msg_STATUS_HEARTBEAT) {
-      p.failed = p.state == "fault";
-      if (p.failed) p.failure = !detail.empty() ? detail : fault_of(component).value_or("");
-    }
-    switch (st.kind) {
-      case cdlab_msg_STATUS_READY:
-        if (st.control_seq > 0) replies_[{component, st.control_seq}] = Reply{true, detail};
-        break;
-      case cdlab_msg_STATUS_FAULT:
-        if (st.control_seq > 0) {
-          replies_[{component, st.control_seq}] = Reply{false, detail};
-        } else {
-          faults_.emplace(component, detail);  // the first one is kept
-        }
-        events("fault", component + ": " + detail);
-        break;
-      case cdlab_msg_STATUS_INFO:
-        events("info", component + ": " + detail);
-        break;
-      case cdlab_msg_STATUS_DONE:
-        done_.insert(component);
-        break;
-      case cdlab_msg_STATUS_HEARTBEAT:
-        break;
-    }
+    const run::StatusEffect effect = book_.observe_status(std::move(in), now);
+    for (const auto writer : effect.forgotten_writers) liveliness_.forget(writer);
+    if (effect.new_writer)
+      book_.set_participant(component, dds::matched_writer_participant(statuses_.reader().get(),
+                                                                       info.publication_handle)
+                                           .value_or(Guid{}));
+    if (!effect.event_kind.empty()) events(effect.event_kind, effect.event_detail);
   }
   while (controls_.take()) {
     const cdlab_msg_Control& c = controls_.sample();
-    const bool operator_verb = c.command == cdlab_msg_CONTROL_SWAP ||
-                               c.command == cdlab_msg_CONTROL_PAUSE ||
-                               c.command == cdlab_msg_CONTROL_RESUME;
-    if (!operator_verb || dds::text(c.target) != kSelf) continue;
+    run::RequestVerb verb = run::RequestVerb::swap;
+    switch (c.command) {
+      case cdlab_msg_CONTROL_SWAP:
+        verb = run::RequestVerb::swap;
+        break;
+      case cdlab_msg_CONTROL_PAUSE:
+        verb = run::RequestVerb::pause;
+        break;
+      case cdlab_msg_CONTROL_RESUME:
+        verb = run::RequestVerb::resume;
+        break;
+      default:
+        continue;
+    }
+    if (dds::text(c.target) != kSelf) continue;
     // A request of another run belongs to another orchestrator on this partition.
     if (dds::text(c.run_id) != run_id_) continue;
-    const auto seen = requested_.find(c.seq);
-    if (seen != requested_.end()) {
-      if (seen->second) {
-        OperatorRequest again;
-        again.seq = c.seq;
-        answer_request(again, seen->second->first, seen->second->second);
-      }
-      continue;
+    const run::RequestEffect effect =
+        book_.observe_request({c.seq, verb, std::string(dds::text(c.controller)),
+                               std::string(dds::text(c.arm)), c.at_sample});
+    switch (effect.action) {
+      case run::RequestEffect::Action::queued:
+      case run::RequestEffect::Action::dropped:
+        break;
+      case run::RequestEffect::Action::answer:
+        publish(effect.answer.ready ? cdlab_msg_STATUS_READY : cdlab_msg_STATUS_FAULT, c.seq,
+                effect.k, effect.answer.detail);
+        break;
+      case run::RequestEffect::Action::refused:
+        publish(cdlab_msg_STATUS_FAULT, c.seq, 0, effect.answer.detail);
+        break;
     }
-    OperatorRequest r{c.seq, c.command, std::string(dds::text(c.controller)),
-                      std::string(dds::text(c.arm)), c.at_sample};
-    // Anyone on the partition may ask: the queue and the answers kept are bounded.
-    if (requests_.size() >= kMaxQueuedRequests) {
-      publish(cdlab_msg_STATUS_FAULT, c.seq, 0,
-              "too many requests waiting (" + std::to_string(kMaxQueuedRequests) +
-                  "); ask again later");
-      continue;
-    }
-    if (requested_.size() >= kMaxRememberedRequests) requested_.erase(requested_.begin());
-    requested_[c.seq] = std::nullopt;
-    requests_.push_back(std::move(r));
   }
 }
 
 std::optional<Reply> ControlChannel::reply(const std::string& component,
                                            unsigned long long seq) const {
-  const auto it = replies_.find({component, seq});
-  if (it == replies_.end()) return std::nullopt;
-  return it->second;
+  return book_.reply(component, seq);
 }
 
 const Peer* ControlChannel::peer(const std::string& component) const {
-  const auto it = peers_.find(component);
-  return it == peers_.end() ? nullptr : &it->second;
+  return book_.peer(component);
 }
 
 std::optional<std::string> ControlChannel::fault_of(const std::string& component) const {
-  const auto it = faults_.find(component);
-  if (it == faults_.end()) return std::nullopt;
-  return it->second;
-}
-
-void ControlChannel::clear_notices() {
-  faults_.clear();
-  done_.clear();
-}
-
-std::optional<OperatorRequest> ControlChannel::next_request() {
-  if (requests_.empty()) return std::nullopt;
-  OperatorRequest r = std::move(requests_.front());
-  requests_.pop_front();
-  return r;
+  return book_.fault_of(component);
 }
 
 void ControlChannel::answer_request(const OperatorRequest& r, const Reply& answer,
                                     unsigned long long k) {
-  requested_[r.seq] = std::make_pair(answer, k);
+  book_.answered(r.seq, answer, k);
   publish(answer.ready ? cdlab_msg_STATUS_READY : cdlab_msg_STATUS_FAULT, r.seq, k, answer.detail);
 }
 

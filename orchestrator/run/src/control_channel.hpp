@@ -11,19 +11,19 @@
 //          detail (told apart by the Status kind, never by text), unsolicited FAULTs and DONE
 //          since clear_notices(), INFO and FAULT as events of the run record.
 //   others Status of "orchestrator" with another run id: another orchestrator on this domain
-//          and partition (at most kMaxOtherRuns remembered).
+//          and partition (at most ControlBook::kMaxOtherRuns remembered).
 //   requests   Control SWAP, PAUSE and RESUME addressed to "orchestrator" of this run, queued
 //          for the swap coordinator (at most kMaxQueuedRequests waiting; more are refused);
 //          answered with Status READY/FAULT to the request's seq.
 //   own Status   heartbeats with the orchestrator's state word (starting, running, finished,
 //          failed) every 500 ms and on every change.
+// What is remembered of peers, answers, other runs and requests, and its bounds, is decided by
+// run::ControlBook (cdlab_run_logic, no DDS); this class converts samples and forwards them.
 
 #include <chrono>
-#include <deque>
 #include <functional>
 #include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +31,7 @@
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/liveliness_watch.hpp"
 #include "cdlab/dds/waitset.hpp"
+#include "cdlab/run/control_book.hpp"
 #include "display_relay.hpp"
 #include "reader_census.hpp"
 
@@ -50,55 +51,13 @@ struct Command {
   unsigned long long until_sample = 0;  ///< START (0: no end)
 };
 
-/// A component's answer to one Control.
-struct Reply {
-  bool ready = false;  ///< Status READY; false: FAULT (refused)
-  std::string detail;  ///< what was done, or why it was refused
-};
-
-/// One entry of Status.published: samples a component wrote on a topic since its RESET.
-struct PublishedCount {
-  std::string topic;
-  unsigned long long count = 0;
-  std::uint32_t readers = 0;  ///< readers its writer had matched when it wrote that Status
-};
-
-/// What is known of a component from its Status.
-struct Peer {
-  Clock::time_point last_seen{};
-  std::string state;                 ///< state word of its latest Status
-  std::string run_id;                ///< run of its latest Status
-  bool alive = true;                 ///< its Status instance has a live writer
-  dds_instance_handle_t writer = 0;  ///< the writer of its latest Status
-  /// Its first Status: a transient-local writer's history (up to 16 old samples) comes in
-  /// a burst right after that.
-  Clock::time_point first_seen{};
-  /// Its latest heartbeat of this run carried the state word "fault": it stopped for good.
-  bool failed = false;
-  std::string failure;  ///< why (that heartbeat's detail, else its first FAULT's)
-  /// The participant of `writer` (all zero until Cyclone has its publication data).
-  Guid participant{};
-  /// Status.published of its latest Status of this run (at most 8 topics).
-  std::vector<PublishedCount> published;
-};
-
-/// Another orchestrator seen on the domain and partition.
-struct OtherRun {
-  std::string run_id;
-  std::string state;  ///< its state word (starting, running, finished, failed)
-  Clock::time_point first_seen{};
-  Clock::time_point last_seen{};
-};
-
-/// A request of an operator (`cdlab swap`, `cdlab pause`, `cdlab resume`, the dashboard):
-/// Control SWAP, PAUSE or RESUME addressed to "orchestrator".
-struct OperatorRequest {
-  unsigned long long seq = 0;
-  cdlab_msg_ControlCommand verb = cdlab_msg_CONTROL_SWAP;
-  std::string controller;            ///< SWAP: instance to hand the loop to
-  std::string arm;                   ///< empty: the arm running
-  unsigned long long at_sample = 0;  ///< 0: the orchestrator chooses
-};
+// The bookkeeping's values (cdlab_run_logic, no DDS).
+using run::OperatorRequest;
+using run::OtherRun;
+using run::Peer;
+using run::PublishedCount;
+using run::Reply;
+using run::RequestVerb;
 
 class ControlChannel {
  public:
@@ -134,24 +93,24 @@ class ControlChannel {
   /// Security the two directions finish their handshakes apart).
   bool reaches(const std::vector<std::string>& components) const;
   /// The run's component ids: always kept, whatever other ids flood the partition (at most
-  /// kMaxPeers others are remembered; control_channel.cpp).
-  void set_run_components(const std::vector<std::string>& ids) {
-    run_components_ = std::set<std::string>(ids.begin(), ids.end());
-  }
+  /// ControlBook::kMaxPeers others are remembered).
+  void set_run_components(const std::vector<std::string>& ids) { book_.set_run_components(ids); }
   /// Every component seen, by id.
-  const std::map<std::string, Peer>& peers() const { return peers_; }
+  const std::map<std::string, Peer, std::less<>>& peers() const { return book_.peers(); }
   /// Other orchestrators (another run id) whose Status came, by run id.
-  const std::map<std::string, OtherRun>& other_runs() const { return others_; }
+  const std::map<std::string, OtherRun, std::less<>>& other_runs() const {
+    return book_.other_runs();
+  }
 
   /// The first unsolicited FAULT (control_seq 0) of `component` in this run since
   /// clear_notices().
   std::optional<std::string> fault_of(const std::string& component) const;
   /// Whether `component` sent Status DONE in this run since clear_notices().
-  bool done(const std::string& component) const { return done_.count(component) > 0; }
-  void clear_notices();
+  bool done(const std::string& component) const { return book_.done(component); }
+  void clear_notices() { book_.clear_notices(); }
 
   /// The next queued swap request, oldest first.
-  std::optional<OperatorRequest> next_request();
+  std::optional<OperatorRequest> next_request() { return book_.next_request(); }
   /// Answers a swap request: Status READY or FAULT with control_seq = its seq, k, detail.
   void answer_request(const OperatorRequest& r, const Reply& answer, unsigned long long k);
 
@@ -176,22 +135,14 @@ class ControlChannel {
   unsigned long long seq_ = 0;
   // Control in: the swap requests.
   dds::Subscription<cdlab_msg_Control> controls_;
-  std::deque<OperatorRequest> requests_;
-  // Requests seen, by seq: a repeat is answered again with the first answer (or dropped while
-  // the first is still queued).
-  std::map<unsigned long long, std::optional<std::pair<Reply, unsigned long long>>> requested_;
 
   // Status in: what the components say.
   dds::Subscription<cdlab_msg_Status> statuses_;
   // The same topic, for the writers' liveliness only (holds one sample per instance).
   dds::Topic<cdlab_msg_Status> liveliness_topic_;
   dds::LivelinessWatch liveliness_;
-  std::map<std::pair<std::string, unsigned long long>, Reply> replies_;
-  std::map<std::string, Peer> peers_;
-  std::set<std::string> run_components_;
-  std::map<std::string, OtherRun> others_;
-  std::map<std::string, std::string> faults_;
-  std::set<std::string> done_;
+  // Peers, answers, other runs, requests: what was heard, decided without DDS.
+  run::ControlBook book_;
   // Status out: the orchestrator's state word.
   dds::Writer<cdlab_msg_Status> status_writer_;
   dds::Sample<cdlab_msg_Status> status_out_;

@@ -140,13 +140,13 @@ void SwapCoordinator::process_requests() {
       throw;
     }
     loop_.control().answer_request(*r, o.reply, o.k);
-    const char* what = r->verb == cdlab_msg_CONTROL_PAUSE    ? "pause"
-                       : r->verb == cdlab_msg_CONTROL_RESUME ? "resume"
-                                                             : "swap";
+    const char* what = r->verb == RequestVerb::pause    ? "pause"
+                       : r->verb == RequestVerb::resume ? "resume"
+                                                        : "swap";
     if (!o.reply.ready)
       loop_.event(
           std::string(what) + "-refused",
-          (r->verb == cdlab_msg_CONTROL_SWAP ? "to " + r->controller + ": " : "") + o.reply.detail);
+          (r->verb == RequestVerb::swap ? "to " + r->controller + ": " : "") + o.reply.detail);
     std::fprintf(stderr, "cdlab: %s request %s: %s\n", what, o.reply.ready ? "accepted" : "refused",
                  o.reply.detail.c_str());
   }
@@ -221,8 +221,8 @@ SwapCoordinator::Outcome SwapCoordinator::resume_request() {
 }
 
 SwapCoordinator::Outcome SwapCoordinator::handle(const OperatorRequest& r) {
-  if (r.verb == cdlab_msg_CONTROL_PAUSE) return pause(r);
-  if (r.verb == cdlab_msg_CONTROL_RESUME) return resume_request();
+  if (r.verb == RequestVerb::pause) return pause(r);
+  if (r.verb == RequestVerb::resume) return resume_request();
   if (s_.controllers.count(r.controller) == 0)
     return refuse("no controller instance \"" + r.controller + "\" in scenario " + s_.name +
                   " (instances: " + join(instances()) + ")");
