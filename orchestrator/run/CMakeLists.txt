@@ -1,7 +1,7 @@
 # The live run's decisions apart from DDS (logic/): plain classes with time and samples passed
 # in, unit-tested without a domain (tests/orchestrator); the DDS code in src/ converts and
 # forwards. The architecture test checks that this target links no DDS.
-add_library(cdlab_run_logic STATIC logic/src/control_book.cpp)
+add_library(cdlab_run_logic STATIC logic/src/control_book.cpp logic/src/sample_join.cpp)
 target_include_directories(cdlab_run_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logic/include)
 target_link_libraries(cdlab_run_logic PUBLIC cdlab_core PRIVATE cdlab_options)
 

@@ -15,33 +15,15 @@ SampleJoiner::SampleJoiner(dds::Participant& participant, std::string run_id, Ru
 void SampleJoiner::begin_phase(const std::string& label) {
   label_ = label;
   recorder_ = nullptr;
-  samples_ = 0;
-  next_k_ = 0;
-  last_k_ = -1;
-  applied_k_ = -1;
-  last_t_ = 0.0;
-  repeats_ = 0;
-  warned_past_end_ = false;
-  ended_ = false;
-  pending_.clear();
-  swaps_.clear();
-  note_progress();
+  join_.begin_phase(Clock::now());
 }
 
 void SampleJoiner::begin_arm(const std::string& label, long long samples,
                              experiment::ArmRecorder& recorder) {
-  begin_phase(label);
+  label_ = label;
   recorder_ = &recorder;
-  samples_ = samples;
+  join_.begin_arm(samples, Clock::now());
 }
-
-void SampleJoiner::expect_swap(long long k, const std::string& from, const std::string& to) {
-  const auto at = static_cast<unsigned long long>(k);
-  if (!from.empty()) swaps_.set(from, at, false);
-  swaps_.set(to, at, true);
-}
-
-void SampleJoiner::note_progress() { last_progress_ = last_applied_progress_ = Clock::now(); }
 
 void SampleJoiner::drain() {
   while (profiles_.take())
@@ -51,40 +33,28 @@ void SampleJoiner::drain() {
 }
 
 void SampleJoiner::past_end(const char* what, long long k) {
-  if (warned_past_end_) return;
-  warned_past_end_ = true;
-  record_.event(label_, k, last_t_, "fault",
+  if (!join_.warn_past_end()) return;
+  record_.event(label_, k, join_.last_t(), "fault",
                 std::string("plant published ") + what + " " + std::to_string(k) +
-                    " past the end of arm " + label_ + " (" + std::to_string(samples_) +
+                    " past the end of arm " + label_ + " (" + std::to_string(join_.samples()) +
                     " samples)");
 }
 
 void SampleJoiner::on_profile(const cdlab_msg_Profile& p) {
   const auto k = static_cast<long long>(p.k);
-  last_progress_ = Clock::now();
-  if (display_ != nullptr) display_->profile(p, last_progress_);
-  if (p.repeat) {
-    ++repeats_;
-    return;
-  }
-  last_k_ = k;
-  last_t_ = p.t;
-  // Everything the plant publishes is recorded, also a sample past the arm's end: past its
-  // maximum there should be none (START's until_sample ends the arm); past an early end
-  // (settled) there are those the plant produced before the orchestrator's STOP reached it.
+  const auto now = Clock::now();
+  if (display_ != nullptr) display_->profile(p, now);
+  const auto fate = join_.profile(k, p.repeat, p.t, dds::view(p.y_clean), now);
+  if (fate == run::SampleJoin::Fate::repeat) return;
+  // Everything the plant publishes is recorded, also a sample past the arm's end.
   record_.profile(label_, k, p.t, dds::view(p.y), dds::view(p.y_clean));
-  if (samples_ == 0) return;  // identification: nothing is joined
-  if (k >= samples_) return past_end("Profile", k);
-  if (recorder_ == nullptr || ended_ || k < next_k_) return;  // over, or joined already
-  Pending& s = pending_[k];
-  s.have_profile = true;
-  s.t = p.t;
-  s.y_clean = dds::view(p.y_clean);
-  flush();
+  if (fate == run::SampleJoin::Fate::past_end) return past_end("Profile", k);
+  if (fate == run::SampleJoin::Fate::joining) flush();
 }
 
 void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
-  if (display_ != nullptr) display_->applied(a, Clock::now());
+  const auto now = Clock::now();
+  if (display_ != nullptr) display_->applied(a, now);
   const auto k = static_cast<long long>(a.k);
   const Eigen::VectorXd u = dds::view(a.u);
   const Eigen::VectorXd command = dds::view(a.command);
@@ -94,46 +64,27 @@ void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
   const std::string controller(dds::text(a.controller_id));
   record_.applied(label_, k, a.t, controller, command, u, limited, a.flags,
                   std::string(dds::text(a.reason)));
-  if (k > applied_k_) {
-    applied_k_ = k;
-    last_applied_progress_ = Clock::now();
-    repeats_ = 0;
-  }
-  if (samples_ == 0) return;
-  if (k >= samples_) return past_end("AppliedInput", k);
-  if (recorder_ == nullptr || ended_ || k < next_k_) return;
-  Pending& s = pending_[k];
-  s.have_applied = true;
-  s.applied = u;
-  // The held input was applied (no command): the "command" of the sample is what was applied.
-  s.command = command.size() == u.size() ? command : u;
-  s.controller = controller;
-  flush();
+  const auto fate = join_.applied(k, command, u, controller, now);
+  if (fate == run::SampleJoin::Fate::past_end) return past_end("AppliedInput", k);
+  if (fate == run::SampleJoin::Fate::joining) flush();
 }
 
 void SampleJoiner::flush() {
-  for (auto it = pending_.find(next_k_);
-       it != pending_.end() && it->second.have_profile && it->second.have_applied;
-       it = pending_.find(next_k_)) {
-    const Pending& s = it->second;
-    recorder_->add(next_k_, s.t, s.y_clean, s.command, s.applied);
+  while (const run::SampleJoin::Joined* s = join_.next()) {
+    recorder_->add(s->k, s->t, s->y_clean, s->command, s->applied);
     // A swap takes effect at its sample: who actually drove the plant there.
-    const std::string to(swaps_.switched_on_at(static_cast<unsigned long long>(next_k_)));
-    if (!to.empty()) {
-      const bool ok = s.controller == to;
-      const std::string detail = "to " + to + " at k = " + std::to_string(next_k_) +
-                                 ": sample applied from " + s.controller +
+    if (!s->swap_to.empty()) {
+      const bool ok = s->controller == s->swap_to;
+      const std::string detail = "to " + s->swap_to + " at k = " + std::to_string(s->k) +
+                                 ": sample applied from " + s->controller +
                                  (ok ? "" : " (NOT the incoming controller)");
-      recorder_->event({static_cast<long>(next_k_), s.t, "swap", detail, to});
+      recorder_->event({static_cast<long>(s->k), s->t, "swap", detail, s->swap_to});
       record_.arm_event(label_, recorder_->events().back());
-      record_.event(label_, next_k_, s.t, "swap-applied", detail);
+      record_.event(label_, s->k, s->t, "swap-applied", detail);
     }
-    pending_.erase(it);
-    ++next_k_;
     if (recorder_->done()) {
       // The arm is over (settled or at its maximum): later samples enter no metric.
-      ended_ = true;
-      pending_.clear();
+      join_.finished();
       break;
     }
   }

@@ -10,17 +10,18 @@
 //
 // Progress for the phase runner: the last Profile (k, t), when a new sample last arrived, the
 // number of re-published Profiles (repeat = true) since the last new AppliedInput.
+//
+// The decisions (which pair makes sample k, repeats, gaps, the arm's end, expected swaps) are
+// run::SampleJoin's (cdlab_run_logic, no DDS); this class takes the run's samples off the wire,
+// records them, and forwards them there.
 
-#include <Eigen/Dense>
-#include <map>
-#include <optional>
 #include <string>
 
-#include "cdlab/core/ownership_timeline.hpp"
 #include "cdlab/dds/endpoint.hpp"
 #include "cdlab/dds/waitset.hpp"
 #include "cdlab/experiment/metrics.hpp"
 #include "cdlab/record/run_record.hpp"
+#include "cdlab/run/sample_join.hpp"
 #include "control_channel.hpp"
 #include "display_relay.hpp"
 
@@ -44,37 +45,35 @@ class SampleJoiner {
   void begin_arm(const std::string& label, long long samples, experiment::ArmRecorder& recorder);
   /// The arm's recorder is no longer fed (it is about to be moved or destroyed); samples keep
   /// going into the run record under the arm's label.
-  void end_arm() { recorder_ = nullptr; }
+  void end_arm() {
+    recorder_ = nullptr;
+    join_.end_arm();
+  }
   /// The plant should apply the command of `to` instead of `from`'s from sample k on.
-  void expect_swap(long long k, const std::string& from, const std::string& to);
+  void expect_swap(long long k, const std::string& from, const std::string& to) {
+    join_.expect_swap(k, from, to);
+  }
   /// The plant was paused on purpose (live swap): progress timers start again.
-  void note_progress();
+  void note_progress() { join_.note_progress(Clock::now()); }
 
   void drain();
 
   /// Every sample of the arm was joined: its recorder is done.
-  bool complete() const { return samples_ > 0 && (next_k_ >= samples_ || ended_); }
+  bool complete() const { return join_.complete(); }
   /// The arm ended before its maximum (it settled at sample joined()).
-  bool ended_early() const { return ended_ && next_k_ < samples_; }
+  bool ended_early() const { return join_.ended_early(); }
   const std::string& label() const { return label_; }
   /// Last new Profile of the phase (-1: none yet) and its time.
-  long long last_k() const { return last_k_; }
-  double last_t() const { return last_t_; }
+  long long last_k() const { return join_.last_k(); }
+  double last_t() const { return join_.last_t(); }
   /// Samples joined so far in the arm.
-  long long joined() const { return next_k_; }
+  long long joined() const { return join_.joined(); }
   /// Re-published Profiles since the last new AppliedInput.
-  int repeats() const { return repeats_; }
-  Clock::time_point last_progress() const { return last_progress_; }
-  Clock::time_point last_applied_progress() const { return last_applied_progress_; }
+  int repeats() const { return join_.repeats(); }
+  Clock::time_point last_progress() const { return join_.last_progress(); }
+  Clock::time_point last_applied_progress() const { return join_.last_applied_progress(); }
 
  private:
-  struct Pending {
-    bool have_profile = false;
-    bool have_applied = false;
-    double t = 0.0;
-    Eigen::VectorXd y_clean, command, applied;
-    std::string controller;
-  };
   void on_profile(const cdlab_msg_Profile& p);
   void on_applied(const cdlab_msg_AppliedInput& a);
   /// A sample the plant should not have published (k at or past the arm's end).
@@ -89,18 +88,7 @@ class SampleJoiner {
 
   std::string label_ = "startup";
   experiment::ArmRecorder* recorder_ = nullptr;
-  long long samples_ = 0;
-  long long next_k_ = 0;
-  long long last_k_ = -1;
-  long long applied_k_ = -1;
-  double last_t_ = 0.0;
-  int repeats_ = 0;
-  bool warned_past_end_ = false;
-  bool ended_ = false;  // the recorder is done: nothing more is joined
-  Clock::time_point last_progress_{};
-  Clock::time_point last_applied_progress_{};
-  std::map<long long, Pending> pending_;
-  core::OwnershipTimeline swaps_;  // the expected swaps: on from K (the arm's start not kept)
+  run::SampleJoin join_;
 };
 
 }  // namespace cdlab::orchestrator
