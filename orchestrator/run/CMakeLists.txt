@@ -1,9 +1,10 @@
 # The live run's decisions apart from DDS (logic/): plain classes with time and samples passed
 # in, unit-tested without a domain (tests/orchestrator); the DDS code in src/ converts and
 # forwards. The architecture test checks that this target links no DDS.
-add_library(cdlab_run_logic STATIC logic/src/control_book.cpp logic/src/sample_join.cpp)
+add_library(cdlab_run_logic STATIC logic/src/control_book.cpp logic/src/sample_join.cpp
+            logic/src/swap_rules.cpp)
 target_include_directories(cdlab_run_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logic/include)
-target_link_libraries(cdlab_run_logic PUBLIC cdlab_core PRIVATE cdlab_options)
+target_link_libraries(cdlab_run_logic PUBLIC cdlab_core cdlab_config PRIVATE cdlab_options)
 
 # `cdlab run` over DDS: the components of a run and the live run split by responsibility
 # (include/cdlab/run/dds_run.hpp lists the pieces; their headers are private, src/).

@@ -30,8 +30,9 @@ target_compile_definitions(cdlab_reader_census_tests PRIVATE CDLAB_TEST_DOMAIN=2
 gtest_discover_tests(cdlab_reader_census_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS unit)
 
-# The live run's decisions without DDS (cdlab_run_logic): the control channel's bookkeeping and
-# the sample joiner's, with the time passed in.
-add_executable(cdlab_run_logic_tests test_control_book.cpp test_sample_join.cpp)
+# The live run's decisions without DDS (cdlab_run_logic): the control channel's bookkeeping, the
+# sample joiner's and the swap coordinator's, with the time and the arm's state passed in.
+add_executable(cdlab_run_logic_tests test_control_book.cpp test_sample_join.cpp test_swap_rules.cpp)
 target_link_libraries(cdlab_run_logic_tests PRIVATE cdlab_run_logic GTest::gtest_main cdlab_options)
+target_compile_definitions(cdlab_run_logic_tests PRIVATE CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(cdlab_run_logic_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)

@@ -5,33 +5,29 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "cdlab/core/text_format.hpp"
-
 namespace cdlab::orchestrator {
-using core::join;
 
 // Every instance of a scenario (and the identifier) fits in one arm's timeline.
 static_assert(config::limits::kMaxControllers + 1 <= core::OwnershipTimeline::kMaxSources);
 
-SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop) : s_(s), loop_(loop) {}
+SwapCoordinator::SwapCoordinator(const config::Scenario& s, RunLoop& loop)
+    : s_(s), loop_(loop), rules_(s, loop.options().swap_lead) {}
 
 const config::ArmSpec& SwapCoordinator::arm() const {
   return s_.run.arms.at(static_cast<std::size_t>(current_));
 }
 
-std::vector<std::string> SwapCoordinator::instances() const {
-  std::vector<std::string> names;
-  for (const auto& [name, spec] : s_.controllers) names.push_back(name);
-  return names;
+run::ArmProgress SwapCoordinator::progress() const {
+  const SampleJoiner& joiner = loop_.samples();
+  return {.current = current_,
+          .finished = finished_,
+          .running = running_,
+          .paused = paused_,
+          .pause_k = pause_k_,
+          .last_k = joiner.last_k(),
+          .complete = joiner.complete(),
+          .joined = joiner.joined()};
 }
-
-std::vector<std::string> SwapCoordinator::arm_names() const {
-  std::vector<std::string> names;
-  for (const auto& a : s_.run.arms) names.push_back(a.name);
-  return names;
-}
-
-long long SwapCoordinator::arm_samples() const { return config::arm_samples(s_); }
 
 void SwapCoordinator::begin_arm(std::size_t index) {
   current_ = static_cast<int>(index);
@@ -118,9 +114,7 @@ void SwapCoordinator::resume() {
 }
 
 long long SwapCoordinator::candidate(unsigned long long at, int attempt) const {
-  if (at > 0) return static_cast<long long>(at);
-  return std::max(loop_.samples().last_k(), 0LL) +
-         (static_cast<long long>(loop_.options().swap_lead) << attempt);
+  return rules_.candidate(at, attempt, loop_.samples().last_k());
 }
 
 Reply SwapCoordinator::pause_plant(long long k) {
@@ -152,32 +146,11 @@ void SwapCoordinator::process_requests() {
   }
 }
 
-std::string SwapCoordinator::not_live() const {
-  if (current_ < 0 || current_ < finished_ || !running_)
-    return "no arm is running now (arms of " + s_.name + ": " + join(arm_names()) + ")";
-  if (loop_.samples().complete())
-    return "arm " + arm().name + " is over (it ended after sample " +
-           std::to_string(loop_.samples().joined() - 1) + ")";
-  return {};
-}
-
 SwapCoordinator::Outcome SwapCoordinator::pause(const OperatorRequest& r) {
-  if (auto why = not_live(); !why.empty()) return refuse(why);
+  // Refusals were decided by rules_ (handle()).
   const std::string& name = arm().name;
-  if (!r.arm.empty() && r.arm != name)
-    return refuse("a pause applies to the running arm, " + name + ", not " + r.arm);
-  if (paused_)
-    return refuse("arm " + name + " is paused already (before sample " + std::to_string(pause_k_) +
-                  ")");
-  const long long samples = arm_samples();
-  SampleJoiner& joiner = loop_.samples();
+  const long long samples = rules_.arm_samples();
   const unsigned long long at = r.at_sample;
-  if (at >= static_cast<unsigned long long>(samples))
-    return refuse("sample " + std::to_string(at) + " is outside arm " + name + " (samples 0.." +
-                  std::to_string(samples - 1) + ")");
-  if (at > 0 && static_cast<long long>(at) <= joiner.last_k())
-    return refuse("sample " + std::to_string(at) + " of arm " + name +
-                  " has passed (the plant is at sample " + std::to_string(joiner.last_k()) + ")");
   std::string last_refusal;
   for (int attempt = 0; attempt < 5; ++attempt) {
     const long long k = candidate(at, attempt);
@@ -204,9 +177,8 @@ SwapCoordinator::Outcome SwapCoordinator::pause(const OperatorRequest& r) {
 }
 
 SwapCoordinator::Outcome SwapCoordinator::resume_request() {
-  if (auto why = not_live(); !why.empty()) return refuse(why);
+  // Refusals were decided by rules_ (handle()).
   const std::string& name = arm().name;
-  if (!paused_) return refuse("arm " + name + " is not paused");
   const auto seq = loop_.send({.verb = cdlab_msg_CONTROL_RESUME, .target = "plant"});
   const Reply p = loop_.await_reply(seq, "plant", "RESUME");
   if (!p.ready) return refuse("the plant refused RESUME: " + p.detail);
@@ -221,60 +193,25 @@ SwapCoordinator::Outcome SwapCoordinator::resume_request() {
 }
 
 SwapCoordinator::Outcome SwapCoordinator::handle(const OperatorRequest& r) {
+  const run::SwapDecision d = rules_.decide(r, progress());
+  if (d.action == run::SwapDecision::Action::refuse) return refuse(d.why);
   if (r.verb == RequestVerb::pause) return pause(r);
   if (r.verb == RequestVerb::resume) return resume_request();
-  if (s_.controllers.count(r.controller) == 0)
-    return refuse("no controller instance \"" + r.controller + "\" in scenario " + s_.name +
-                  " (instances: " + join(instances()) + ")");
-  const std::string arms = join(arm_names());
-  std::string where = r.arm;
-  if (where.empty()) {
-    if (current_ < 0 || current_ < finished_)
-      return refuse("no arm is running now; name one (arms of " + s_.name + ": " + arms + ")");
-    where = arm().name;
-  }
-  const auto found = std::find_if(s_.run.arms.begin(), s_.run.arms.end(),
-                                  [&](const config::ArmSpec& a) { return a.name == where; });
-  if (found == s_.run.arms.end())
-    return refuse("no arm \"" + where + "\" in scenario " + s_.name + " (arms: " + arms + ")");
-  const int index = static_cast<int>(found - s_.run.arms.begin());
-  if (!found->standby.empty())
-    return refuse("arm " + where + " runs with the hot standby " + found->standby +
-                  " of its controller; it takes no swaps");
-  if (index < finished_)
-    return refuse("arm " + where + " is over" +
-                  (current_ >= finished_ ? " (running: " + arm().name + ")" : std::string()));
-  // Compared unsigned: at_sample comes off the wire, and a cast to signed would let a value
-  // above 2^63 through as a negative sample (reported as scheduled, never executed).
-  const long long samples = arm_samples();
-  if (r.at_sample >= static_cast<unsigned long long>(samples))
-    return refuse("sample " + std::to_string(r.at_sample) + " is outside arm " + where +
-                  " (samples 0.." + std::to_string(samples - 1) + "; the arm ends there)");
-  const bool live = index == current_ && running_;
-  // The arm is over for the metrics (settled, or at its maximum) while the plant is stopped.
-  if (live && loop_.samples().complete())
-    return refuse("arm " + where + " is over (it ended after sample " +
-                  std::to_string(loop_.samples().joined() - 1) + ")");
-  if (!live) {
+  if (d.action == run::SwapDecision::Action::pending) {
     // A later arm, or this one before its plant starts: sent with the arm's scheduled swaps.
-    const long long k =
-        r.at_sample > 0 ? static_cast<long long>(r.at_sample) : loop_.options().swap_lead;
-    if (k >= samples)
-      return refuse("sample " + std::to_string(k) + " is outside arm " + where + " (0.." +
-                    std::to_string(samples - 1) + ")");
-    pending_[where][k] = r.controller;
-    loop_.record_event(where, k, static_cast<double>(k) * s_.plant.sample_time, "swap-requested",
-                       "to " + r.controller + " (pending until the arm starts)");
-    return {Reply{true, "swap to " + r.controller + " at sample " + std::to_string(k) + " of arm " +
-                            where},
-            static_cast<unsigned long long>(k)};
+    pending_[d.arm][d.k] = r.controller;
+    loop_.record_event(d.arm, d.k, static_cast<double>(d.k) * s_.plant.sample_time,
+                       "swap-requested", "to " + r.controller + " (pending until the arm starts)");
+    return {Reply{true, "swap to " + r.controller + " at sample " + std::to_string(d.k) +
+                            " of arm " + d.arm},
+            static_cast<unsigned long long>(d.k)};
   }
   return live_swap(r.controller, r.at_sample);
 }
 
 SwapCoordinator::Outcome SwapCoordinator::live_swap(const std::string& to, unsigned long long at) {
   const std::string& name = arm().name;
-  const long long samples = arm_samples();
+  const long long samples = rules_.arm_samples();
   SampleJoiner& joiner = loop_.samples();
   const auto accepted = [&](long long k, const std::string& note) {
     return Outcome{

@@ -22,6 +22,8 @@
 // FAULT (why: not an instance of the scenario, an unknown or finished arm, a sample outside
 // the arm or one that has passed). "Outside the arm" is past its maximum; a swap accepted for
 // a sample after min_duration does not happen when the arm settles before it.
+// The decisions before any Control (refusals, pending or live, the samples tried) are
+// run::SwapRules's (cdlab_run_logic, no DDS); this class carries them out.
 
 #include <map>
 #include <string>
@@ -29,6 +31,7 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/core/ownership_timeline.hpp"
+#include "cdlab/run/swap_rules.hpp"
 #include "run_loop.hpp"
 
 namespace cdlab::orchestrator {
@@ -66,8 +69,8 @@ class SwapCoordinator {
   Outcome live_swap(const std::string& to, unsigned long long at);
   Outcome pause(const OperatorRequest& r);
   Outcome resume_request();
-  /// Why no request can act on the running arm now (empty: one can).
-  std::string not_live() const;
+  /// The arms' state as rules_ reads it.
+  run::ArmProgress progress() const;
   /// ACTIVATE `to` at K; its answer.
   Reply activate(long long k, const std::string& to);
   /// After `to` accepted K: DEACTIVATE the outgoing (the owner of K - 1) at K and, when a later
@@ -75,19 +78,16 @@ class SwapCoordinator {
   /// timeline gets K -> to. Returns the outgoing.
   std::string hand_over(long long k, const std::string& to);
   void resume();
-  /// The sample a request for `at` (0: the orchestrator chooses) tries at its `attempt`-th
-  /// try: `at` itself, or --swap-lead samples ahead of the plant, twice as far each try.
+  /// The sample a request for `at` tries at its `attempt`-th try (SwapRules::candidate).
   long long candidate(unsigned long long at, int attempt) const;
   /// PAUSE plant at k; its answer.
   Reply pause_plant(long long k);
-  long long arm_samples() const;
-  std::vector<std::string> instances() const;
-  std::vector<std::string> arm_names() const;
   const config::ArmSpec& arm() const;
   Outcome refuse(std::string why) const { return {Reply{false, std::move(why)}, 0}; }
 
   const config::Scenario& s_;
   RunLoop& loop_;
+  run::SwapRules rules_;            ///< which requests are refused, pending or live
   int current_ = -1;                ///< index of the arm begun last (-1: none yet)
   bool running_ = false;            ///< its plant was started and it is not over
   bool paused_ = false;             ///< an operator's pause is in force
