@@ -2,7 +2,7 @@
 # in, unit-tested without a domain (tests/orchestrator); the DDS code in src/ converts and
 # forwards. The architecture test checks that this target links no DDS.
 add_library(cdlab_run_logic STATIC logic/src/control_book.cpp logic/src/sample_join.cpp
-            logic/src/swap_rules.cpp)
+            logic/src/swap_rules.cpp logic/src/arm_watch.cpp)
 target_include_directories(cdlab_run_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/logic/include)
 target_link_libraries(cdlab_run_logic PUBLIC cdlab_core cdlab_config PRIVATE cdlab_options)
 

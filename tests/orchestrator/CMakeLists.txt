@@ -31,8 +31,10 @@ gtest_discover_tests(cdlab_reader_census_tests TEST_PREFIX "orchestrator." DISCO
                      PROPERTIES LABELS unit)
 
 # The live run's decisions without DDS (cdlab_run_logic): the control channel's bookkeeping, the
-# sample joiner's and the swap coordinator's, with the time and the arm's state passed in.
-add_executable(cdlab_run_logic_tests test_control_book.cpp test_sample_join.cpp test_swap_rules.cpp)
+# sample joiner's, the swap coordinator's and the phase runner's watch over an arm, with the
+# time and the arm's state passed in.
+add_executable(cdlab_run_logic_tests test_control_book.cpp test_sample_join.cpp test_swap_rules.cpp
+                                     test_arm_watch.cpp)
 target_link_libraries(cdlab_run_logic_tests PRIVATE cdlab_run_logic GTest::gtest_main cdlab_options)
 target_compile_definitions(cdlab_run_logic_tests PRIVATE CDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(cdlab_run_logic_tests TEST_PREFIX "orchestrator." DISCOVERY_TIMEOUT 60)

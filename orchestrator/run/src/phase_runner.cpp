@@ -10,6 +10,7 @@
 #include "cdlab/core/text_format.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
 #include "cdlab/record/json_codecs.hpp"
+#include "cdlab/run/arm_watch.hpp"
 #include "reader_census.hpp"
 
 namespace cdlab::orchestrator {
@@ -370,18 +371,20 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   loop_.await(start, {"plant"}, "START of arm " + arm.name);
   loop_.samples().note_progress();
   SampleJoiner& joiner = loop_.samples();
+  const run::ArmWatch watch(o.progress_timeout, o.silence_timeout);
   while (!joiner.complete()) {
     tick(std::chrono::milliseconds(100));
     // An operator's pause holds the plant on purpose: no progress is expected meanwhile.
     if (swaps_.paused()) joiner.note_progress();
-    const auto now = Clock::now();
-    if (now - joiner.last_progress() > o.progress_timeout)
+    const auto verdict = watch.judge(Clock::now(), joiner.last_progress(),
+                                     joiner.last_applied_progress(), joiner.repeats());
+    if (verdict == run::ArmWatch::Verdict::no_progress)
       throw std::runtime_error(
           "component plant made no progress for " + seconds(o.progress_timeout) + " in arm " +
           arm.name + " (last sample " + std::to_string(joiner.last_k()) + ", --progress-timeout)");
     // The plant re-publishes a sample nobody answered; that for silence_timeout means the
     // controller in charge is gone.
-    if (joiner.repeats() > 0 && now - joiner.last_applied_progress() > o.silence_timeout) {
+    if (verdict == run::ArmWatch::Verdict::silent) {
       const long long k = std::max(joiner.last_k(), 0LL);
       throw std::runtime_error("component " + swaps_.in_charge(k) +
                                " stopped answering the plant in arm " + arm.name + " (sample " +
