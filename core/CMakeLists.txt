@@ -10,6 +10,7 @@ add_library(cdlab_core STATIC
   src/process_model.cpp
   src/modal_basis.cpp
   src/settings_table.cpp
+  src/key_decl.cpp
   src/design_report.cpp
   src/controller_registry.cpp
   src/seed.cpp

@@ -145,39 +145,8 @@ std::string with_note(std::string_view note) {
   return out;
 }
 
-std::string interval_of(const KeyDecl& k) {
-  std::string out = k.lo_open ? "(" : "[";
-  out += format_bound(k.lo);
-  out += ", ";
-  out += format_bound(k.hi);
-  out += k.hi_open ? ")" : "]";
-  return out;
-}
-
-// Empty when v meets the declaration's bounds, else the problem ("must be > 0, got -1").
-std::string bound_problem(const KeyDecl& k, double v) {
-  const bool low = k.lo_open ? !(v > k.lo) : !(v >= k.lo);
-  const bool high = k.hi_open ? !(v < k.hi) : !(v <= k.hi);
-  if (!low && !high) return {};
-  std::string out = "must be ";
-  if (k.interval_message) {
-    out += "in ";
-    out += interval_of(k);
-  } else if (low) {
-    out += k.lo_open ? "> " : ">= ";
-    out += format_bound(k.lo);
-  } else {
-    out += k.hi_open ? "< " : "<= ";
-    out += format_bound(k.hi);
-  }
-  out += with_note(low ? k.lo_note : k.hi_note);
-  out += ", got ";
-  out += format_bound(v);
-  return out;
-}
-
 void check_bounds(const KeyDecl& k, double v, const std::string& key) {
-  const std::string problem = bound_problem(k, v);
+  const std::string problem = core::bound_problem(k, v);
   if (!problem.empty()) throw ScenarioError(key, problem);
 }
 
@@ -217,26 +186,12 @@ bool read_bool(const toml::table& t, const KeyDecl& k, const std::string& where)
   return read_bool(t, k, where, k.default_number != 0);
 }
 
-// Quoted only when short and printable, so a message stays one readable line.
-std::string quoted_or_size(const std::string& v) {
-  bool printable = v.size() <= 64;
-  for (const char c : v) printable = printable && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
-  return printable ? "\"" + v + "\"" : "a string of " + std::to_string(v.size()) + " bytes";
-}
-
 std::string read_string(const toml::table& t, const KeyDecl& k, const std::string& where,
                         const std::string& fallback) {
   std::string v = get_string(t, std::string(k.leaf()), where, fallback, k.required);
-  if (k.choices.empty() || std::find(k.choices.begin(), k.choices.end(), v) != k.choices.end())
-    return v;
-  std::string list;
-  for (std::size_t i = 0; i < k.choices.size(); ++i) {
-    if (i > 0) list += i + 1 == k.choices.size() ? " or " : ", ";
-    list += '"';
-    list += k.choices[i];
-    list += '"';
-  }
-  throw ScenarioError(key_at(where, k), "must be " + list + ", got " + quoted_or_size(v));
+  const std::string problem = core::choice_problem(k, v);
+  if (!problem.empty()) throw ScenarioError(key_at(where, k), problem);
+  return v;
 }
 std::string read_string(const toml::table& t, const KeyDecl& k, const std::string& where) {
   return read_string(t, k, where, std::string());
@@ -614,7 +569,7 @@ void parse_plant(const toml::table& root, Scenario& s, const std::string& origin
     // The entries of G, inline or from the file, within the declared magnitudes.
     for (Eigen::Index i = 0; i < p.matrix.rows(); ++i)
       for (Eigen::Index j = 0; j < p.matrix.cols(); ++j) {
-        const std::string problem = bound_problem(plant_matrix, p.matrix(i, j));
+        const std::string problem = core::bound_problem(plant_matrix, p.matrix(i, j));
         if (problem.empty()) continue;
         std::string key = p.matrix_file.empty() ? "plant.matrix" : "plant.matrix_file";
         key += '[';

@@ -4,11 +4,20 @@
 
 namespace cdlab::core {
 
-void ControllerRegistry::add(std::string kind, std::string description, ControllerFactory factory) {
+void ControllerRegistry::add(std::string kind, std::string description, ControllerFactory factory,
+                             KeyDecls settings) {
   if (kind.empty()) throw std::invalid_argument("controller kind: empty name");
   if (has(kind)) throw std::invalid_argument("controller kind \"" + kind + "\" registered twice");
   if (!factory) throw std::invalid_argument("controller kind \"" + kind + "\": no factory");
-  entries_.push_back({std::move(kind), std::move(description), std::move(factory)});
+  for (std::size_t i = 0; i < settings.size(); ++i) {
+    if (settings[i] == nullptr)
+      throw std::invalid_argument("controller kind \"" + kind + "\": a null setting declaration");
+    for (std::size_t j = 0; j < i; ++j)
+      if (settings[j]->leaf() == settings[i]->leaf())
+        throw std::invalid_argument("controller kind \"" + kind + "\": setting \"" +
+                                    std::string(settings[i]->leaf()) + "\" declared twice");
+  }
+  entries_.push_back({std::move(kind), std::move(description), std::move(factory), settings});
 }
 
 bool ControllerRegistry::has(const std::string& kind) const { return find(kind) != nullptr; }

@@ -94,6 +94,57 @@ std::vector<double> SettingsTable::numbers(const std::string& key,
   return *a;
 }
 
+namespace {
+
+std::int64_t integer_bound(double b) {
+  if (b <= -9.2e18) return INT64_MIN;
+  if (b >= 9.2e18) return INT64_MAX;
+  return static_cast<std::int64_t>(b);
+}
+
+}  // namespace
+
+void check_setting(const KeyDecl& k, double v) {
+  const std::string key(k.leaf());
+  if (!std::isfinite(v)) throw SettingError(key, "must be finite, got " + format_number(v));
+  const std::string problem = bound_problem(k, v);
+  if (!problem.empty()) throw SettingError(key, problem);
+}
+
+void check_setting(const KeyDecl& k, std::int64_t v) {
+  const std::int64_t lo = integer_bound(k.lo), hi = integer_bound(k.hi);
+  if ((k.lo_open ? v > lo : v >= lo) && (k.hi_open ? v < hi : v <= hi)) return;
+  // The bound is an integer, so the double message says it exactly; the value too.
+  std::string problem = bound_problem(k, static_cast<double>(v));
+  const auto got = problem.rfind(", got ");
+  if (got != std::string::npos) problem.resize(got);
+  throw SettingError(std::string(k.leaf()), problem + ", got " + std::to_string(v));
+}
+
+double SettingsTable::number(const KeyDecl& k) const {
+  const double v = number(std::string(k.leaf()), k.default_number);
+  check_setting(k, v);
+  return v;
+}
+
+std::int64_t SettingsTable::integer(const KeyDecl& k) const {
+  const std::int64_t v = integer(std::string(k.leaf()), integer_bound(k.default_number));
+  check_setting(k, v);
+  return v;
+}
+
+bool SettingsTable::flag(const KeyDecl& k) const {
+  return flag(std::string(k.leaf()), k.default_number != 0);
+}
+
+std::string SettingsTable::text(const KeyDecl& k) const {
+  const std::string key(k.leaf());
+  std::string v = text(key, std::string(default_string(k)));
+  const std::string problem = choice_problem(k, v);
+  if (!problem.empty()) throw SettingError(key, problem);
+  return v;
+}
+
 std::vector<std::string> SettingsTable::unread() const {
   std::vector<std::string> out;
   for (const auto& [k, v] : values_)

@@ -17,19 +17,15 @@
 #include <string_view>
 #include <vector>
 
+#include "cdlab/core/key_decl.hpp"
+
 namespace cdlab::config {
 
-enum class KeyType {
-  integer,      ///< a TOML integer
-  number,       ///< a finite TOML float or integer
-  boolean,      ///< true / false
-  string,       ///< a TOML string (choices: one of them)
-  numbers,      ///< an array of finite numbers
-  matrix,       ///< an array of arrays of finite numbers
-  indices,      ///< an array of 0-based actuator indices
-  index_lists,  ///< an array of arrays of 0-based actuator indices
-  strings,      ///< an array of strings
-};
+// The declaration type is core's (core/key_decl.hpp): the controllers declare their settings
+// with it too.
+using core::default_string;
+using core::KeyDecl;
+using core::KeyType;
 
 /// Upper limits of a scenario (docs/DESIGN.md §7 "Limits"). They keep one run's memory to
 /// about a GiB and every count inside the type it is stored in; the values are far above the
@@ -83,51 +79,6 @@ inline constexpr double kMaxSamplesPerLag = 1e3;
 /// must meet.
 inline constexpr double kMaxLagSamples = 1e9;
 }  // namespace bounds
-
-/// One scenario key. `path` is dotted; a table of named tables has a segment "<name>"
-/// ("constraint_sets.<name>.u_max"), an array of tables a "[]" ("arms[].swaps[].at").
-struct KeyDecl {
-  std::string_view path;
-  KeyType type;
-  std::string_view doc;
-  /// The default as docs print it; empty: required or no default (see `required`).
-  std::string_view default_text = {};
-  /// The default of number, integer and boolean keys (what the struct and parser use).
-  double default_number = 0;
-  /// Bounds of number and integer keys (and of each element of numbers/matrix keys).
-  double lo = -bounds::kInf;
-  double hi = bounds::kInf;
-  bool lo_open = false;  ///< true: value > lo; false: value >= lo
-  bool hi_open = false;  ///< true: value < hi; false: value <= hi
-  /// Said after a refused value below lo / above hi ("0: largest allowed").
-  std::string_view lo_note = {};
-  std::string_view hi_note = {};
-  /// A refused value reads "must be in (lo, hi)" rather than naming the side it left.
-  bool interval_message = false;
-  std::span<const std::string_view> choices = {};  ///< allowed strings (empty: any)
-  std::string_view unit = {};
-  bool required = false;
-  /// `cdlab sweep --set` may sweep it (number and integer keys only).
-  bool sweepable = false;
-  /// Why it cannot be swept, for --set's refusal (numeric keys that are not sweepable).
-  std::string_view sweep_note = {};
-
-  /// The last segment of the path: the key inside its table.
-  std::string_view leaf() const {
-    const auto dot = path.rfind('.');
-    return dot == std::string_view::npos ? path : path.substr(dot + 1);
-  }
-  bool numeric() const { return type == KeyType::number || type == KeyType::integer; }
-};
-
-/// The default of a string key: its default_text without the quotes (empty when the default
-/// is described, not a string).
-constexpr std::string_view default_string(const KeyDecl& k) {
-  const std::string_view t = k.default_text;
-  if (t.size() < 2 || t.front() != '"' || t.back() != '"') return {};
-  const std::string_view inner = t.substr(1, t.size() - 2);
-  return inner.find('"') == std::string_view::npos ? inner : std::string_view{};
-}
 
 /// A table of the format. `path` as for keys; `named` tables ("constraint_sets.<name>") are
 /// the values of a table of tables, `array` tables the elements of an array of tables.

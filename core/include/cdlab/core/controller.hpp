@@ -25,6 +25,7 @@
 
 #include "cdlab/core/constraints.hpp"
 #include "cdlab/core/design_report.hpp"
+#include "cdlab/core/key_decl.hpp"
 #include "cdlab/core/process_model.hpp"
 #include "cdlab/core/settings_table.hpp"
 
@@ -80,9 +81,16 @@ class ControllerRegistry {
     std::string kind;
     std::string description;
     ControllerFactory factory;
+    /// The settings of its [controllers.NAME] table, one declaration each (key_decl.hpp):
+    /// docs/SCENARIO.md and `cdlab schema` list them. Empty: not declared (the controller
+    /// still reads and refuses its settings; the schema then admits any key).
+    KeyDecls settings = {};
   };
-  /// Registers a kind; throws std::invalid_argument when the name is taken or empty.
-  void add(std::string kind, std::string description, ControllerFactory factory);
+  /// Registers a kind; throws std::invalid_argument when the name is taken or empty, or two
+  /// of its settings share a name. `settings` must outlive the registry (static
+  /// declarations).
+  void add(std::string kind, std::string description, ControllerFactory factory,
+           KeyDecls settings = {});
   bool has(const std::string& kind) const;
   const Entry* find(const std::string& kind) const;
   std::vector<std::string> kinds() const;

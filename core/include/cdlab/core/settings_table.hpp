@@ -14,6 +14,8 @@
 #include <variant>
 #include <vector>
 
+#include "cdlab/core/key_decl.hpp"
+
 namespace cdlab::core {
 
 /// A setting that cannot be used. key() is the setting's name inside its table
@@ -51,6 +53,14 @@ class SettingsTable {
   /// An array of finite numbers.
   std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback) const;
 
+  /// Read through a declaration (key_decl.hpp): the key named by its leaf, the declared
+  /// default when absent, its type, bounds and choices checked, and a refusal in the
+  /// declaration's words ("beta: must be > 0, got 0"). Throws SettingError.
+  double number(const KeyDecl& k) const;
+  std::int64_t integer(const KeyDecl& k) const;
+  bool flag(const KeyDecl& k) const;
+  std::string text(const KeyDecl& k) const;
+
   /// Keys present but never read by one of the getters above.
   std::vector<std::string> unread() const;
   /// Throws SettingError naming the first unread key and the keys that were read.
@@ -61,6 +71,11 @@ class SettingsTable {
   std::map<std::string, Value> values_;
   mutable std::set<std::string> read_;
 };
+
+/// A value against its declaration's bounds, for validate() of a struct that may have been
+/// built by hand: throws SettingError(k.leaf(), ...) when v is not finite or out of bounds.
+void check_setting(const KeyDecl& k, double v);
+void check_setting(const KeyDecl& k, std::int64_t v);
 
 /// Check helpers for settings validate() functions: each throws SettingError(key, ...) with
 /// the offending value. One copy for every controller's settings.
