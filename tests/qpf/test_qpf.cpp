@@ -185,7 +185,7 @@ TEST(QpfSettings, ValidateNamesFieldAndValue) {
   };
   QpfSettings s;
   s.beta = -1.0;
-  EXPECT_EQ(message(s), "beta|beta: must be finite and > 0, got -1");
+  EXPECT_EQ(message(s), "beta|beta: must be > 0, got -1");
   s = {};
   s.weight_growth = 1.0;
   EXPECT_EQ(message(s).rfind("weight_growth|", 0), 0u) << message(s);

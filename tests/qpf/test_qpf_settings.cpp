@@ -114,7 +114,7 @@ TEST(QpfSettingsFrom, BadValueIsRefusedUnderItsKey) {
     settings_from(t, 0.1);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {  // SettingError is one
-    EXPECT_EQ(std::string(e.what()), "beta: must be finite and > 0, got 0");
+    EXPECT_EQ(std::string(e.what()), "beta: must be > 0, got 0");
   }
 }
 

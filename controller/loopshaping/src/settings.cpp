@@ -1,43 +1,40 @@
 #include "cdlab/loopshaping/settings.hpp"
 
-#include <climits>
-
 namespace cdlab::loopshaping {
 
 namespace {
 
-void require_below(const char* key, double value, double bound) {
-  if (value >= bound)
-    throw core::SettingError(
-        key, "must be < " + core::format_number(bound) + ", got " + core::format_number(value));
-}
+constexpr const core::KeyDecl* kKeys[] = {&keys::lambda_factor,        &keys::lambda_floor,
+                                          &keys::spatial_bandwidth,    &keys::rolloff_width,
+                                          &keys::bandwidth_gain_ratio, &keys::min_relative_gain,
+                                          &keys::gain_margin,          &keys::fourier_min_n};
 
 }  // namespace
 
+core::KeyDecls settings_keys() { return kKeys; }
+
 void LoopShapingSettings::validate() const {
-  core::require_non_negative("lambda_factor", lambda_factor);
-  core::require_non_negative("lambda_floor", lambda_floor);
-  core::require_in("spatial_bandwidth", spatial_bandwidth, 0.0, 1.0);
-  core::require_in("rolloff_width", rolloff_width, 0.0, 1.0);
-  core::require_greater("rolloff_width", rolloff_width, 0.0);
-  core::require_greater("bandwidth_gain_ratio", bandwidth_gain_ratio, 0.0);
-  require_below("bandwidth_gain_ratio", bandwidth_gain_ratio, 1.0);
-  core::require_non_negative("min_relative_gain", min_relative_gain);
-  require_below("min_relative_gain", min_relative_gain, 1.0);
-  core::require_greater("gain_margin", gain_margin, 1.0);
-  core::require_at_least("fourier_min_n", fourier_min_n, 1);
+  core::check_setting(keys::lambda_factor, lambda_factor);
+  core::check_setting(keys::lambda_floor, lambda_floor);
+  core::check_setting(keys::spatial_bandwidth, spatial_bandwidth);
+  core::check_setting(keys::rolloff_width, rolloff_width);
+  core::check_setting(keys::bandwidth_gain_ratio, bandwidth_gain_ratio);
+  core::check_setting(keys::min_relative_gain, min_relative_gain);
+  core::check_setting(keys::gain_margin, gain_margin);
+  core::check_setting(keys::fourier_min_n, std::int64_t{fourier_min_n});
 }
 
 LoopShapingSettings settings_from(const core::SettingsTable& t) {
   LoopShapingSettings s;
-  s.lambda_factor = t.number("lambda_factor", s.lambda_factor);
-  s.lambda_floor = t.number("lambda_floor", s.lambda_floor);
-  s.spatial_bandwidth = t.number("spatial_bandwidth", s.spatial_bandwidth);
-  s.rolloff_width = t.number("rolloff_width", s.rolloff_width);
-  s.bandwidth_gain_ratio = t.number("bandwidth_gain_ratio", s.bandwidth_gain_ratio);
-  s.min_relative_gain = t.number("min_relative_gain", s.min_relative_gain);
-  s.gain_margin = t.number("gain_margin", s.gain_margin);
-  s.fourier_min_n = static_cast<int>(t.integer("fourier_min_n", s.fourier_min_n, INT_MIN, INT_MAX));
+  s.lambda_factor = t.number(keys::lambda_factor);
+  s.lambda_floor = t.number(keys::lambda_floor);
+  s.spatial_bandwidth = t.number(keys::spatial_bandwidth);
+  s.rolloff_width = t.number(keys::rolloff_width);
+  s.bandwidth_gain_ratio = t.number(keys::bandwidth_gain_ratio);
+  s.min_relative_gain = t.number(keys::min_relative_gain);
+  s.gain_margin = t.number(keys::gain_margin);
+  // The declaration bounds it to int.
+  s.fourier_min_n = static_cast<int>(t.integer(keys::fourier_min_n));
   s.validate();
   return s;
 }
