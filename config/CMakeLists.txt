@@ -7,7 +7,9 @@ target_compile_definitions(cdlab_config PRIVATE
   CDLAB_SOURCE_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
 
 # Prints docs/SCENARIO.md (--markdown) or the scenario JSON Schema (--schema) from the key
-# declarations; tests/config checks the checked-in copies against it.
+# declarations and the shipped controllers' settings declarations (hence cdlab_controllers; the
+# library itself depends on core only and takes the kinds as an argument); tests/config checks
+# the checked-in copies against it.
 add_executable(cdlab-scenario-doc tools/scenario_doc.cpp)
-target_link_libraries(cdlab-scenario-doc PRIVATE cdlab_config cdlab_options)
+target_link_libraries(cdlab-scenario-doc PRIVATE cdlab_config cdlab_controllers cdlab_options)
 install(TARGETS cdlab-scenario-doc RUNTIME DESTINATION bin)

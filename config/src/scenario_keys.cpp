@@ -50,7 +50,7 @@ constexpr TableDecl kTables[] = {
      .keys = kIdentification},
     {.path = "controllers.<name>",
      .doc = "A controller instance; the keys below are the run's, every other key is the "
-            "controller's own setting (validated by the controller).",
+            "setting of its kind (\"Controller settings\" below, validated by the controller).",
      .keys = kController,
      .closed = false},
     {.path = "run", .doc = "How long arms run and when they count as settled.", .keys = kRun},

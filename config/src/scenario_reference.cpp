@@ -37,8 +37,17 @@ std::string type_name(KeyType t) {
   return "?";
 }
 
-bool has_lo(const KeyDecl& k) { return k.lo > -bounds::kInf; }
-bool has_hi(const KeyDecl& k) { return k.hi < bounds::kInf; }
+bool has_lo(const KeyDecl& k) { return k.has_lo(); }
+bool has_hi(const KeyDecl& k) { return k.has_hi(); }
+
+// A controller's setting states its default once, as default_number (what the struct uses);
+// its text is derived from it unless the default is described ("from the model").
+std::string setting_default_text(const KeyDecl& k) {
+  if (!k.default_text.empty()) return std::string(k.default_text);
+  if (k.numeric()) return format_bound(k.default_number);
+  if (k.type == KeyType::boolean) return k.default_number != 0 ? "true" : "false";
+  return {};
+}
 
 std::string bounds_text(const KeyDecl& k) {
   if (!k.choices.empty()) {
@@ -127,7 +136,7 @@ json number_schema(const KeyDecl& k, const char* type) {
   return s;
 }
 
-json key_schema(const KeyDecl& k) {
+json key_schema(const KeyDecl& k, std::string_view default_text) {
   json s;
   switch (k.type) {
     case KeyType::integer:
@@ -181,12 +190,13 @@ json key_schema(const KeyDecl& k) {
   double d = 0;
   if (k.type == KeyType::string && !default_string(k).empty())
     s["default"] = std::string(default_string(k));
-  else if (k.type == KeyType::boolean && (k.default_text == "true" || k.default_text == "false"))
-    s["default"] = k.default_text == "true";
-  else if (k.numeric() && parses_as_number(k.default_text, d))
+  else if (k.type == KeyType::boolean && (default_text == "true" || default_text == "false"))
+    s["default"] = default_text == "true";
+  else if (k.numeric() && parses_as_number(default_text, d))
     s["default"] = k.type == KeyType::integer ? json(static_cast<long long>(d)) : json(d);
   return s;
 }
+json key_schema(const KeyDecl& k) { return key_schema(k, k.default_text); }
 
 // Names the parser accepts (scenario.cpp require_safe_name, require_component_name).
 const char* kSafeName = "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$";
@@ -216,9 +226,44 @@ std::vector<std::string_view> split(std::string_view path) {
   }
 }
 
+// A kind's [controllers.NAME] table: the run's keys and its settings, nothing else.
+json closed_table(const json& run_keys, const core::ControllerRegistry::Entry& kind) {
+  json props = run_keys;
+  for (const KeyDecl* k : kind.settings)
+    props[std::string(k->leaf())] = key_schema(*k, setting_default_text(*k));
+  return {{"properties", props}, {"additionalProperties", false}};
+}
+
+// The [controllers.NAME] tables of kinds that declare their settings: closed, the run's keys
+// plus the kind's settings. The kind is `kind`, or the table's name without one
+// (scenario.cpp), so a table named after a kind is typed by its name too.
+void type_controller_tables(json& root, const core::ControllerRegistry& kinds) {
+  json& controllers = root["properties"]["controllers"];
+  json table = controllers["additionalProperties"];
+  const json run_keys = table["properties"];
+  json by_kind = json::array();
+  for (const std::string& kind : kinds.kinds()) {
+    const auto* entry = kinds.find(kind);
+    if (entry->settings.empty()) continue;
+    const json closed = closed_table(run_keys, *entry);
+    by_kind.push_back(
+        {{"if",
+          {{"properties", {{"kind", {{"const", kind}}}}}, {"required", json::array({"kind"})}}},
+         {"then", closed}});
+    controllers["properties"][kind] = {
+        {"allOf",
+         {json{{"$ref", "#/definitions/controller"}},
+          json{{"if", {{"not", {{"required", json::array({"kind"})}}}}}, {"then", closed}}}}};
+  }
+  if (!by_kind.empty()) table["allOf"] = by_kind;
+  // Once, referred to by every table: the named kinds' and any other name's.
+  root["definitions"]["controller"] = table;
+  controllers["additionalProperties"] = {{"$ref", "#/definitions/controller"}};
+}
+
 }  // namespace
 
-json scenario_json_schema() {
+json scenario_json_schema(const core::ControllerRegistry& kinds) {
   json root = {{"$schema", "http://json-schema.org/draft-07/schema#"},
                {"$id", "https://cdlab.invalid/scenario.schema.json"},
                {"title", "cdlab scenario"},
@@ -264,10 +309,52 @@ json scenario_json_schema() {
   arm["swaps"]["items"]["properties"]["to"]["pattern"] = kComponentName;
   arm["name"]["pattern"] = kSafeName;
   root["properties"]["scenario"]["properties"]["name"]["pattern"] = kSafeName;
+  type_controller_tables(root, kinds);
   return root;
 }
 
-std::string scenario_reference_markdown() {
+json controller_table_schema(const core::ControllerRegistry::Entry& kind) {
+  // The run's keys as the scenario's schema declares them.
+  core::ControllerRegistry none;
+  json table = scenario_json_schema(none)["definitions"]["controller"];
+  table["$schema"] = "http://json-schema.org/draft-07/schema#";
+  table["title"] = "cdlab [controllers.NAME] of kind " + kind.kind;
+  if (kind.settings.empty()) return table;
+  json closed = closed_table(table["properties"], kind);
+  for (const char* k : {"$schema", "title", "description", "type"}) closed[k] = table[k];
+  return closed;
+}
+
+std::string controller_settings_markdown(const core::ControllerRegistry::Entry& kind) {
+  std::ostringstream o;
+  o << "### kind `" << kind.kind << "`\n\n";
+  if (!kind.description.empty()) o << kind.description << ".";
+  if (kind.settings.empty()) {
+    o << (kind.description.empty() ? "" : " ") << "Its settings are not declared.\n\n";
+    return o.str();
+  }
+  if (!kind.description.empty()) o << "\n\n";
+  o << "| key | type | default | bounds / choices | unit | description |\n"
+       "|---|---|---|---|---|---|\n";
+  for (const KeyDecl* k : kind.settings) {
+    const std::string d = setting_default_text(*k);
+    double x = 0;
+    const bool literal =
+        parses_as_number(d, x) || d == "true" || d == "false" || !default_string(*k).empty();
+    std::string def = d;
+    if (literal) {
+      def = '`';
+      def += d;
+      def += '`';
+    }
+    o << "| `" << k->leaf() << "` | " << type_name(k->type) << " | " << cell(def) << " | "
+      << cell(bounds_text(*k)) << " | " << cell(k->unit) << " | " << cell(k->doc) << " |\n";
+  }
+  o << "\n";
+  return o.str();
+}
+
+std::string scenario_reference_markdown(const core::ControllerRegistry& kinds) {
   std::ostringstream o;
   o << "# Scenario reference\n\n"
        "<!-- Generated from config/include/cdlab/config/scenario_keys.hpp by\n"
@@ -278,8 +365,8 @@ std::string scenario_reference_markdown() {
        "Every key below is declared once, in `config/include/cdlab/config/scenario_keys.hpp`;\n"
        "the parser, `cdlab check`'s messages, `cdlab sweep --set`, the defaults, this page and\n"
        "the JSON Schema all come from that declaration. Unknown keys are refused (a misspelt\n"
-       "key never falls back to a default), except in `[controllers.NAME]`, whose other keys\n"
-       "are the controller's own settings, validated by the controller.\n\n"
+       "key never falls back to a default); the other keys of `[controllers.NAME]` are its\n"
+       "kind's settings (\"Controller settings\" below).\n\n"
        "Columns: *sweep* says whether `cdlab sweep --set KEY=...` may sweep the key\n"
        "(docs/STUDIES.md). A bound `[a, b]` includes its ends, `(a, b)` excludes them; "
        "\"each\" applies it to every element.\n\n"
@@ -340,14 +427,30 @@ std::string scenario_reference_markdown() {
     }
     o << "\n";
   }
+  o << "## Controller settings\n\n"
+       "Every other key of a `[controllers.NAME]` table is a setting of its kind, declared once\n"
+       "beside the controller (`controller/<kind>/include/cdlab/<kind>/settings.hpp`, a\n"
+       "`core::KeyDecl` each; an SDK controller declares its own the same way, docs/SDK.md):\n"
+       "the controller reads it through the declaration, `cdlab check` refuses a bad value or an\n"
+       "unknown key in its words, and the JSON Schema types the table by its `kind` (or by the\n"
+       "table's name when it has no `kind`). Rules between settings (`mu_margin < mu_target`,\n"
+       "`omega_max > omega_min`, `weight_cap >= initial_weight`) are the controller's\n"
+       "validate()'s.\n\n";
+  for (const std::string& kind : kinds.kinds())
+    o << controller_settings_markdown(*kinds.find(kind));
   o << "## Editors\n\n"
-       "`cdlab-scenario-doc --schema` prints the JSON Schema of this format (draft-07; also\n"
-       "checked in as `docs/scenario.schema.json`). Editors that read JSON Schema for TOML then\n"
-       "complete keys, show each key's documentation and flag bad values while you type:\n\n"
+       "`cdlab schema` prints the JSON Schema of this format (draft-07; the same schema is\n"
+       "checked in as `docs/scenario.schema.json`, and `cdlab schema --markdown` prints this\n"
+       "page). Save it once,\n\n"
+       "```sh\n"
+       "cdlab schema > cdlab.schema.json\n"
+       "```\n\n"
+       "and editors that read JSON Schema for TOML complete keys, show each key's documentation\n"
+       "and flag bad values while you type:\n\n"
        "- [Taplo](https://taplo.tamasfe.dev) (CLI, and the *Even Better TOML* extension of VS\n"
        "  Code, which uses it): put a directive on the scenario's first line,\n\n"
        "  ```toml\n"
-       "  #:schema ../docs/scenario.schema.json\n"
+       "  #:schema ./cdlab.schema.json\n"
        "  ```\n\n"
        "  (a path relative to the file, or a `file://` / `https://` URL), or map every scenario\n"
        "  to the schema once in a `.taplo.toml` at the repository's root:\n\n"
@@ -355,11 +458,12 @@ std::string scenario_reference_markdown() {
        "  [[rule]]\n"
        "  include = [\"scenarios/**/*.toml\"]\n"
        "  [rule.schema]\n"
-       "  path = \"./docs/scenario.schema.json\"\n"
+       "  path = \"./cdlab.schema.json\"\n"
        "  ```\n\n"
        "  `taplo check scenarios/paper-5x5.toml` then validates from the command line.\n"
-       "- The schema checks each key's type, bounds and choices and refuses unknown keys; rules\n"
-       "  between keys (above) are `cdlab check`'s, which stays the complete check.\n";
+       "- The schema checks each key's type, bounds and choices and refuses unknown keys, a\n"
+       "  shipped controller's settings included; rules between keys (above) are `cdlab\n"
+       "  check`'s, which stays the complete check.\n";
   return o.str();
 }
 

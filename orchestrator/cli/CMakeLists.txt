@@ -15,9 +15,11 @@ add_executable(cdlab
   dashboard.cpp
   scenarios.cpp
   check.cpp
+  schema.cpp
   security.cpp)
 target_link_libraries(cdlab PRIVATE cdlab_run cdlab_report cdlab_remote cdlab_process
-                      cdlab_security cdlab_record cdlab_dashboard_server cdlab_experiment CLI11::CLI11
+                      cdlab_security cdlab_record cdlab_dashboard_server cdlab_experiment cdlab_controllers
+                      cdlab_config CLI11::CLI11
                       cdlab_options)
 
 install(TARGETS cdlab RUNTIME DESTINATION bin)

@@ -18,9 +18,10 @@ int main(int argc, char** argv) {
   CLI::App app{"cdlab: cross-directional control testbed (Featherstone & Braatz 1997)"};
   app.require_subcommand(1);
   std::vector<std::unique_ptr<cli::Subcommand>> commands;
-  for (auto* add : {cli::add_run, cli::add_montecarlo, cli::add_sweep, cli::add_merge,
-                    cli::add_report, cli::add_swap, cli::add_pause, cli::add_resume, cli::add_status,
-                    cli::add_dashboard, cli::add_scenarios, cli::add_check, cli::add_security})
+  for (auto* add :
+       {cli::add_run, cli::add_montecarlo, cli::add_sweep, cli::add_merge, cli::add_report,
+        cli::add_swap, cli::add_pause, cli::add_resume, cli::add_status, cli::add_dashboard,
+        cli::add_scenarios, cli::add_check, cli::add_schema, cli::add_security})
     commands.push_back(add(app));
 
   CLI11_PARSE(app, argc, argv);

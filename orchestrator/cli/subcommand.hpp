@@ -42,6 +42,7 @@ std::unique_ptr<Subcommand> add_status(CLI::App& app);
 std::unique_ptr<Subcommand> add_dashboard(CLI::App& app);
 std::unique_ptr<Subcommand> add_scenarios(CLI::App& app);
 std::unique_ptr<Subcommand> add_check(CLI::App& app);
+std::unique_ptr<Subcommand> add_schema(CLI::App& app);
 std::unique_ptr<Subcommand> add_security(CLI::App& app);
 
 }  // namespace cdlab::cli
