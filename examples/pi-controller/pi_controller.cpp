@@ -11,17 +11,38 @@
 #include <cdlab/sdk/controller_node.hpp>
 #include <stdexcept>
 
+// Its settings, declared once: read through the declarations (default, bounds, the message of
+// a refusal), and printed by `pi-controller --settings-schema` / `--settings-doc`.
+namespace pi_keys {
+using enum cdlab::core::KeyType;
+inline constexpr cdlab::core::KeyDecl lambda_factor{.path = "lambda_factor",
+                                                    .type = number,
+                                                    .doc =
+                                                        "Closed-loop time constant tau_c = "
+                                                        "lambda_factor * theta (SIMC).",
+                                                    .default_number = 3.0,
+                                                    .lo = 0,
+                                                    .lo_open = true};
+inline constexpr cdlab::core::KeyDecl detune{.path = "detune",
+                                             .type = number,
+                                             .doc = "Gain detuning factor on kp.",
+                                             .default_number = 1.0,
+                                             .lo = 1e-3,
+                                             .hi = 1.0,
+                                             .interval_message = true};
+inline constexpr const cdlab::core::KeyDecl* kAll[] = {&lambda_factor, &detune};
+}  // namespace pi_keys
+
 class PiController : public cdlab::core::ControllerCore {
  public:
   static constexpr const char* kKind = "pi";
+  static cdlab::core::KeyDecls settings_keys() { return pi_keys::kAll; }
 
   explicit PiController(const cdlab::core::ControllerContext& ctx)
       : n_(ctx.n),
         ts_(ctx.sample_time),
-        lambda_factor_(ctx.settings.number("lambda_factor", 3.0)),
-        detune_(ctx.settings.number("detune", 1.0)) {
-    cdlab::core::require_positive("lambda_factor", lambda_factor_);
-    cdlab::core::require_in("detune", detune_, 1e-3, 1.0);
+        lambda_factor_(ctx.settings.number(pi_keys::lambda_factor)),
+        detune_(ctx.settings.number(pi_keys::detune)) {
     e_prev_.setZero(n_);
   }
   std::string name() const override { return kKind; }

@@ -29,6 +29,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -36,6 +37,7 @@
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/scenario.hpp"
+#include "cdlab/config/scenario_reference.hpp"
 #include "cdlab/config/true_model.hpp"
 #include "cdlab/dds/cli_options.hpp"
 #include "cdlab/dds/command_writer.hpp"
@@ -368,12 +370,25 @@ int run_controller_node(int argc, char** argv, const core::ControllerRegistry& r
       ->capture_default_str();
   app.add_option("--check-scenario", check_path,
                  "validate [controllers.ID] of this scenario file with this controller and exit");
+  bool settings_schema = false, settings_doc = false;
+  app.add_flag("--settings-schema", settings_schema,
+               "print the JSON Schema of its [controllers.ID] table (its declared settings) and "
+               "exit");
+  app.add_flag("--settings-doc", settings_doc,
+               "print the reference of its settings (Markdown, as docs/SCENARIO.md) and exit");
   app.add_option("--timeline", timeline_path,
                  "benchmarking aid: write the instants of each lockstep sample (CLOCK_MONOTONIC) "
                  "to this file at exit (bench_timeline, bench/README.md)");
   dds::add_dds_options(app, dds, "controller");
   if (const auto rc = dds::parse_command_line(app, argc, argv, program, &dds)) return *rc;
   if (id.empty()) id = kind;
+  if (settings_schema || settings_doc) {
+    const auto* entry = registry.find(kind);
+    if (settings_schema) std::cout << config::controller_table_schema(*entry).dump(2) << "\n";
+    if (settings_doc) std::cout << config::controller_settings_markdown(*entry);
+    std::cout.flush();
+    return std::cout.good() ? 0 : 1;
+  }
   if (!check_path.empty()) return check_scenario(registry, kind, id, check_path, program);
   std::optional<dds::TimelineRecorder> timeline;
   if (!timeline_path.empty()) {

@@ -7,6 +7,7 @@
 //   class MyController : public cdlab::core::ControllerCore {
 //    public:
 //     static constexpr const char* kKind = "my-controller";
+//     static cdlab::core::KeyDecls settings_keys();  // optional: its settings, declared
 //     explicit MyController(const cdlab::core::ControllerContext& ctx);
 //     ...
 //   };
@@ -24,7 +25,9 @@
 //
 // Flags: --id (component id = the scenario's [controllers.ID]; default the kind), --strength
 // (ownership strength; default 10), --check-scenario FILE (validate [controllers.ID] of that
-// scenario with this controller and exit: 0 valid, 2 not), --timeline FILE (a benchmarking
+// scenario with this controller and exit: 0 valid, 2 not), --settings-schema and
+// --settings-doc (the JSON Schema and the reference of its [controllers.ID] table, from its
+// declared settings, and exit), --timeline FILE (a benchmarking
 // aid: the instants of each lockstep sample, written at exit; bench/README.md), the DDS
 // options of every cdlab executable (--domain, --partition, --dds-interface, --dds-peer,
 // --dds-config). Exit codes:
@@ -41,11 +44,16 @@ namespace cdlab::sdk {
 int run_controller_node(int argc, char** argv, const core::ControllerRegistry& registry,
                         const std::string& program);
 
-/// Serves the one kind T (T::kKind; T constructible from a core::ControllerContext).
+/// Serves the one kind T (T::kKind; T constructible from a core::ControllerContext). When T
+/// declares its settings (static core::KeyDecls settings_keys(), docs/SDK.md), the registry
+/// holds them: --settings-schema and --settings-doc print them.
 template <class T>
 int run_controller_node(int argc, char** argv) {
   core::ControllerRegistry registry;
-  registry.add(T::kKind, "", core::ControllerRegistry::factory_of<T>());
+  if constexpr (requires { core::KeyDecls{T::settings_keys()}; })
+    registry.add(T::kKind, "", core::ControllerRegistry::factory_of<T>(), T::settings_keys());
+  else
+    registry.add(T::kKind, "", core::ControllerRegistry::factory_of<T>());
   return run_controller_node(argc, argv, registry, std::string("cdlab controller ") + T::kKind);
 }
 
