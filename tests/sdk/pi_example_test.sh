@@ -37,6 +37,20 @@ cmake --build "$work/pi-build" >"$work/pi-build.log" 2>&1 || { tail -30 "$work/p
 pi="$work/pi-build/pi-controller"
 [[ -x "$pi" ]] || fail "no pi-controller executable"
 "$pi" --help >/dev/null || fail "pi-controller --help"
+# Its declared settings reach the SDK: the table's schema is closed over them, the reference
+# lists them with their bounds.
+schema=$("$pi" --settings-schema) || fail "pi-controller --settings-schema"
+python3 - "$schema" <<'PY' || fail "pi-controller --settings-schema: not the declared settings"
+import json, sys
+s = json.loads(sys.argv[1])
+assert s["additionalProperties"] is False, s
+p = s["properties"]
+assert p["detune"]["minimum"] == 1e-3 and p["detune"]["maximum"] == 1.0, p["detune"]
+assert p["lambda_factor"]["exclusiveMinimum"] == 0 and p["lambda_factor"]["default"] == 3.0
+assert "strength" in p and "gain_path" not in p
+PY
+"$pi" --settings-doc | grep -qF '| `detune` | number | `1` | [0.001, 1] |' ||
+  fail "pi-controller --settings-doc does not list detune"
 
 # paper-5x5 with the given Table 1 model (fast: no bump tests) plus the pi instance.
 scenario="$work/pi.toml"
