@@ -18,9 +18,9 @@
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/experiment/in_process.hpp"
-#include "cdlab/report/run_folder.hpp"
 #include "cdlab/record/run_record.hpp"
 #include "cdlab/record/run_record_reader.hpp"
+#include "cdlab/report/run_folder.hpp"
 
 namespace fs = std::filesystem;
 
@@ -90,12 +90,13 @@ struct Written {
 /// Profile of 2 after both, the AppliedInputs of samples 6 and 7 in swapped order, a held input at
 /// sample 2 (no command: the applied u is its command, and it breaks CS-1), and rows past the arm's
 /// end.
-Written write_record(const fs::path& path, bool finish = true) {
+Written write_record(const fs::path& path, bool finish = true,
+                     std::uint64_t seed = (1ULL << 63) + 5) {
   Written w{config::parse_scenario(kScenario, "tiny"), {}};
   const config::Scenario& s = w.s;
   experiment::ExperimentResult& r = w.live;
   r.scenario = s.name;
-  r.seed = (1ULL << 63) + 5;  // beyond int64: the record's INTEGER must give it back
+  r.seed = seed;  // the default is beyond int64: the record must give it back
   r.model = experiment::identify_in_process(s, 7);
   r.model.parameter_covariance = Eigen::MatrixXd::Identity(3, 3) / 3.0;
   r.true_gains = config::true_gains(s);
@@ -248,6 +249,44 @@ TEST(RunRecordReader, GivesBackTheLiveResultAndItsRunFolder) {
     ++files;
   }
   EXPECT_GT(files, 5u);
+  fs::remove_all(dir);
+}
+
+/// `select seed from run` as the sqlite3 shell prints it.
+std::string seed_as_stored(const fs::path& db) {
+  sqlite3* h = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.string().c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(h, "SELECT seed FROM run", -1, &st, nullptr), SQLITE_OK);
+  std::string out;
+  if (sqlite3_step(st) == SQLITE_ROW)
+    out = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return out;
+}
+
+// Every uint64 seed, 2^63 and above too, is stored as the decimal the user gave (not the
+// negative two's-complement an INTEGER would show) and reads back exactly.
+TEST(RunRecordReader, StoresAndReadsBackEverySeedExactly) {
+  const fs::path dir = fresh_dir("seeds");
+  for (const std::uint64_t seed :
+       {std::uint64_t{0}, std::uint64_t{(1ULL << 63) - 1}, std::uint64_t{1ULL << 63},
+        std::numeric_limits<std::uint64_t>::max()}) {
+    SCOPED_TRACE(seed);
+    const fs::path db = dir / ("run-" + std::to_string(seed) + ".sqlite");
+    write_record(db, true, seed);
+    EXPECT_EQ(seed_as_stored(db), std::to_string(seed));
+    EXPECT_EQ(read_run_record(db.string()).result.seed, seed);
+  }
+  // A seed that is no uint64 decimal (one past the top, a sign, an old record's -1) is refused.
+  const fs::path db = dir / "run.sqlite";
+  for (const char* bad : {"18446744073709551616", "-1", "+1", "1e3", ""}) {
+    write_record(db);
+    exec(db, std::string("UPDATE run SET seed = '") + bad + "'");
+    const std::string msg = refusal(db);
+    EXPECT_NE(msg.find("seed is not a decimal number"), std::string::npos) << bad << ": " << msg;
+  }
   fs::remove_all(dir);
 }
 

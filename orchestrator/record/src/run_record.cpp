@@ -81,7 +81,9 @@ RunRecord::RunRecord(const std::string& path) : path_(path) {
     begin();
     drop_all_tables();
     exec(
-        "CREATE TABLE run(run_id TEXT, scenario TEXT, seed INTEGER, domain INTEGER, "
+        // seed is decimal TEXT: a seed >= 2^63 does not fit SQLite's signed INTEGER, and the
+        // column must show the seed the user gave (`select seed from run`).
+        "CREATE TABLE run(run_id TEXT, scenario TEXT, seed TEXT, domain INTEGER, "
         "partition TEXT, scenario_toml TEXT, started_unix REAL)");
     exec("CREATE TABLE profile(arm TEXT, k INTEGER, t REAL, y TEXT, y_clean TEXT)");
     exec(
@@ -381,8 +383,7 @@ void RunRecord::run(const std::string& run_id, const std::string& scenario, unsi
                     int domain, const std::string& partition, const std::string& toml) {
   sqlite3_stmt* st = prepare("INSERT INTO run VALUES(?,?,?,?,?,?,?)");
   try {
-    immediate(st, run_id, scenario, static_cast<sqlite3_int64>(seed), domain, partition, toml,
-              now_unix());
+    immediate(st, run_id, scenario, std::to_string(seed), domain, partition, toml, now_unix());
   } catch (...) {
     sqlite3_finalize(st);
     throw;

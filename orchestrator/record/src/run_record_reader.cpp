@@ -404,7 +404,11 @@ RecordedRun read_run_record(const std::string& path) {
     if (!st.next()) db.bad("table run has no row");
     out.run_id = st.text(0);
     scenario_name = st.text(1);
-    out.result.seed = static_cast<std::uint64_t>(st.integer(2));
+    const std::string seed = st.text(2);
+    const auto [end, ec] = std::from_chars(seed.data(), seed.data() + seed.size(), out.result.seed);
+    if (seed.empty() || ec != std::errc() || end != seed.data() + seed.size())
+      db.bad("table run's seed is not a decimal number in 0..18446744073709551615, got '" +
+             seed.substr(0, 40) + "'");
     toml = st.text(3);
     if (st.next()) db.bad("table run has more than one row");
   }
