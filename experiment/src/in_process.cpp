@@ -5,6 +5,7 @@
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/true_model.hpp"
 #include "cdlab/controllers/builtin.hpp"
+#include "cdlab/experiment/verdict.hpp"
 #include "cdlab/identifier/bump_test_runner.hpp"
 #include "cdlab/identifier/scenario_setup.hpp"
 #include "cdlab/plant/plant_simulator.hpp"
@@ -108,6 +109,7 @@ ExperimentResult run_in_process(const config::Scenario& s, std::uint64_t seed, b
     }
     res.arms.push_back(rec.metrics());
     res.arms.back().model = arm.model;
+    require_finite(res.arms.back());  // as the DDS run: a NaN result fails, naming the arm
     res.records.push_back(std::move(rec));
   }
   return res;

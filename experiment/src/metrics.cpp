@@ -91,9 +91,11 @@ bool ArmRecorder::steady(const Window& before, const Window& last) const {
 }
 
 void ArmRecorder::add(long k, double t, const Eigen::VectorXd& y_clean,
-                      const Eigen::VectorXd& command, const Eigen::VectorXd& applied) {
+                      const Eigen::VectorXd& command, const Eigen::VectorXd& applied,
+                      bool commanded) {
   (void)k;
   if (done()) return;
+  commanded_ += commanded ? 1 : 0;
   const double sq = y_clean.squaredNorm();
   const auto n = static_cast<long long>(y_clean.size());
   const double sigma = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0;
@@ -167,6 +169,8 @@ ArmMetrics ArmRecorder::metrics() const {
   m.two_sigma_final = 2.0 * m.sigma_final;
   m.settled = settled_;
   m.duration = static_cast<double>(count_) * rule_.sample_time;
+  m.samples = count_;
+  m.commanded = commanded_;
   return m;
 }
 

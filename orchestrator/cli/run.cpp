@@ -7,9 +7,12 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "cdlab/config/scenario.hpp"
 #include "cdlab/dashboard/requests.hpp"
+#include "cdlab/experiment/verdict.hpp"
 #include "cdlab/process/child_process.hpp"
 #include "cdlab/report/run_folder.hpp"
 #include "cdlab/run/components.hpp"
@@ -126,6 +129,9 @@ class RunCommand : public Subcommand {
       dashboard_child = std::make_unique<orchestrator::ChildProcess>("cdlab dashboard", args);
     }
     std::string tables;
+    // An arm that never closed the loop is a failed experiment: its folder is written (it says
+    // so), and the exit status is 1 with the arms named.
+    std::vector<std::string> failures;
     for (const auto& s : loaded) {
       ro_.seed = seed_.value_or(s.run.seed);
       fs::path dir;
@@ -141,12 +147,21 @@ class RunCommand : public Subcommand {
       orchestrator::write_run_folder(ro_.out_dir, s, result);
       const std::string table = orchestrator::sigma_table(s, result);
       tables += table + "  run folder: " + ro_.out_dir + "\n\n";
+      for (const auto& f : experiment::failed_arms(result)) {
+        std::string line = s.name;
+        line += ": arm ";
+        line += f.arm;
+        line += ' ';
+        line += f.why;
+        failures.push_back(std::move(line));
+      }
     }
     std::cout
         << "\nStandard deviation sigma and 2-sigma of the profile (initial disturbance, final per "
            "arm)\n\n"
         << tables;
-    return 0;
+    for (const auto& line : failures) std::fprintf(stderr, "cdlab run: FAILED: %s\n", line.c_str());
+    return failures.empty() ? 0 : 1;
   }
 
  private:

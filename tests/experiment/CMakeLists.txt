@@ -1,4 +1,5 @@
-add_executable(cdlab_experiment_tests test_montecarlo.cpp test_metrics.cpp test_oracle.cpp)
+add_executable(cdlab_experiment_tests test_montecarlo.cpp test_metrics.cpp test_oracle.cpp
+               test_verdict.cpp)
 target_link_libraries(cdlab_experiment_tests PRIVATE cdlab_experiment cdlab_alloc_counter
                       GTest::gtest_main cdlab_options)
 gtest_discover_tests(cdlab_experiment_tests TEST_PREFIX "experiment." DISCOVERY_TIMEOUT 60)

@@ -165,7 +165,70 @@ experiment::ArmMetrics metrics(const std::string& name, const std::string& cs, d
   a.duration = 60.0;
   a.max_abs_u = 0.5;
   a.max_bending = 0.2;
+  a.samples = a.commanded = 600;  // closed loop: every applied input a command
   return a;
+}
+
+// An arm that never closed the loop (every command refused by the plant's guard, the input
+// held) is named as failed, with the refused sources and counts, and is never the winner
+// however low its 2-sigma; summary.json and the stdout table say the same. A run that worked
+// has none of these keys (its summary.json bytes are those of before).
+TEST(RunFolder, OpenLoopArmFailsAndIsNeverCrowned) {
+  const auto s = config::load_scenario("paper-5x5-table1");
+  auto r = experiment::run_in_process(s, 1, true);
+  ASSERT_GE(r.arms.size(), 2u);
+  {
+    const fs::path dir = fresh_dir("closed");
+    write_run_folder((dir / "run").string(), s, r);
+    const json j = json::parse(slurp(dir / "run" / "summary.json"));
+    EXPECT_FALSE(j.contains("failed_arms"));
+    EXPECT_FALSE(j.contains("refused_commands"));
+    EXPECT_EQ(sigma_table(s, r).find("FAILED"), std::string::npos);
+    fs::remove_all(dir);
+  }
+  experiment::ArmMetrics& open = r.arms.front();
+  const std::string name = open.name;
+  open.commanded = 0;
+  open.two_sigma_final = 1e-6;  // the lowest: a wrong rule would crown it
+  open.sigma_final = 5e-7;
+  r.records.front().event(
+      {0, 0.0, "refused", "plant refused 301 command(s) from 'intruder' (none applied)", {}});
+  const fs::path dir = fresh_dir("open-loop");
+  write_run_folder((dir / "run").string(), s, r);
+  const std::string report = slurp(dir / "run" / "report.md");
+  const std::string summary = report.substr(0, report.find(s.description));
+  EXPECT_NE(summary.find("- **Failed: arm " + name + "** never closed the loop: none of its " +
+                         std::to_string(open.samples) + " applied inputs came from a command"),
+            std::string::npos)
+      << summary;
+  EXPECT_NE(summary.find("**Refused commands** (the plant's command guard; none applied): arm " +
+                         name + ": plant refused 301 command(s) from 'intruder'"),
+            std::string::npos)
+      << summary;
+  EXPECT_EQ(summary.find("**Winner: " + name + "**"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("**Winner: "), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("Every arm settled."), std::string::npos) << summary;
+  const json j = json::parse(slurp(dir / "run" / "summary.json"));
+  ASSERT_TRUE(j.contains("failed_arms")) << j.dump();
+  ASSERT_EQ(j["failed_arms"].size(), 1u);
+  EXPECT_EQ(j["failed_arms"][0]["arm"], name);
+  ASSERT_EQ(j["refused_commands"].size(), 1u);
+  EXPECT_NE(j["refused_commands"][0].get<std::string>().find("'intruder'"), std::string::npos);
+  const std::string table = sigma_table(s, r);
+  EXPECT_NE(table.find("OPEN LOOP"), std::string::npos) << table;
+  EXPECT_NE(table.find("FAILED: arm " + name + " never closed the loop"), std::string::npos)
+      << table;
+  EXPECT_NE(table.find("refused: arm " + name + ": plant refused 301"), std::string::npos) << table;
+
+  // Every arm open loop: no winner at all.
+  for (auto& a : r.arms) a.commanded = 0;
+  write_run_folder((dir / "all").string(), s, r);
+  const std::string all = slurp(dir / "all" / "report.md");
+  EXPECT_NE(all.find("- **No winner:** no arm closed the loop with finite results."),
+            std::string::npos)
+      << all.substr(0, 2000);
+  EXPECT_EQ(all.find("**Winner:"), std::string::npos);
+  fs::remove_all(dir);
 }
 
 // Hand-made metrics with known answers: the winner and its margins (an oracle arm apart), an

@@ -341,8 +341,9 @@ experiment::ArmRecorder replay_arm(const Database& db, const config::Scenario& s
     const auto& p = profiles.current();
     const auto& a = applied.current();
     // The held input was applied (no command): the sample's "command" is what was applied.
-    const Eigen::VectorXd& command = a.a.size() == a.b.size() ? a.a : a.b;
-    rec.add(static_cast<long>(k), p.t, p.a, command, a.b);
+    const bool commanded = a.a.size() == a.b.size();
+    const Eigen::VectorXd& command = commanded ? a.a : a.b;
+    rec.add(static_cast<long>(k), p.t, p.a, command, a.b, commanded);
   }
   return rec;
 }

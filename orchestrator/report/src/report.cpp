@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "cdlab/core/text_format.hpp"
+#include "cdlab/experiment/verdict.hpp"
 #include "cdlab/record/json_codecs.hpp"
 #include "cdlab/report/gnuplot.hpp"
 #include "report_parts.hpp"
@@ -86,6 +87,14 @@ json summary_with(const config::Scenario& s, const experiment::ExperimentResult&
   }
   report_detail::add_diagnosis(arms, s, r);  // per-direction closed-loop diagnosis
   j["arms"] = arms;
+  // Only when there is something to say, so a run that worked writes the same bytes as before.
+  json failed = json::array();
+  for (const auto& f : experiment::failed_arms(r))
+    failed.push_back({{"arm", f.arm}, {"why", f.why}});
+  if (!failed.empty()) j["failed_arms"] = failed;
+  json refused = json::array();
+  for (const auto& line : experiment::refused_commands(r)) refused.push_back(line);
+  if (!refused.empty()) j["refused_commands"] = refused;
   return j;
 }
 
@@ -122,8 +131,12 @@ std::string sigma_table(const config::Scenario& s, const experiment::ExperimentR
     if (!a.settled)
       o << "  UNSETTLED after " << fixed(a.duration, 1) << ": sigma " << fixed(a.sigma_window_min)
         << ".." << fixed(a.sigma_window_max) << " over the last window";
+    if (!experiment::closed_loop(a)) o << "  OPEN LOOP (no applied input was a command)";
     o << "\n";
   }
+  for (const auto& f : experiment::failed_arms(r))
+    o << "  FAILED: arm " << f.arm << " " << f.why << "\n";
+  for (const auto& line : experiment::refused_commands(r)) o << "  refused: " << line << "\n";
   return o.str();
 }
 

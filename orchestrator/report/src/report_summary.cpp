@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "cdlab/core/text_format.hpp"
+#include "cdlab/experiment/verdict.hpp"
 #include "report_parts.hpp"
 
 namespace cdlab::orchestrator::report_detail {
@@ -67,16 +68,37 @@ std::string ten_second_summary(const config::Scenario& s, const experiment::Expe
     md << "- No closed-loop arm ran.\n\n";
     return md.str();
   }
+  // An arm that failed (not finite, or never closed the loop) is said first and is no
+  // candidate: crowning it would report a controller that did not control.
+  const auto failures = experiment::failed_arms(r);
+  const auto failed = [&](const experiment::ArmMetrics& a) {
+    return std::any_of(failures.begin(), failures.end(),
+                       [&](const experiment::ArmFailure& f) { return f.arm == a.name; });
+  };
+  for (const auto& f : failures)
+    md << "- **Failed: arm " << table_cell(f.arm) << "** " << table_cell(f.why) << ".\n";
+  const auto refused = experiment::refused_commands(r);
+  if (!refused.empty()) {
+    std::vector<std::string> cells;
+    for (const auto& line : refused) cells.push_back(table_cell(line));
+    md << "- **Refused commands** (the plant's command guard; none applied): " << join(cells)
+       << ".\n";
+  }
   // The winner is a controller a mill could run: oracle arms (model = "true") design for the
   // plant's own model, which no mill has, so they are ranked apart.
   std::vector<const experiment::ArmMetrics*> order, oracles;
-  for (const auto& a : r.arms) (a.model == "true" ? oracles : order).push_back(&a);
+  for (const auto& a : r.arms)
+    if (!failed(a)) (a.model == "true" ? oracles : order).push_back(&a);
   const auto lower = [](const auto* x, const auto* y) {
     return x->two_sigma_final < y->two_sigma_final;
   };
   std::stable_sort(order.begin(), order.end(), lower);
   std::stable_sort(oracles.begin(), oracles.end(), lower);
   if (order.empty()) order.swap(oracles);  // only oracle arms: rank them
+  if (order.empty()) {
+    md << "- **No winner:** no arm closed the loop with finite results.\n\n";
+    return md.str();
+  }
   const auto& w = *order.front();
   md << "- **Winner: " << table_cell(w.name) << "** (" << table_cell(w.controller) << " at "
      << table_cell(w.constraint_set) << "), 2-sigma " << fixed(w.two_sigma_final)
@@ -124,12 +146,13 @@ std::string ten_second_summary(const config::Scenario& s, const experiment::Expe
 
   std::vector<std::string> unsettled;
   for (const auto& a : r.arms)
-    if (!a.settled)
+    if (!a.settled && !failed(a))
       unsettled.push_back(table_cell(a.name) + " (2-sigma " + fixed(2.0 * a.sigma_window_min) +
                           "–" + fixed(2.0 * a.sigma_window_max) + " over its last window, after " +
                           fixed(a.duration, 1) + " time units)");
   if (unsettled.empty())
-    md << "- Every arm settled.\n";
+    md << (failures.empty() ? "- Every arm settled.\n"
+                            : "- Every arm that did not fail settled.\n");
   else
     md << "- **Did not settle:** " << join(unsettled) << ".\n";
   md << "\n";

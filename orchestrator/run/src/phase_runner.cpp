@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "cdlab/core/text_format.hpp"
+#include "cdlab/experiment/verdict.hpp"
 #include "cdlab/plant/scenario_setup.hpp"
 #include "cdlab/record/json_codecs.hpp"
 #include "reader_census.hpp"
@@ -432,6 +433,7 @@ void PhaseRunner::run_arm(std::size_t index, experiment::ExperimentResult& res) 
   res.arms.push_back(recorder.metrics());
   res.arms.back().model = arm.model;
   loop_.record().arm_end(arm.name, recorder.samples(), res.arms.back());
+  experiment::require_finite(res.arms.back());  // as run_in_process: NaN fails, naming the arm
   res.records.push_back(std::move(recorder));
 }
 

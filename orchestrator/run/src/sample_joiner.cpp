@@ -104,7 +104,8 @@ void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
   s.have_applied = true;
   s.applied = u;
   // The held input was applied (no command): the "command" of the sample is what was applied.
-  s.command = command.size() == u.size() ? command : u;
+  s.commanded = command.size() == u.size();
+  s.command = s.commanded ? command : u;
   s.controller = controller;
   flush();
 }
@@ -114,7 +115,7 @@ void SampleJoiner::flush() {
        it != pending_.end() && it->second.have_profile && it->second.have_applied;
        it = pending_.find(next_k_)) {
     const Pending& s = it->second;
-    recorder_->add(next_k_, s.t, s.y_clean, s.command, s.applied);
+    recorder_->add(next_k_, s.t, s.y_clean, s.command, s.applied, s.commanded);
     // A swap takes effect at its sample: who actually drove the plant there.
     const auto sw = swaps_.find(next_k_);
     if (sw != swaps_.end()) {

@@ -72,6 +72,7 @@ class SampleJoiner {
     bool have_applied = false;
     double t = 0.0;
     Eigen::VectorXd y_clean, command, applied;
+    bool commanded = true;  ///< false: the plant held the input (an empty command)
     std::string controller;
   };
   void on_profile(const cdlab_msg_Profile& p);

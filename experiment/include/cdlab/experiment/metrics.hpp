@@ -58,6 +58,11 @@ struct ArmMetrics {
   double max_abs_u = 0.0;
   double max_bending = 0.0;
   int constraint_violations = 0;
+  /// Samples the arm ran, and of those the ones whose applied input was a command (not the
+  /// held input the plant applies when it refused a command or had none): 0 commanded is an
+  /// arm that never closed the loop (verdict.hpp).
+  long long samples = 0;
+  long long commanded = 0;
 };
 
 struct Event {
@@ -99,14 +104,16 @@ class ArmRecorder {
               Eigen::VectorXd disturbance, const SettleRule& rule, bool keep_series);
   /// Sample k (the arm's samples come in order 0, 1, ...): noise-free output at t_k, the
   /// command answering k and the input applied on [t_k, t_{k+1}). Ignored once done(): a
-  /// sample after the arm's end never enters its metrics.
+  /// sample after the arm's end never enters its metrics. `commanded`: the applied input was
+  /// a command (false: the plant held the input, AppliedInput with an empty command).
   void add(long k, double t, const Eigen::VectorXd& y_clean, const Eigen::VectorXd& command,
-           const Eigen::VectorXd& applied);
+           const Eigen::VectorXd& applied, bool commanded = true);
   /// The arm is over: it settled at a check, or ran max_samples.
   bool done() const { return settled_ || count_ >= rule_.max_samples; }
   bool settled() const { return settled_; }
   /// Samples added (the arm's length once done()).
   long long samples() const { return count_; }
+  const std::string& name() const { return m_.name; }
   void event(Event e) { events_.push_back(std::move(e)); }
   ArmMetrics metrics() const;
 
@@ -138,6 +145,7 @@ class ArmRecorder {
   Eigen::VectorXd d_;
   SettleRule rule_;
   long long count_ = 0;
+  long long commanded_ = 0;
   bool settled_ = false;
   // Windows on the check grid (they end at min_samples + j W): the one filling, the last two
   // complete ones.
