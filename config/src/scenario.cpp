@@ -19,6 +19,7 @@
 
 #include "cdlab/config/scenario_keys.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/text_format.hpp"
 
 namespace cdlab::config {
 namespace {
@@ -310,11 +311,7 @@ core::SettingsTable::Value setting_value(const toml::node& v, const std::string&
   throw ScenarioError(key, "must be a number, integer, boolean, string or array of numbers");
 }
 
-std::string fmt(double x) {
-  std::ostringstream s;
-  s << (x == 0 ? 0.0 : x);  // never "-0"
-  return s.str();
-}
+std::string fmt(double x) { return core::format_number(x == 0 ? 0.0 : x); }  // never "-0"
 
 // An array of distinct 0-based actuator indices below n.
 std::vector<int> actuator_list(const toml::node& node, const std::string& key, int n) {

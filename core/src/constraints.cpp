@@ -7,16 +7,9 @@
 #include <utility>
 #include <vector>
 
+#include "cdlab/core/text_format.hpp"
+
 namespace cdlab::core {
-
-namespace {
-
-std::string num(double v) {
-  std::string s = std::to_string(v);
-  return s;
-}
-
-}  // namespace
 
 void ConstraintSet::validate() const {
   if (std::isnan(u_min)) throw std::invalid_argument("constraints." + name + ".u_min is NaN");
@@ -36,12 +29,12 @@ void ConstraintSet::validate() const {
     }
   }
   if (u_min > u_max) {
-    throw std::invalid_argument("constraints." + name + ".u_min = " + num(u_min) +
-                                " exceeds u_max = " + num(u_max));
+    throw std::invalid_argument("constraints." + name + ".u_min = " + format_number(u_min) +
+                                " exceeds u_max = " + format_number(u_max));
   }
   if (bend_limit < 0.0) {
-    throw std::invalid_argument("constraints." + name + ".bend_limit = " + num(bend_limit) +
-                                " < 0");
+    throw std::invalid_argument("constraints." + name +
+                                ".bend_limit = " + format_number(bend_limit) + " < 0");
   }
 }
 

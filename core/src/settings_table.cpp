@@ -24,12 +24,6 @@ const char* type_name(const SettingsTable::Value& v) {
 
 }  // namespace
 
-std::string format_number(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 const SettingsTable::Value* SettingsTable::find(const std::string& key) const {
   const auto it = values_.find(key);
   if (it == values_.end()) return nullptr;

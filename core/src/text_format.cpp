@@ -1,8 +1,15 @@
 #include "cdlab/core/text_format.hpp"
 
+#include <charconv>
 #include <cstdio>
 
 namespace cdlab::core {
+
+std::string format_number(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
 
 std::string fixed(double x, int digits) {
   char buf[64];

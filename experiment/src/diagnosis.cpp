@@ -6,13 +6,13 @@
 #include <limits>
 #include <numbers>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 
 #include "cdlab/config/controllers.hpp"
 #include "cdlab/config/true_model.hpp"
 #include "cdlab/controllers/builtin.hpp"
 #include "cdlab/core/pseudo_svd.hpp"
+#include "cdlab/core/text_format.hpp"
 #include "cdlab/loopshaping/design.hpp"
 #include "cdlab/loopshaping/loopshaping_controller.hpp"
 #include "cdlab/qpf/qpf_controller.hpp"
@@ -153,24 +153,18 @@ DirectionDiagnosis evaluate(int index, const DirectionSite& site, const ModalLaw
   return d;
 }
 
-std::string format_number(double x) {
-  std::ostringstream o;
-  o << x;
-  return o.str();
-}
-
 }  // namespace
 
 SampledFopdt sample_fopdt(double tau, double theta, double ts) {
   if (!(std::isfinite(tau) && tau > 0.0) || !(std::isfinite(theta) && theta >= 0.0) ||
       !(std::isfinite(ts) && ts > 0.0)) {
     throw std::invalid_argument(
-        "diagnosis: needs tau > 0, theta >= 0 and Ts > 0, got tau = " + format_number(tau) +
-        ", theta = " + format_number(theta) + ", Ts = " + format_number(ts));
+        "diagnosis: needs tau > 0, theta >= 0 and Ts > 0, got tau = " + core::format_number(tau) +
+        ", theta = " + core::format_number(theta) + ", Ts = " + core::format_number(ts));
   }
   const double q = theta / ts;
   if (!(q <= kMaxDiagnosisDelay)) {
-    throw std::invalid_argument("diagnosis: the delay theta / Ts = " + format_number(q) +
+    throw std::invalid_argument("diagnosis: the delay theta / Ts = " + core::format_number(q) +
                                 " samples is beyond " + std::to_string(kMaxDiagnosisDelay));
   }
   SampledFopdt p;

@@ -3,20 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
+
+#include "cdlab/core/text_format.hpp"
 
 namespace cdlab::ident {
 namespace {
 
 [[noreturn]] void fail(const BumpPlan& plan, const std::string& what) {
   throw std::invalid_argument("bump plan '" + plan.name + "': " + what);
-}
-
-std::string num(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
 }
 
 void check_actuators(const BumpPlan& plan, const std::vector<int>& acts, const std::string& field) {
@@ -38,25 +33,29 @@ void check_actuators(const BumpPlan& plan, const std::vector<int>& acts, const s
 
 void BumpPlan::validate() const {
   if (n < 1) fail(*this, "n = " + std::to_string(n) + " must be >= 1");
-  if (!(std::isfinite(alpha) && alpha > 0.0)) fail(*this, "alpha = " + num(alpha) + " must be > 0");
+  if (!(std::isfinite(alpha) && alpha > 0.0))
+    fail(*this, "alpha = " + core::format_number(alpha) + " must be > 0");
   if (tests < 1) fail(*this, "tests = " + std::to_string(tests) + " must be >= 1");
   if (!(std::isfinite(sample_time) && sample_time > 0.0)) {
-    fail(*this, "sample_time = " + num(sample_time) + " must be > 0");
+    fail(*this, "sample_time = " + core::format_number(sample_time) + " must be > 0");
   }
   if (!(std::isfinite(prior_tau) && prior_tau > 0.0)) {
-    fail(*this, "prior_tau = " + num(prior_tau) + " must be > 0");
+    fail(*this, "prior_tau = " + core::format_number(prior_tau) + " must be > 0");
   }
   if (!(std::isfinite(prior_theta) && prior_theta >= 0.0)) {
-    fail(*this, "prior_theta = " + num(prior_theta) + " must be >= 0");
+    fail(*this, "prior_theta = " + core::format_number(prior_theta) + " must be >= 0");
   }
   // docs/DESIGN.md §4: steady state means t > theta + 5 tau.
   if (!(std::isfinite(settle_taus) && settle_taus > 5.0)) {
-    fail(*this, "settle_taus = " + num(settle_taus) + " must be > 5 (wait > theta + 5 tau)");
+    fail(*this, "settle_taus = " + core::format_number(settle_taus) +
+                    " must be > 5 (wait > theta + 5 tau)");
   }
-  if (!(std::isfinite(wait) && wait >= 0.0)) fail(*this, "wait = " + num(wait) + " must be >= 0");
+  if (!(std::isfinite(wait) && wait >= 0.0))
+    fail(*this, "wait = " + core::format_number(wait) + " must be >= 0");
   if (wait > 0.0 && !(wait > prior_theta + 5.0 * prior_tau)) {
-    fail(*this, "wait = " + num(wait) + " must exceed prior_theta + 5 prior_tau = " +
-                    num(prior_theta + 5.0 * prior_tau));
+    fail(*this, "wait = " + core::format_number(wait) +
+                    " must exceed prior_theta + 5 prior_tau = " +
+                    core::format_number(prior_theta + 5.0 * prior_tau));
   }
   if (actuators_per_test.empty()) {
     check_actuators(*this, actuators, "actuators");
@@ -135,18 +134,21 @@ void validate(const BumpPlan& plan, const core::ConstraintSet& cs) {
   plan.validate();
   cs.validate();
   if (!(cs.u_min <= 0.0 && 0.0 <= cs.u_max)) {
-    fail(plan, "the return to u = 0 between tests leaves [u_min, u_max] = [" + num(cs.u_min) +
-                   ", " + num(cs.u_max) + "] of constraint set " + cs.name);
+    fail(plan, "the return to u = 0 between tests leaves [u_min, u_max] = [" +
+                   core::format_number(cs.u_min) + ", " + core::format_number(cs.u_max) +
+                   "] of constraint set " + cs.name);
   }
   const double largest = largest_allowed_alpha(plan, cs);
   for (int s = 0; s < plan.tests; ++s) {
     const Eigen::VectorXd u = plan.input(s);
     const core::ConstraintCheck check = core::check_constraints(u, cs);
     if (check.satisfied()) continue;
-    std::string what = "alpha = " + num(plan.alpha) + " in test " + std::to_string(s) + " violates";
+    std::string what = "alpha = " + core::format_number(plan.alpha) + " in test " +
+                       std::to_string(s) + " violates";
     if (check.minmax_violations > 0) {
-      what += " the min-max limits [u_min, u_max] = [" + num(cs.u_min) + ", " + num(cs.u_max) +
-              "] (largest |u| = " + num(check.max_abs_u) + ")";
+      what += " the min-max limits [u_min, u_max] = [" + core::format_number(cs.u_min) + ", " +
+              core::format_number(cs.u_max) +
+              "] (largest |u| = " + core::format_number(check.max_abs_u) + ")";
     }
     if (check.bending_violations > 0) {
       if (check.minmax_violations > 0) what += " and";
@@ -160,10 +162,12 @@ void validate(const BumpPlan& plan, const core::ConstraintSet& cs) {
           worst_row = r;
         }
       }
-      what += " the bending limit l_b = " + num(cs.bend_limit) + " (bending moment " + num(worst) +
-              " in bending row " + std::to_string(worst_row) + ")";
+      what += " the bending limit l_b = " + core::format_number(cs.bend_limit) +
+              " (bending moment " + core::format_number(worst) + " in bending row " +
+              std::to_string(worst_row) + ")";
     }
-    what += " of constraint set " + cs.name + "; the largest allowed alpha is " + num(largest);
+    what += " of constraint set " + cs.name + "; the largest allowed alpha is " +
+            core::format_number(largest);
     fail(plan, what);
   }
 }

@@ -2,19 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
+#include "cdlab/core/text_format.hpp"
+
 namespace cdlab::ident {
 namespace {
-
-std::string num(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
-}
 
 // One input step seen at a point: amplitude (K change) and time relative to the series' t_step.
 struct Event {
@@ -80,7 +75,7 @@ Accumulated accumulate(const std::vector<Series>& series, const Eigen::Vector3d&
 
 void DynamicsFitSettings::validate() const {
   if (!(point_fraction > 0.0 && point_fraction <= 1.0)) {
-    throw std::invalid_argument("dynamics.point_fraction = " + num(point_fraction) +
+    throw std::invalid_argument("dynamics.point_fraction = " + core::format_number(point_fraction) +
                                 " must be in (0, 1]");
   }
   if (max_iterations < 1) {
@@ -88,10 +83,12 @@ void DynamicsFitSettings::validate() const {
                                 " must be >= 1");
   }
   if (!(tolerance > 0.0)) {
-    throw std::invalid_argument("dynamics.tolerance = " + num(tolerance) + " must be > 0");
+    throw std::invalid_argument("dynamics.tolerance = " + core::format_number(tolerance) +
+                                " must be > 0");
   }
   if (!(min_tau > 0.0)) {
-    throw std::invalid_argument("dynamics.min_tau = " + num(min_tau) + " must be > 0");
+    throw std::invalid_argument("dynamics.min_tau = " + core::format_number(min_tau) +
+                                " must be > 0");
   }
 }
 

@@ -1,30 +1,23 @@
 #include "cdlab/identifier/identify.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
+#include "cdlab/core/text_format.hpp"
+
 namespace cdlab::ident {
-namespace {
-
-std::string num(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
-}
-
-}  // namespace
-
 void IdentifierSettings::validate() const {
   if (structure != core::StructureKind::general && parameters < 1) {
     throw std::invalid_argument("identifier.parameters = " + std::to_string(parameters) +
                                 " must be >= 1");
   }
   if (!(std::isfinite(prior_tau) && prior_tau > 0.0)) {
-    throw std::invalid_argument("identifier.prior_tau = " + num(prior_tau) + " must be > 0");
+    throw std::invalid_argument("identifier.prior_tau = " + core::format_number(prior_tau) +
+                                " must be > 0");
   }
   if (!(std::isfinite(prior_theta) && prior_theta >= 0.0)) {
-    throw std::invalid_argument("identifier.prior_theta = " + num(prior_theta) + " must be >= 0");
+    throw std::invalid_argument("identifier.prior_theta = " + core::format_number(prior_theta) +
+                                " must be >= 0");
   }
   least_squares.validate();
   dynamics.validate();
@@ -115,8 +108,8 @@ IdentificationResult identify(const BumpData& data, int n, const IdentifierSetti
     } else {
       res.status = IdentifyStatus::dynamics_failed;
       res.message = std::string("dynamics fit ") + to_string(res.dynamics.status) + ": " +
-                    res.dynamics.message + "; keeping prior tau = " + num(m.tau) +
-                    ", theta = " + num(m.theta);
+                    res.dynamics.message + "; keeping prior tau = " + core::format_number(m.tau) +
+                    ", theta = " + core::format_number(m.theta);
     }
   }
   m.validate();

@@ -1,35 +1,26 @@
 #include "cdlab/identifier/least_squares.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "cdlab/core/pseudo_svd.hpp"
 #include "cdlab/core/statistics.hpp"
+#include "cdlab/core/text_format.hpp"
 
 namespace cdlab::ident {
-namespace {
-
-std::string num(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
-}
-
-}  // namespace
-
 void LeastSquaresSettings::validate() const {
   if (!estimate_variance && !(std::isfinite(noise_variance) && noise_variance > 0.0)) {
-    throw std::invalid_argument("least_squares.noise_variance = " + num(noise_variance) +
-                                " must be > 0 (or set estimate_variance)");
+    throw std::invalid_argument(
+        "least_squares.noise_variance = " + core::format_number(noise_variance) +
+        " must be > 0 (or set estimate_variance)");
   }
   if (!(confidence > 0.0 && confidence < 1.0)) {
-    throw std::invalid_argument("least_squares.confidence = " + num(confidence) +
+    throw std::invalid_argument("least_squares.confidence = " + core::format_number(confidence) +
                                 " must be in (0, 1)");
   }
   if (!(std::isfinite(rank_tolerance) && rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
-    throw std::invalid_argument("least_squares.rank_tolerance = " + num(rank_tolerance) +
-                                " must be in (0, 1)");
+    throw std::invalid_argument("least_squares.rank_tolerance = " +
+                                core::format_number(rank_tolerance) + " must be in (0, 1)");
   }
 }
 

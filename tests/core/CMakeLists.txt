@@ -6,7 +6,8 @@ add_executable(cdlab_core_tests
   test_disturbance.cpp
   test_statistics_fopdt.cpp
   test_process_model.cpp
-  test_modal_basis.cpp)
+  test_modal_basis.cpp
+  test_text_format.cpp)
 target_link_libraries(cdlab_core_tests PRIVATE cdlab_core cdlab_alloc_counter GTest::gtest_main Threads::Threads
                                                cdlab_options)
 gtest_discover_tests(cdlab_core_tests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)

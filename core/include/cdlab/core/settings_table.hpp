@@ -14,6 +14,8 @@
 #include <variant>
 #include <vector>
 
+#include "cdlab/core/text_format.hpp"  // format_number, for the settings' messages
+
 namespace cdlab::core {
 
 /// A setting that cannot be used. key() is the setting's name inside its table
@@ -70,8 +72,5 @@ void require_non_negative(const char* key, double value);               ///< fin
 void require_in(const char* key, double value, double lo, double hi);   ///< finite, lo <= v <= hi
 void require_greater(const char* key, double value, double bound);      ///< finite and > bound
 void require_at_least(const char* key, long long value, long long lo);  ///< integer >= lo
-
-/// Shortest text that reads back as the same double ("0.1", "1e-06").
-std::string format_number(double v);
 
 }  // namespace cdlab::core

@@ -1,6 +1,7 @@
 #pragma once
-// Text formatting shared by the reports and messages of the orchestrator's libraries (one copy
-// of each).
+// Text formatting shared by the reports and messages of every library (one copy of each).
+// Messages write numbers with format_number; data files (JSON, .dat, the run record) keep
+// their own writers, whose bytes are part of the results.
 
 #include <chrono>
 #include <string>
@@ -8,6 +9,9 @@
 
 namespace cdlab::core {
 
+/// Shortest text that reads back as the same double ("0.1", "1e-06", "-0", "nan", "inf"): the
+/// number of every message (errors, notes), so a message shows the value that was given.
+std::string format_number(double v);
 /// `x` with `digits` decimals ("0.5416").
 std::string fixed(double x, int digits = 4);
 /// `x` with `significant` significant digits, shortest form ("0.5416", "1e-06", "3").
