@@ -43,9 +43,8 @@ struct ProcessModel {
   static constexpr double kMaxLagSamples = 1e9;    ///< tau / Ts and Ts / tau
   static constexpr double kMaxMagnitude = 1e100;   ///< |parameters|, |gains|, gain radius
   /// validate(), then: n equals plant_n (when plant_n > 0), theta / sample_time, tau /
-  /// sample_time and sample_time / tau within the limits above (when sample_time > 0), every
-  /// parameter, gain and radius within +-kMaxMagnitude. Throws std::invalid_argument naming the
-  /// field.
+  /// sample_time and sample_time / tau within the limits above (when sample_time > 0), every parameter, gain
+  /// and radius within +-kMaxMagnitude. Throws std::invalid_argument naming the field.
   void validate_for(int plant_n, double sample_time) const;
   /// G_m, the n x n steady-state model matrix.
   Eigen::MatrixXd matrix() const;
