@@ -96,6 +96,12 @@ cdlab_integration_test(integration_run_record 62 run_record_test.cpp)
 target_link_libraries(integration_run_record PRIVATE cdlab_record SQLite::SQLite3)
 add_dependencies(integration_run_record cdlab cdlab-plant cdlab-identifier cdlab-controller)
 
+# ---- a run whose loop never closed (domain ids 180-185): a stranger owns every command
+cdlab_integration_test(integration_open_loop 180 open_loop_test.cpp)
+target_link_libraries(integration_open_loop PRIVATE cdlab_dds SQLite::SQLite3
+                      nlohmann_json::nlohmann_json)
+add_dependencies(integration_open_loop cdlab cdlab-plant cdlab-identifier cdlab-controller)
+
 # ---- `cdlab report` (domain ids 214-215): the run folder written again from run.sqlite alone
 # equals the one `cdlab run` wrote, byte for byte.
 cdlab_integration_test(integration_report 214 report_test.cpp)
