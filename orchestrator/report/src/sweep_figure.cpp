@@ -18,6 +18,8 @@ using report_detail::write_file;
 
 namespace {
 
+// Not core::format_number: this writes the figure's data (12 significant digits, "NaN" for
+// gnuplot), whose bytes must not change; messages use format_number.
 std::string num(const json& v) {
   if (!v.is_number()) return "NaN";
   const double x = v.get<double>();
