@@ -341,8 +341,9 @@ experiment::ArmRecorder replay_arm(const Database& db, const config::Scenario& s
     const auto& p = profiles.current();
     const auto& a = applied.current();
     // The held input was applied (no command): the sample's "command" is what was applied.
-    const Eigen::VectorXd& command = a.a.size() == a.b.size() ? a.a : a.b;
-    rec.add(static_cast<long>(k), p.t, p.a, command, a.b);
+    const bool commanded = a.a.size() == a.b.size();
+    const Eigen::VectorXd& command = commanded ? a.a : a.b;
+    rec.add(static_cast<long>(k), p.t, p.a, command, a.b, commanded);
   }
   return rec;
 }
@@ -404,7 +405,11 @@ RecordedRun read_run_record(const std::string& path) {
     if (!st.next()) db.bad("table run has no row");
     out.run_id = st.text(0);
     scenario_name = st.text(1);
-    out.result.seed = static_cast<std::uint64_t>(st.integer(2));
+    const std::string seed = st.text(2);
+    const auto [end, ec] = std::from_chars(seed.data(), seed.data() + seed.size(), out.result.seed);
+    if (seed.empty() || ec != std::errc() || end != seed.data() + seed.size())
+      db.bad("table run's seed is not a decimal number in 0..18446744073709551615, got '" +
+             seed.substr(0, 40) + "'");
     toml = st.text(3);
     if (st.next()) db.bad("table run has more than one row");
   }

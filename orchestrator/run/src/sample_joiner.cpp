@@ -71,7 +71,7 @@ void SampleJoiner::on_applied(const cdlab_msg_AppliedInput& a) {
 
 void SampleJoiner::flush() {
   while (const run::SampleJoin::Joined* s = join_.next()) {
-    recorder_->add(s->k, s->t, s->y_clean, s->command, s->applied);
+    recorder_->add(s->k, s->t, s->y_clean, s->command, s->applied, s->commanded);
     // A swap takes effect at its sample: who actually drove the plant there.
     if (!s->swap_to.empty()) {
       const bool ok = s->controller == s->swap_to;

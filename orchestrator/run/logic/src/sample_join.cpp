@@ -84,7 +84,8 @@ SampleJoin::Fate SampleJoin::applied(long long k, const Eigen::Ref<const Eigen::
   s.have_applied = true;
   s.sample.applied = applied;
   // The held input was applied (no command): the "command" of the sample is what was applied.
-  if (command.size() == applied.size())
+  s.sample.commanded = command.size() == applied.size();
+  if (s.sample.commanded)
     s.sample.command = command;
   else
     s.sample.command = applied;

@@ -48,6 +48,7 @@ class SampleJoin {
     long long k = 0;
     double t = 0.0;
     Eigen::VectorXd y_clean, command, applied;
+    bool commanded = true;   ///< false: the plant held the input (an empty command)
     std::string controller;  ///< the writer whose command (or held input) the plant applied
     std::string swap_to;     ///< a swap was expected at k: the incoming (empty: none)
   };
