@@ -137,15 +137,6 @@ std::string key_at(const std::string& where, const KeyDecl& k) {
   return join(where, std::string(k.leaf()));
 }
 
-std::string with_note(std::string_view note) {
-  std::string out;
-  if (note.empty()) return out;
-  out += " (";
-  out += note;
-  out += ')';
-  return out;
-}
-
 void check_bounds(const KeyDecl& k, double v, const std::string& key) {
   const std::string problem = core::bound_problem(k, v);
   if (!problem.empty()) throw ScenarioError(key, problem);
@@ -161,22 +152,16 @@ double read_number(const toml::table& t, const KeyDecl& k, const std::string& wh
   return read_number(t, k, where, k.default_number);
 }
 
-long long integer_bound(double b) {
-  if (b <= -9.2e18) return LLONG_MIN;
-  if (b >= 9.2e18) return LLONG_MAX;
-  return static_cast<long long>(b);
-}
-
 long long read_integer(const toml::table& t, const KeyDecl& k, const std::string& where) {
-  const long long lo = integer_bound(k.lo), hi = integer_bound(k.hi);
+  const long long lo = core::integer_bound(k.lo), hi = core::integer_bound(k.hi);
   const std::string key = key_at(where, k);
   const long long v =
       get_int(t, std::string(k.leaf()), where, static_cast<long long>(k.default_number), LLONG_MIN,
               LLONG_MAX, k.required);
   if (v < lo || v > hi)
-    throw ScenarioError(key, "must be an integer in " + std::to_string(lo) + ".." +
-                                 std::to_string(hi) + with_note(v < lo ? k.lo_note : k.hi_note) +
-                                 ", got " + std::to_string(v));
+    throw ScenarioError(
+        key, "must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi) +
+                 core::with_note(v < lo ? k.lo_note : k.hi_note) + ", got " + std::to_string(v));
   return v;
 }
 

@@ -10,6 +10,14 @@ namespace {
 
 std::string bound(double v) { return format_number(v == 0 ? 0.0 : v); }
 
+}  // namespace
+
+std::int64_t integer_bound(double b) {
+  if (b <= -9.2e18) return INT64_MIN;
+  if (b >= 9.2e18) return INT64_MAX;
+  return static_cast<std::int64_t>(b);
+}
+
 std::string with_note(std::string_view note) {
   std::string out;
   if (note.empty()) return out;
@@ -18,8 +26,6 @@ std::string with_note(std::string_view note) {
   out += ')';
   return out;
 }
-
-}  // namespace
 
 std::string interval_text(const KeyDecl& k) {
   std::string out = k.lo_open ? "(" : "[";

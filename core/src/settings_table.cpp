@@ -88,16 +88,6 @@ std::vector<double> SettingsTable::numbers(const std::string& key,
   return *a;
 }
 
-namespace {
-
-std::int64_t integer_bound(double b) {
-  if (b <= -9.2e18) return INT64_MIN;
-  if (b >= 9.2e18) return INT64_MAX;
-  return static_cast<std::int64_t>(b);
-}
-
-}  // namespace
-
 void check_setting(const KeyDecl& k, double v) {
   const std::string key(k.leaf());
   if (!std::isfinite(v)) throw SettingError(key, "must be finite, got " + format_number(v));

@@ -5,6 +5,7 @@
 // controller's too) are declared with it, so the reading, the error messages, docs/SCENARIO.md
 // and the JSON Schema all follow from one declaration per key.
 
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <string>
@@ -74,6 +75,12 @@ constexpr std::string_view default_string(const KeyDecl& k) {
   const std::string_view inner = t.substr(1, t.size() - 2);
   return inner.find('"') == std::string_view::npos ? inner : std::string_view{};
 }
+
+/// A bound of an integer key as an integer (beyond +-9.2e18: the int64 limits).
+std::int64_t integer_bound(double b);
+
+/// " (note)", or "" without a note: the side's note a refusal adds after its bound.
+std::string with_note(std::string_view note);
 
 /// The bounds as a refusal says them: "[0, 1)", "(-1, 1)".
 std::string interval_text(const KeyDecl& k);
