@@ -58,6 +58,17 @@ TEST(Stall, AControllerStoppedAcrossItsResetAnswersItWhenBackAndTheRunCompletes)
   ASSERT_TRUE(wait_for_text(log, "arm svd (svd at", 60s, run.get())) << slurp(log);
   const pid_t qpf = started_pid(slurp(log), "qpf");
   ASSERT_GT(qpf, 0) << slurp(log);
+  // The phase line comes before every component answered the arm's RESET: stopping qpf then
+  // would hold arm svd itself (measured once in a clean-clone CI run: no sample of arm svd, the
+  // pause request unanswered). Wait until arm svd's samples are in the run record.
+  bool arm_running = false;
+  for (const auto until = Clock::now() + 60s; !arm_running && Clock::now() < until;
+       std::this_thread::sleep_for(50ms)) {
+    const RunDb db(dir / "run" / "run.sqlite");
+    const auto rows = db.query("SELECT count(*) FROM profile WHERE arm = 'svd'");
+    arm_running = rows && !rows->empty() && !rows->front().empty() && rows->front().front() != "0";
+  }
+  ASSERT_TRUE(arm_running) << slurp(log);
 
   ASSERT_EQ(::kill(qpf, SIGSTOP), 0);
   Continue resume_qpf{qpf};
